@@ -1,0 +1,34 @@
+"""GaitorPallet-v0: ANYmal C on pallet terrain in MuJoCo, as a Gymnasium environment.
+
+Importing this package registers ``GaitorPallet-v0``::
+
+    import gymnasium as gym
+    import gaitor_env  # noqa: F401
+
+    env = gym.make("GaitorPallet-v0", terrain="course.json", command={"vx": 0.5, "gait": 1})
+"""
+
+import gymnasium as gym
+
+from gaitor_env.commands import Command, CommandSchedule
+from gaitor_env.constants import CONTROL_DT_S, JOINT_NAMES, LEGS
+from gaitor_env.height_map import HeightMap, HeightMapConfig
+from gaitor_env.pallet_env import EnvConfig, GaitorPalletEnv
+from gaitor_env.state import RobotState
+from gaitor_env.terrain import Pallet, RandomCourseConfig, TerrainSpec
+
+ENV_ID = "GaitorPallet-v0"
+DEFAULT_EPISODE_SECONDS = 20.0
+
+if ENV_ID not in gym.registry:
+    gym.register(
+        id=ENV_ID,
+        entry_point="gaitor_env.pallet_env:GaitorPalletEnv",
+        max_episode_steps=int(round(DEFAULT_EPISODE_SECONDS / CONTROL_DT_S)),
+    )
+
+__all__ = [
+    "CONTROL_DT_S", "Command", "CommandSchedule", "ENV_ID", "EnvConfig", "GaitorPalletEnv",
+    "HeightMap", "HeightMapConfig", "JOINT_NAMES", "LEGS", "Pallet", "RandomCourseConfig",
+    "RobotState", "TerrainSpec",
+]

@@ -1,0 +1,42 @@
+"""The env's action: a joint impedance command, normalised to [-1, 1] as Gymnasium recommends.
+
+``action = [a_q(12), a_qd(12), a_tau(12)]`` in ``JOINT_NAMES`` order means::
+
+    q_des  = NOMINAL_JOINT_POS + Q_RANGE_RAD * a_q      [rad]
+    qd_des = QD_RANGE_RADPS * a_qd                      [rad/s]
+    tau_ff = TAU_RANGE_NM * a_tau                       [N·m]
+
+Controllers think in physical units and convert with :func:`encode_action`; the env converts
+back with :func:`decode_action`. The ranges are fixed, so an action means the same thing in
+every env configuration (a lower drive limit clips ``tau`` in the drives, not here).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gaitor_env.constants import NOMINAL_JOINT_POS, NUM_JOINTS
+
+Q_RANGE_RAD = np.pi
+QD_RANGE_RADPS = 20.0
+TAU_RANGE_NM = 80.0
+ACTION_DIM = 3 * NUM_JOINTS
+ACTION_LAYOUT = ("a_q(12): q_des = nominal + pi*a [rad]; a_qd(12): qd_des = 20*a [rad/s]; "
+                 "a_tau(12): tau_ff = 80*a [N·m]; JOINT_NAMES order, each in [-1, 1]")
+
+
+def encode_action(q_des: np.ndarray, qd_des: np.ndarray, tau_ff: np.ndarray) -> np.ndarray:
+    """(36,) normalised action from joint targets (12,) [rad], velocities (12,) [rad/s] and
+    feed-forward torques (12,) [N·m]. Entries beyond the ranges are clipped to [-1, 1]."""
+    action = np.concatenate([(np.asarray(q_des) - NOMINAL_JOINT_POS) / Q_RANGE_RAD,
+                             np.asarray(qd_des) / QD_RANGE_RADPS,
+                             np.asarray(tau_ff) / TAU_RANGE_NM])
+    return np.clip(action, -1.0, 1.0)
+
+
+def decode_action(action: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q_des, qd_des, tau_ff), each (12,), in physical units from a (36,) normalised action."""
+    action = np.asarray(action, dtype=float)
+    return (NOMINAL_JOINT_POS + Q_RANGE_RAD * action[:NUM_JOINTS],
+            QD_RANGE_RADPS * action[NUM_JOINTS:2 * NUM_JOINTS],
+            TAU_RANGE_NM * action[2 * NUM_JOINTS:])

@@ -1,0 +1,157 @@
+"""Robot-centric 2.5-D height map: the robot's perception of the pallets.
+
+The grid is centred on the base, gravity-aligned and turned with the base yaw. With the default
+:class:`HeightMapConfig` it spans 1.6 m along the heading (x, -0.8 … +0.8 m) and 1.0 m across it
+(y, -0.5 … +0.5 m) at 4 cm resolution: an array of shape (41, 26) whose entry ``[i, j]`` is the
+terrain height [m, world z] at base-frame offset ``(x0 + i·res, y0 + j·res)``.
+
+The sensor reads heights from the exact terrain geometry, optionally adds Gaussian noise and
+drops cells, then in-paints dropped cells from their neighbours (as the paper's pipeline
+in-paints the raw elevation map). Planners query :meth:`HeightMap.height_at` on the sensed
+grid, so they use perception, never the true terrain.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from gaitor_env.terrain import TerrainSpec
+
+
+@dataclasses.dataclass(frozen=True)
+class HeightMapConfig:
+    """Layout and noise of the height map."""
+
+    length_m: float = 1.6  # extent along the heading
+    width_m: float = 1.0  # extent across the heading
+    resolution_m: float = 0.04
+    noise_std_m: float = 0.0  # Gaussian noise on every cell
+    dropout_prob: float = 0.0  # chance that a cell is missing (then in-painted)
+
+    def __post_init__(self) -> None:
+        for name in ("length_m", "width_m", "resolution_m"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"HeightMapConfig.{name} must be > 0, got {getattr(self, name)}")
+        if self.noise_std_m < 0:
+            raise ValueError(f"HeightMapConfig.noise_std_m must be >= 0, got {self.noise_std_m}")
+        if not 0 <= self.dropout_prob < 1:
+            raise ValueError(f"HeightMapConfig.dropout_prob must be in [0, 1), got "
+                             f"{self.dropout_prob}")
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(nx, ny) cells."""
+        return (int(round(self.length_m / self.resolution_m)) + 1,
+                int(round(self.width_m / self.resolution_m)) + 1)
+
+    @property
+    def origin(self) -> tuple[float, float]:
+        """Base-frame offset [m] of cell ``[0, 0]``."""
+        return -self.length_m / 2, -self.width_m / 2
+
+    def local_points(self) -> np.ndarray:
+        """(nx, ny, 2) [m] base-frame (yaw-aligned) offsets of the cells."""
+        nx, ny = self.shape
+        x0, y0 = self.origin
+        xs = x0 + self.resolution_m * np.arange(nx)
+        ys = y0 + self.resolution_m * np.arange(ny)
+        return np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
+
+
+class HeightMapSensor:
+    """Measures the height map of a course around a base pose."""
+
+    def __init__(self, config: HeightMapConfig = HeightMapConfig()):
+        self.config = config
+        self._local = config.local_points()  # (nx, ny, 2) [m]
+        self._reach = float(np.linalg.norm(self._local, axis=-1).max())
+
+    def world_points(self, base_xy: np.ndarray, yaw: float) -> np.ndarray:
+        """(nx, ny, 2) [m] world positions of the cells for a base at ``base_xy`` with ``yaw``."""
+        c, s = np.cos(yaw), np.sin(yaw)
+        lx, ly = self._local[..., 0], self._local[..., 1]
+        return np.stack([base_xy[0] + c * lx - s * ly, base_xy[1] + s * lx + c * ly], axis=-1)
+
+    def measure(self, terrain: TerrainSpec, base_xy: np.ndarray, yaw: float,
+                rng: np.random.Generator | None = None) -> np.ndarray:
+        """(nx, ny) [m] sensed terrain heights; ``rng`` drives noise and dropout."""
+        heights = terrain.height_at_local(self._local, base_xy, yaw, self._reach)
+        cfg = self.config
+        if rng is None or (cfg.noise_std_m == 0 and cfg.dropout_prob == 0):
+            return heights
+        if cfg.noise_std_m > 0:
+            heights = heights + rng.normal(0.0, cfg.noise_std_m, heights.shape)
+        if cfg.dropout_prob > 0:
+            heights = np.where(rng.random(heights.shape) < cfg.dropout_prob, np.nan, heights)
+            heights = inpaint(heights)
+        return np.clip(heights, -1.0, 1.0)  # noise never leaves the observation's bounds
+
+
+def inpaint(grid: np.ndarray, max_iterations: int = 100) -> np.ndarray:
+    """Fill NaN cells of a (nx, ny) grid with the mean of their valid 4-neighbours, repeatedly.
+
+    A grid with no valid cell at all is returned as zeros (flat ground): there is nothing to
+    in-paint from.
+    """
+    grid = np.array(grid, dtype=float)
+    missing = np.isnan(grid)
+    if not missing.any():
+        return grid
+    if missing.all():
+        return np.zeros_like(grid)
+    for _ in range(max_iterations):
+        padded = np.pad(grid, 1, constant_values=np.nan)
+        neighbours = np.stack([padded[:-2, 1:-1], padded[2:, 1:-1],
+                               padded[1:-1, :-2], padded[1:-1, 2:]])
+        valid = ~np.isnan(neighbours)
+        count = valid.sum(axis=0)
+        mean = np.where(count > 0, np.nansum(neighbours, axis=0) / np.maximum(count, 1), np.nan)
+        fill = missing & (count > 0)
+        grid[fill] = mean[fill]
+        missing &= ~fill
+        if not missing.any():
+            break
+    return grid
+
+
+class HeightMap:
+    """A sensed height map with its pose: answers height queries at world points."""
+
+    def __init__(self, heights: np.ndarray, base_xy: np.ndarray, yaw: float,
+                 config: HeightMapConfig = HeightMapConfig()):
+        if heights.shape != config.shape:
+            raise ValueError(f"height map of shape {heights.shape} does not match the config's "
+                             f"{config.shape}")
+        self.heights = np.asarray(heights, dtype=float)  # (nx, ny) [m]
+        self.base_xy = np.asarray(base_xy, dtype=float)[:2]  # (2,) [m], world frame
+        self.yaw = float(yaw)
+        self.config = config
+
+    @classmethod
+    def from_observation(cls, obs: dict, config: HeightMapConfig = HeightMapConfig()):
+        """The map of a ``GaitorPallet-v0`` observation (taken at the observed base pose)."""
+        from gaitor_env.rotations import roll_pitch_yaw
+
+        yaw = roll_pitch_yaw(np.asarray(obs["base_quat"], dtype=float))[2]
+        return cls(np.asarray(obs["height_map"]), np.asarray(obs["base_pos"]), yaw, config)
+
+    def height_at(self, xy: np.ndarray) -> np.ndarray:
+        """Bilinearly interpolated terrain heights [m] at world points ``xy`` (..., 2).
+
+        Points outside the map take the value of the nearest border cell.
+        """
+        xy = np.asarray(xy, dtype=float)
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        dx, dy = xy[..., 0] - self.base_xy[0], xy[..., 1] - self.base_xy[1]
+        x0, y0 = self.config.origin
+        res = self.config.resolution_m
+        nx, ny = self.heights.shape
+        u = np.clip((c * dx + s * dy - x0) / res, 0, nx - 1)
+        v = np.clip((-s * dx + c * dy - y0) / res, 0, ny - 1)
+        i, j = np.minimum(u.astype(int), nx - 2), np.minimum(v.astype(int), ny - 2)
+        fu, fv = u - i, v - j
+        h = self.heights
+        return ((1 - fu) * (1 - fv) * h[i, j] + fu * (1 - fv) * h[i + 1, j]
+                + (1 - fu) * fv * h[i, j + 1] + fu * fv * h[i + 1, j + 1])

@@ -1,0 +1,358 @@
+"""``GaitorPallet-v0``: ANYmal C walking over a course of pallets in MuJoCo."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import sys
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from gaitor_env import constants as C
+from gaitor_env.action import ACTION_DIM, ACTION_LAYOUT, decode_action
+from gaitor_env.commands import COMMAND_HIGH, COMMAND_LOW, CommandSchedule, random_command
+from gaitor_env.height_map import HeightMapConfig, HeightMapSensor
+from gaitor_env.rotations import quat_from_yaw, quat_mul, quat_to_matrix, roll_pitch_yaw
+from gaitor_env.scene import Scene
+from gaitor_env.state import RobotState
+from gaitor_env.terrain import RandomCourseConfig, TerrainSpec
+
+
+
+def _display_available() -> bool:
+    """Whether MuJoCo's interactive viewer can open a window here."""
+    if sys.platform.startswith("linux"):
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True
+
+
+@dataclasses.dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines a ``GaitorPallet-v0`` episode besides terrain and command."""
+
+    physics_dt_s: float = 0.0005
+    control_dt_s: float = C.CONTROL_DT_S
+    kp_nm_per_rad: float = 300.0  # drive PD stiffness
+    kd_nms_per_rad: float = 8.0  # drive PD damping
+    torque_limit_nm: float | None = None  # None: the URDF's effort limit (80 N·m)
+    added_base_mass_kg: float = 0.0  # payload on the base (robustness studies)
+    episode_seconds: float = 20.0  # used by the registration's TimeLimit
+    min_base_height_m: float = 0.28  # fall: base this close to the terrain below it
+    max_tilt_rad: float = 0.8  # fall: |roll| or |pitch| beyond this
+    terminate_on_success: bool = True
+    joint_noise_rad: float = 0.01  # std of the start pose's joint noise
+    yaw_noise_rad: float = 0.02  # half-range of the start yaw noise
+    settle_seconds: float = 1.0  # settling of the nominal stance, once per env
+    start_settle_seconds: float = 0.2  # settling of each episode's noisy start pose
+    contact_force_threshold_n: float = 1.0  # a foot is in contact above this normal force
+    height_map: HeightMapConfig = HeightMapConfig()
+    random_course: RandomCourseConfig = RandomCourseConfig()
+    reward_tracking_sigma: float = 0.25  # [m/s] and [rad/s]
+    reward_weights: tuple[tuple[str, float], ...] = (
+        ("tracking_lin", 1.0), ("tracking_yaw", 0.5), ("alive", 0.5),
+        ("effort", 2e-5), ("slip", 0.5))
+    render_width: int = 640
+    render_height: int = 480
+
+    def __post_init__(self) -> None:
+        substeps = self.control_dt_s / self.physics_dt_s
+        if self.physics_dt_s <= 0 or abs(substeps - round(substeps)) > 1e-9 or substeps < 1:
+            raise ValueError(f"control_dt_s ({self.control_dt_s}) must be a whole multiple of "
+                             f"physics_dt_s ({self.physics_dt_s})")
+        if self.kp_nm_per_rad < 0 or self.kd_nms_per_rad < 0:
+            raise ValueError("PD gains must be >= 0, got "
+                             f"kp={self.kp_nm_per_rad}, kd={self.kd_nms_per_rad}")
+
+    @property
+    def substeps(self) -> int:
+        return int(round(self.control_dt_s / self.physics_dt_s))
+
+
+class GaitorPalletEnv(gym.Env):
+    """ANYmal C on a pallet course, driven by joint impedance commands at 400 Hz.
+
+    **Action** (``Box(-1, 1, (36,))``): a joint impedance command ``q_des(12) [rad],
+    qd_des(12) [rad/s], tau_ff(12) [N·m]`` in ``JOINT_NAMES`` order (LF, LH, RF, RH × HAA, HFE,
+    KFE), normalised as :mod:`gaitor_env.action` documents (``encode_action`` builds it from
+    physical units). Every physics step (0.5 ms, 5 per control tick) each drive applies
+    ``tau = kp (q_des - q) + kd (qd_des - qd) + tau_ff`` (kp 300 N·m/rad, kd 8 N·m·s/rad by
+    default) clipped at the drive limit (80 N·m); ``info["torque_clipped"]`` counts the joints
+    that hit the limit during the tick.
+
+    **Observation** (``Dict``), nothing from the future:
+
+    ===============  ========  ==================================================
+    key              shape     meaning [unit], frame
+    ===============  ========  ==================================================
+    base_pos         (3,)      base origin [m], world
+    base_quat        (4,)      base orientation, wxyz, base to world
+    base_lin_vel     (3,)      base linear velocity [m/s], base frame
+    base_ang_vel     (3,)      base angular velocity [rad/s], base frame
+    joint_pos        (12,)     joint angles [rad]
+    joint_vel        (12,)     joint velocities [rad/s]
+    joint_torque     (12,)     torques applied in the last physics step [N·m]
+    foot_pos_base    (4, 3)    foot-sphere centres [m], base frame, LEGS order
+    foot_force       (4, 3)    contact force of the terrain on each foot [N], world
+    foot_contact     (4,)      1 where the normal force exceeds 1 N (MultiBinary)
+    height_map       (41, 26)  terrain heights [m, world z] on the robot-centric
+                               grid of :mod:`gaitor_env.height_map`
+    command          (5,)      vx, vy [m/s], yaw_rate [rad/s] (base frame), gait
+                               label (trot 1, crawl 0, pace -1), cadence [Hz]
+    time             (1,)      time since reset [s]
+    ===============  ========  ==================================================
+
+    **Reward**: ``exp(-|v_xy - v_cmd|²/σ²) + 0.5 exp(-(ω_z - ω_cmd)²/σ²) + 0.5`` (alive) minus
+    ``2e-5 Σ τ²`` (effort) and ``0.5 Σ |v_foot,xy|`` over feet in contact (slip); each
+    weighted term is in ``info["reward_<term>"]``.
+
+    **Termination**: a fall (base less than 0.28 m above the terrain under it, |roll| or
+    |pitch| > 0.8 rad, or base/thigh contact with the terrain; ``info["termination_reason"]``
+    says which), MuJoCo divergence (NaN state or a new entry in MuJoCo's warning counters;
+    ``info["diverged"]``), or success (the base crosses the course's ``goal_x``;
+    ``info["success"]``). Truncation at 20 s is ``TimeLimit``'s job (registration).
+
+    **Terrain and command**: ``terrain`` is a :class:`TerrainSpec`, its dict, a JSON path, or
+    ``None`` for a random course drawn from the reset seed; ``command`` is a command dict, a
+    schedule (list of dicts with ``"t"``), a :class:`CommandSchedule`, or ``None`` for a random
+    trot/crawl command. Both can be overridden per episode with ``reset(options={...})``.
+
+    **Start**: the nominal stance, settled on flat ground at the course's start pose, with
+    small joint and yaw noise from ``np_random``.
+
+    **Rendering**: ``"rgb_array"`` uses MuJoCo's offscreen renderer (headless machines: set
+    ``MUJOCO_GL=egl`` or ``MUJOCO_GL=osmesa``); ``"human"`` opens MuJoCo's passive viewer and
+    is offered only where a display exists.
+
+    Version history: v0, first release.
+    """
+
+    metadata = {"render_modes": ["rgb_array"] + (["human"] if _display_available() else []),
+                "render_fps": 50}
+
+    def __init__(self, terrain: TerrainSpec | dict | str | None = None,
+                 command: CommandSchedule | dict | list | None = None,
+                 render_mode: str | None = None, config: EnvConfig | None = None,
+                 **config_overrides: Any):
+        config = config or EnvConfig()
+        if config_overrides:
+            fields = {f.name for f in dataclasses.fields(EnvConfig)}
+            unknown = set(config_overrides) - fields
+            if unknown:
+                raise TypeError(f"unknown GaitorPalletEnv option(s) {sorted(unknown)}; "
+                                f"EnvConfig fields are {sorted(fields)}")
+            config = dataclasses.replace(config, **config_overrides)
+        if render_mode == "human" and not _display_available():
+            raise ValueError("render_mode='human' needs a display (DISPLAY is not set); use "
+                             "render_mode='rgb_array' with MUJOCO_GL=egl or osmesa instead")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or "
+                             f"None, got {render_mode!r}")
+        self.config = config
+        self.render_mode = render_mode
+        self._terrain_arg = None if terrain is None else TerrainSpec.coerce(terrain)
+        self._command_arg = None if command is None else CommandSchedule.coerce(command)
+        self._sensor = HeightMapSensor(config.height_map)
+        # Settle on flat ground first: the start pose must not depend on the course.
+        self.scene = Scene(config, TerrainSpec.flat())
+        self._settled = self.scene.settle_stance()
+        self.action_space = self._make_action_space()
+        self.observation_space = self._make_observation_space()
+        self.terrain: TerrainSpec = self.scene.terrain
+        self.schedule = self._command_arg or CommandSchedule.constant(random_command(
+            np.random.default_rng(0)))
+        self._t0 = 0.0
+        self._renderer = None
+        self._viewer = None
+
+    # --- spaces ---------------------------------------------------------------------------
+
+    def _make_action_space(self) -> spaces.Box:
+        return spaces.Box(-1.0, 1.0, (ACTION_DIM,), dtype=np.float32)
+
+    def _make_observation_space(self) -> spaces.Dict:
+        inf = np.inf
+        facts = self.scene.facts
+
+        def box(low, high, shape):
+            return spaces.Box(low, high, shape, dtype=np.float64)
+
+        return spaces.Dict({
+            "base_pos": box(-inf, inf, (3,)),
+            "base_quat": box(-1.0, 1.0, (4,)),
+            "base_lin_vel": box(-inf, inf, (3,)),
+            "base_ang_vel": box(-inf, inf, (3,)),
+            "joint_pos": spaces.Box(facts.lower_limit_rad - 0.1, facts.upper_limit_rad + 0.1,
+                                    dtype=np.float64),
+            "joint_vel": box(-inf, inf, (12,)),
+            "joint_torque": spaces.Box(-self.scene.torque_limits, self.scene.torque_limits,
+                                       dtype=np.float64),
+            "foot_pos_base": box(-2.0, 2.0, (4, 3)),
+            "foot_force": box(-inf, inf, (4, 3)),
+            "foot_contact": spaces.MultiBinary(4),
+            "height_map": box(-1.0, 1.0, self.config.height_map.shape),
+            "command": spaces.Box(COMMAND_LOW, COMMAND_HIGH, dtype=np.float64),
+            "time": box(0.0, inf, (1,)),
+        })
+
+    # --- episode --------------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"terrain", "command"}
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: "
+                             "'terrain', 'command'")
+        terrain = options.get("terrain")
+        terrain = TerrainSpec.coerce(terrain) if terrain is not None else self._terrain_arg
+        if terrain is None:
+            terrain = self.config.random_course.sample(self.np_random)
+        command = options.get("command")
+        schedule = CommandSchedule.coerce(command) if command is not None else self._command_arg
+        self.schedule = schedule or CommandSchedule.constant(random_command(self.np_random))
+        if terrain != self.scene.terrain:
+            self.scene.set_terrain(terrain)
+            self._close_renderer()
+        self.terrain = terrain
+        start = self._start_state(terrain)
+        self.scene.place(start)
+        self.scene.hold(start.joint_pos, self.config.start_settle_seconds)
+        self._t0 = self.scene.data.time
+        obs = self._observation()
+        info = {"terrain": terrain.to_dict(), "command": self.schedule.to_list(),
+                "success": False, "termination_reason": "", "diverged": False}
+        return obs, info
+
+    def _start_state(self, terrain: TerrainSpec) -> RobotState:
+        rng, cfg, s = self.np_random, self.config, self._settled
+        x, y, yaw = terrain.start
+        yaw = yaw + rng.uniform(-cfg.yaw_noise_rad, cfg.yaw_noise_rad)
+        rot = quat_to_matrix(quat_from_yaw(yaw))
+        return dataclasses.replace(
+            s,
+            base_pos=np.array([x, y, 0.0]) + rot @ (s.base_pos * [1, 1, 0]) + [0, 0, s.base_pos[2]],
+            base_quat=quat_mul(quat_from_yaw(yaw), s.base_quat),
+            joint_pos=s.joint_pos + rng.normal(0.0, cfg.joint_noise_rad, C.NUM_JOINTS),
+            base_lin_vel=np.zeros(3), base_ang_vel=np.zeros(3), joint_vel=np.zeros(C.NUM_JOINTS),
+        )
+
+    def step(self, action):
+        q_des, qd_des, tau_ff = decode_action(self._check_action(action))
+        cfg = self.config
+        scene = self.scene
+        clipped = scene.apply(q_des, qd_des, tau_ff)
+        diverged = scene.diverged()
+        obs = self._observation()
+        state = self._state
+        terms = self._reward_terms(obs, scene.foot_velocities_xy())
+        reward = float(sum(terms.values()))
+        reason = "diverged" if diverged else self._fall_reason(state)
+        success = bool(not reason and state.base_pos[0] >= self.terrain.goal_x)
+        terminated = bool(reason) or (success and cfg.terminate_on_success)
+        info = {f"reward_{k}": v for k, v in terms.items()}
+        info.update(torque_clipped=clipped, success=success, termination_reason=reason,
+                    diverged=diverged, shank_contact=scene.shank_contact(),
+                    distance=float(state.base_pos[0] - self.terrain.start[0]))
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, terminated, False, info
+
+    def _check_action(self, action) -> np.ndarray:
+        action = np.asarray(action, dtype=float)
+        if action.shape != (ACTION_DIM,):
+            raise ValueError(f"action must have shape ({ACTION_DIM},) = {ACTION_LAYOUT}; got "
+                             f"shape {action.shape}")
+        if not np.isfinite(action).all():
+            bad = np.flatnonzero(~np.isfinite(action)).tolist()
+            raise ValueError(f"action has non-finite entries at indices {bad} ({ACTION_LAYOUT})")
+        if np.abs(action).max() > 1.0 + 1e-6:
+            bad = np.flatnonzero(np.abs(action) > 1.0 + 1e-6).tolist()
+            raise ValueError(f"action entries {bad} lie outside [-1, 1] ({ACTION_LAYOUT}); build "
+                             "actions with gaitor_env.action.encode_action")
+        return action
+
+    # --- observation, reward, termination -------------------------------------------------
+
+    def _observation(self) -> dict:
+        scene = self.scene
+        state = self._state = scene.state()
+        yaw = roll_pitch_yaw(state.base_quat)[2]
+        height_map = self._sensor.measure(self.terrain, state.base_pos[:2], yaw, self.np_random)
+        force = scene.foot_forces()
+        t = scene.data.time - self._t0
+        return {
+            "base_pos": state.base_pos,
+            "base_quat": state.base_quat,
+            "base_lin_vel": state.base_lin_vel,
+            "base_ang_vel": state.base_ang_vel,
+            "joint_pos": state.joint_pos,
+            "joint_vel": state.joint_vel,
+            "joint_torque": scene.joint_torques(),
+            "foot_pos_base": (scene.foot_positions() - state.base_pos) @ scene.base_rotation(),
+            "foot_force": force,
+            "foot_contact": (force[:, 2] > self.config.contact_force_threshold_n).astype(np.int8),
+            "height_map": height_map,
+            "command": self.schedule.at(t),
+            "time": np.array([t]),
+        }
+
+    def _reward_terms(self, obs: dict, foot_vel_xy: np.ndarray) -> dict[str, float]:
+        sigma2 = self.config.reward_tracking_sigma ** 2
+        vx, vy, yaw_rate = obs["command"][:3].tolist()
+        lin = obs["base_lin_vel"]
+        lin_err = (lin[0] - vx) ** 2 + (lin[1] - vy) ** 2
+        yaw_err = (obs["base_ang_vel"][2] - yaw_rate) ** 2
+        torque = obs["joint_torque"]
+        raw = {
+            "tracking_lin": math.exp(-lin_err / sigma2),
+            "tracking_yaw": math.exp(-yaw_err / sigma2),
+            "alive": 1.0,
+            "effort": -float(torque @ torque),
+            "slip": -float(np.sqrt((foot_vel_xy ** 2).sum(axis=1)) @ obs["foot_contact"]),
+        }
+        return {k: w * raw[k] for k, w in self.config.reward_weights}
+
+    def _fall_reason(self, state: RobotState) -> str:
+        ground = float(self.terrain.height_at(state.base_pos[:2]))
+        if state.base_pos[2] - ground < self.config.min_base_height_m:
+            return "base_low"
+        roll, pitch, _ = roll_pitch_yaw(state.base_quat)
+        if max(abs(roll), abs(pitch)) > self.config.max_tilt_rad:
+            return "tilt"
+        if self.scene.body_contact():
+            return "body_contact"
+        return ""
+
+    # --- rendering ------------------------------------------------------------------------
+
+    def render(self):
+        if self.render_mode == "rgb_array":
+            if self._renderer is None:
+                self._renderer = mujoco.Renderer(self.scene.model, self.config.render_height,
+                                                 self.config.render_width)
+            self._renderer.update_scene(self.scene.data, camera=self.scene.tracking_camera())
+            return self._renderer.render()
+        if self.render_mode == "human":
+            if self._viewer is None:
+                from mujoco import viewer
+
+                self._viewer = viewer.launch_passive(self.scene.model, self.scene.data)
+            self._viewer.sync()
+        return None
+
+    def _close_renderer(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+    def close(self):
+        self._close_renderer()
+

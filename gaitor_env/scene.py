@@ -1,0 +1,208 @@
+"""The MuJoCo world of ``GaitorPallet-v0``: the robot (walker) plus a pallet course (arena).
+
+:class:`Scene` is the only object that reads or writes ``MjModel``/``MjData``; the env asks it
+for named arrays. Changing the course recompiles the model from a cached robot spec (about a
+millisecond), so every episode simulates exactly the boxes of its :class:`TerrainSpec`.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from gaitor_env import constants as C
+from gaitor_env.robot import (TERRAIN_CONAFFINITY, TERRAIN_CONTYPE, build_robot_spec,
+                              urdf_facts)
+from gaitor_env.state import MujocoLayout, RobotState
+from gaitor_env.terrain import TerrainSpec
+
+FLOOR_GEOM = "floor"
+PALLET_RGBA = (0.72, 0.55, 0.33, 1.0)
+
+
+def pallet_geom_name(index: int) -> str:
+    return f"pallet_{index}"
+
+
+class Scene:
+    """Robot and terrain in MuJoCo, stepped by control ticks of joint impedance commands."""
+
+    def __init__(self, config, terrain: TerrainSpec):
+        self.config = config
+        self.facts = urdf_facts()
+        limit = config.torque_limit_nm
+        self.torque_limits = (self.facts.effort_limit_nm.copy() if limit is None
+                              else np.full(C.NUM_JOINTS, float(limit)))  # (12,) [N·m]
+        self._robot_spec = self._robot(config)
+        self._kp = config.kp_nm_per_rad
+        self._kd = config.kd_nms_per_rad
+        self.set_terrain(terrain)
+
+    def _robot(self, config) -> mujoco.MjSpec:
+        spec = build_robot_spec(physics_dt_s=config.physics_dt_s,
+                                kp_nm_per_rad=config.kp_nm_per_rad,
+                                kd_nms_per_rad=config.kd_nms_per_rad,
+                                torque_limit_nm=config.torque_limit_nm)
+        if config.added_base_mass_kg:
+            if config.added_base_mass_kg < 0:
+                raise ValueError(f"added_base_mass_kg must be >= 0, got "
+                                 f"{config.added_base_mass_kg}")
+            payload = spec.body(C.BASE_LINK).add_body(name="payload")
+            payload.mass = config.added_base_mass_kg
+            payload.inertia = [1e-3, 1e-3, 1e-3]
+            payload.explicitinertial = True
+        spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+        spec.worldbody.add_light(pos=[0, 0, 6], dir=[0.2, 0.1, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+        return spec
+
+    # --- building -------------------------------------------------------------------------
+
+    def set_terrain(self, terrain: TerrainSpec) -> None:
+        """Rebuild the model with ``terrain``'s floor friction and pallet boxes."""
+        spec = self._robot_spec.copy()
+        friction = [terrain.friction, 0.005, 0.0001]
+        world = spec.worldbody
+        world.add_geom(name=FLOOR_GEOM, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
+                       friction=friction, priority=1, rgba=[0.55, 0.6, 0.65, 1],
+                       contype=TERRAIN_CONTYPE, conaffinity=TERRAIN_CONAFFINITY)
+        for i, p in enumerate(terrain.pallets):
+            world.add_geom(
+                name=pallet_geom_name(i), type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=[p.size[0] / 2, p.size[1] / 2, p.height / 2],
+                pos=[p.center[0], p.center[1], p.height / 2],
+                quat=[np.cos(p.yaw / 2), 0, 0, np.sin(p.yaw / 2)],
+                friction=friction, priority=1, rgba=list(PALLET_RGBA),
+                contype=TERRAIN_CONTYPE, conaffinity=TERRAIN_CONAFFINITY)
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.layout = MujocoLayout.of(self.model)
+        if self.model.nu != C.NUM_JOINTS or not (self.layout.actuators == np.arange(C.NUM_JOINTS)).all():
+            raise RuntimeError("the robot's 12 drives must be the model's actuators 0-11")
+        self._saturation = self.torque_limits - 1e-9
+        self.terrain = terrain
+        self._index_geoms()
+        self._warnings = 0
+        self._prev_feet = self.foot_positions()
+
+    def _index_geoms(self) -> None:
+        m = self.model
+        fall_bodies = {m.body(C.BASE_LINK).id} | {m.body(b).id for b in C.THIGH_BODIES}
+        shank_bodies = {m.body(b).id for b in C.SHANK_BODIES}
+        feet = {m.geom(g).id for g in C.FOOT_GEOMS}
+        body = m.geom_bodyid
+        self._fall_geom = np.array([body[g] in fall_bodies for g in range(m.ngeom)])
+        self._shank_geom = np.array([body[g] in shank_bodies and g not in feet
+                                     for g in range(m.ngeom)])
+        adr = self.layout.foot_sensor_adr
+        self._force_index = adr[:, None] + np.arange(1, 4)  # (4, 3) into sensordata
+        self._found_index = adr
+
+    # --- state ----------------------------------------------------------------------------
+
+    def place(self, state: RobotState) -> None:
+        """Reset the simulation to ``state`` (time and warm starts cleared)."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.layout.write(state, self.data.qpos, self.data.qvel)
+        mujoco.mj_forward(self.model, self.data)
+        self._warnings = 0
+        self._prev_feet = self.foot_positions()
+
+    def state(self) -> RobotState:
+        return self.layout.state(self.data.qpos, self.data.qvel)
+
+    def settle_stance(self) -> RobotState:
+        """Nominal stance settled on flat ground at the origin, facing +x.
+
+        The feet start just touching the floor, and the drives hold the nominal joints with
+        a feed-forward that carries a quarter of the weight on each foot.
+        """
+        facts, m, d = self.facts, self.model, self.data
+        stance = RobotState(np.array([0.0, 0.0, 1.0]), np.array([1.0, 0, 0, 0]), np.zeros(3),
+                            np.zeros(3), C.NOMINAL_JOINT_POS.copy(), np.zeros(C.NUM_JOINTS))
+        self.place(stance)
+        lowest = self.foot_positions()[:, 2].min() - facts.foot_radius_m
+        stance = RobotState(np.array([0.0, 0.0, 1.0 - lowest]), *[getattr(stance, k) for k in (
+            "base_quat", "base_lin_vel", "base_ang_vel", "joint_pos", "joint_vel")])
+        self.place(stance)
+        weight = np.array([0.0, 0.0, m.body_subtreemass[self.layout.base_body] * C.GRAVITY_MPS2])
+        jac = np.zeros((3, m.nv))
+        tau = d.qfrc_bias[self.layout.joint_qvel].copy()
+        for site in self.layout.foot_sites:
+            mujoco.mj_jacSite(m, d, jac, None, int(site))
+            tau -= jac[:, self.layout.joint_qvel].T @ (weight / C.NUM_LEGS)
+        self.stance_torque = tau  # (12,) [N·m] feed-forward that holds the stance
+        self.hold(C.NOMINAL_JOINT_POS, self.config.settle_seconds)
+        return self.state()
+
+    def hold(self, joint_pos: np.ndarray, seconds: float) -> None:
+        """Hold ``joint_pos`` (12,) with the drives and the stance feed-forward for ``seconds``."""
+        zeros = np.zeros(C.NUM_JOINTS)
+        for _ in range(int(round(seconds / self.config.control_dt_s))):
+            self.apply(joint_pos, zeros, self.stance_torque)
+
+    # --- stepping -------------------------------------------------------------------------
+
+    def apply(self, q_des: np.ndarray, qd_des: np.ndarray, tau_ff: np.ndarray) -> int:
+        """Run one control tick of a joint impedance command (each (12,), physical units).
+
+        Returns:
+            How many joints hit the drive limit at some physics step of the tick.
+        """
+        m, d = self.model, self.data
+        self._prev_feet = self.foot_positions()
+        # Actuators are the model's first 12, in JOINT_NAMES order (checked in set_terrain).
+        d.ctrl[:C.NUM_JOINTS] = self._kp * q_des + self._kd * qd_des + tau_ff
+        force = d.actuator_force
+        peak = np.zeros(C.NUM_JOINTS)
+        for _ in range(self.config.substeps):
+            mujoco.mj_step(m, d)
+            np.maximum(peak, np.abs(force), out=peak)
+        return int(np.count_nonzero(peak >= self._saturation))
+
+    def diverged(self) -> bool:
+        """True after a NaN state or a new MuJoCo warning (MuJoCo then resets the data itself)."""
+        warnings = int(self.data.warning.number.sum())
+        new = warnings > self._warnings
+        self._warnings = warnings
+        return new or not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all())
+
+    # --- named readings -------------------------------------------------------------------
+
+    def base_rotation(self) -> np.ndarray:
+        """(3, 3) base-to-world rotation."""
+        return self.data.xmat[self.layout.base_body].reshape(3, 3).copy()
+
+    def foot_positions(self) -> np.ndarray:
+        """(4, 3) [m] foot-sphere centres, world frame, LEGS order."""
+        return self.data.site_xpos[self.layout.foot_sites].copy()
+
+    def foot_velocities_xy(self) -> np.ndarray:
+        """(4, 2) [m/s] horizontal foot velocities over the last tick, world frame."""
+        return (self.foot_positions()[:, :2] - self._prev_feet[:, :2]) / self.config.control_dt_s
+
+    def foot_forces(self) -> np.ndarray:
+        """(4, 3) [N] net contact force of the terrain on each foot sphere, world frame."""
+        # MuJoCo's contact sensor reports the force of the foot on the terrain.
+        return -self.data.sensordata[self._force_index]
+
+    def joint_torques(self) -> np.ndarray:
+        """(12,) [N·m] drive torques applied in the last physics step."""
+        return self.data.actuator_force.copy()
+
+    def _contact_geoms(self) -> np.ndarray:
+        return self.data.contact.geom[: self.data.ncon]
+
+    def body_contact(self) -> bool:
+        """True while the base or a thigh (with its knee drive) touches the terrain."""
+        return bool(self._fall_geom[self._contact_geoms()].any())
+
+    def shank_contact(self) -> int:
+        """Number of contacts between the terrain and a shank or foot adapter (not the sphere)."""
+        return int(self._shank_geom[self._contact_geoms()].any(axis=1).sum())
+
+    def tracking_camera(self) -> mujoco.MjvCamera:
+        cam = mujoco.MjvCamera()
+        cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        cam.trackbodyid = self.layout.base_body
+        cam.distance, cam.azimuth, cam.elevation = 3.0, 135.0, -20.0
+        return cam

@@ -1,0 +1,326 @@
+"""Pallet courses: a plain, JSON-serialisable description and its exact geometry.
+
+The JSON form, in metres and radians, world frame, robot starting at ``start`` facing +x::
+
+    {"pallets": [{"center": [x, y], "size": [length_x, width_y], "height": h, "yaw": rad}],
+     "friction": mu, "goal_x": x, "start": [x, y, yaw]}
+
+Pallets stand on the ground (ground height 0), ``0 < height <= 0.125``; ``yaw`` defaults to 0,
+``friction`` to 1.0 and ``start`` to ``[0, 0, 0]``. Footprints may touch but not overlap, and
+the robot starts on flat ground.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+MAX_PALLET_HEIGHT_M = 0.125
+START_FOOTPRINT_HALF_M = (0.6, 0.4)  # half length / width of the robot's stance footprint [m]
+_OVERLAP_TOL_M = 1e-9
+
+
+def _number(value: Any, field: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{field} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _vector(value: Any, n: int, field: str) -> tuple[float, ...]:
+    if not isinstance(value, (list, tuple, np.ndarray)) or len(value) != n:
+        raise ValueError(f"{field} must be a list of {n} numbers, got {value!r}")
+    return tuple(_number(v, f"{field}[{i}]") for i, v in enumerate(value))
+
+
+def _check_keys(data: Any, allowed: set[str], required: set[str], where: str) -> None:
+    if not isinstance(data, dict):
+        raise ValueError(f"{where} must be a JSON object, got {type(data).__name__}")
+    unknown = set(data) - allowed
+    if unknown:
+        raise ValueError(f"{where} has unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
+    missing = required - set(data)
+    if missing:
+        raise ValueError(f"{where} is missing key(s) {sorted(missing)}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Pallet:
+    """A box standing on the ground."""
+
+    center: tuple[float, float]  # [m], world frame
+    size: tuple[float, float]  # (length along its x, width along its y) [m]
+    height: float  # [m]
+    yaw: float = 0.0  # [rad] about world z
+
+    def corners(self) -> np.ndarray:
+        """(4, 2) [m] footprint corners in the world frame, counter-clockwise."""
+        hx, hy = self.size[0] / 2, self.size[1] / 2
+        local = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return local @ np.array([[c, s], [-s, c]]) + np.asarray(self.center)
+
+    def x_extent(self) -> tuple[float, float]:
+        """(min x, max x) [m] of the footprint."""
+        xs = self.corners()[:, 0]
+        return float(xs.min()), float(xs.max())
+
+    def to_dict(self) -> dict:
+        return {"center": list(self.center), "size": list(self.size), "height": self.height,
+                "yaw": self.yaw}
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str = "pallet") -> "Pallet":
+        _check_keys(data, {"center", "size", "height", "yaw"}, {"center", "size", "height"}, where)
+        return cls(center=_vector(data["center"], 2, f"{where}.center"),
+                   size=_vector(data["size"], 2, f"{where}.size"),
+                   height=_number(data["height"], f"{where}.height"),
+                   yaw=_number(data.get("yaw", 0.0), f"{where}.yaw"))
+
+
+def _footprints_overlap(a: np.ndarray, b: np.ndarray) -> bool:
+    """Separating-axis test of two convex quadrilaterals (4, 2); touching does not count."""
+    for poly in (a, b):
+        edges = np.roll(poly, -1, axis=0) - poly
+        for nx, ny in np.stack([-edges[:, 1], edges[:, 0]], 1):
+            pa, pb = a @ (nx, ny), b @ (nx, ny)
+            scale = math.hypot(nx, ny)
+            if pa.max() <= pb.min() + _OVERLAP_TOL_M * scale or \
+                    pb.max() <= pa.min() + _OVERLAP_TOL_M * scale:
+                return False
+    return True
+
+
+@dataclasses.dataclass(frozen=True)
+class TerrainSpec:
+    """A pallet course: pallets, ground friction, goal line and start pose.
+
+    Raises:
+        ValueError: on construction, naming the field and the bad value, when the course is
+            not valid (height out of range, overlapping pallets, start on a pallet, ...).
+    """
+
+    pallets: tuple[Pallet, ...]
+    goal_x: float  # [m], success once the base crosses this world x
+    friction: float = 1.0  # sliding friction of the ground and the pallets
+    start: tuple[float, float, float] = (0.0, 0.0, 0.0)  # (x [m], y [m], yaw [rad]) of the base
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "pallets", tuple(self.pallets))
+        object.__setattr__(self, "start", _vector(self.start, 3, "start"))
+        _number(self.goal_x, "goal_x")
+        if _number(self.friction, "friction") <= 0:
+            raise ValueError(f"friction must be > 0, got {self.friction}")
+        for i, pallet in enumerate(self.pallets):
+            self._check_pallet(i, pallet)
+        footprints = [p.corners() for p in self.pallets]
+        for i in range(len(footprints)):
+            for j in range(i + 1, len(footprints)):
+                if _footprints_overlap(footprints[i], footprints[j]):
+                    raise ValueError(f"pallets[{i}] and pallets[{j}] overlap; footprints may "
+                                     "touch but not overlap")
+        self._check_start(footprints)
+        if self.goal_x <= self.start[0]:
+            raise ValueError(f"goal_x must lie ahead of start x={self.start[0]}, got {self.goal_x}")
+
+    @staticmethod
+    def _check_pallet(i: int, pallet: Pallet) -> None:
+        if not isinstance(pallet, Pallet):
+            raise ValueError(f"pallets[{i}] must be a Pallet, got {type(pallet).__name__}")
+        if not 0 < pallet.height <= MAX_PALLET_HEIGHT_M:
+            raise ValueError(f"pallets[{i}].height must be in (0, {MAX_PALLET_HEIGHT_M}] m, "
+                             f"got {pallet.height}")
+        if min(pallet.size) <= 0:
+            raise ValueError(f"pallets[{i}].size must be positive, got {list(pallet.size)}")
+
+    def _check_start(self, footprints: list[np.ndarray]) -> None:
+        x, y, yaw = self.start
+        robot = Pallet(center=(x, y), size=(2 * START_FOOTPRINT_HALF_M[0],
+                                            2 * START_FOOTPRINT_HALF_M[1]), height=0.01, yaw=yaw)
+        for i, footprint in enumerate(footprints):
+            if _footprints_overlap(robot.corners(), footprint):
+                raise ValueError(f"start {list(self.start)} puts the robot on pallets[{i}]; the "
+                                 "robot starts on flat ground")
+
+    # --- JSON -----------------------------------------------------------------------------
+
+    def to_dict(self) -> dict:
+        return {"pallets": [p.to_dict() for p in self.pallets], "friction": self.friction,
+                "goal_x": self.goal_x, "start": list(self.start)}
+
+    def to_json(self, path: str | Path | None = None) -> str:
+        """The course as JSON text; also written to ``path`` when given."""
+        text = json.dumps(self.to_dict(), indent=2)
+        if path is not None:
+            Path(path).write_text(text + "\n")
+        return text
+
+    @classmethod
+    def from_dict(cls, data: Any) -> "TerrainSpec":
+        _check_keys(data, {"pallets", "friction", "goal_x", "start"}, {"pallets", "goal_x"},
+                    "terrain")
+        if not isinstance(data["pallets"], list):
+            raise ValueError(f"pallets must be a list, got {data['pallets']!r}")
+        pallets = tuple(Pallet.from_dict(p, f"pallets[{i}]") for i, p in enumerate(data["pallets"]))
+        return cls(pallets=pallets, goal_x=_number(data["goal_x"], "goal_x"),
+                   friction=_number(data.get("friction", 1.0), "friction"),
+                   start=_vector(data.get("start", [0.0, 0.0, 0.0]), 3, "start"))
+
+    @classmethod
+    def from_json(cls, path: str | Path) -> "TerrainSpec":
+        """Read a course file.
+
+        Raises:
+            FileNotFoundError: if there is no such file.
+            ValueError: if it is not valid JSON or not a valid course.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"terrain file {str(path)!r} does not exist")
+        try:
+            data = json.loads(path.read_text())
+        except json.JSONDecodeError as err:
+            raise ValueError(f"terrain file {str(path)!r} is not valid JSON: {err}") from err
+        return cls.from_dict(data)
+
+    @classmethod
+    def coerce(cls, terrain: "TerrainSpec | dict | str | Path") -> "TerrainSpec":
+        """Accept a spec, its dict form or the path of a JSON file."""
+        if isinstance(terrain, TerrainSpec):
+            return terrain
+        if isinstance(terrain, dict):
+            return cls.from_dict(terrain)
+        if isinstance(terrain, (str, Path)):
+            return cls.from_json(terrain)
+        raise TypeError("terrain must be a TerrainSpec, a dict, a JSON path or None, got "
+                        f"{type(terrain).__name__}")
+
+    @classmethod
+    def flat(cls, goal_x: float = 100.0, friction: float = 1.0) -> "TerrainSpec":
+        """Flat ground with a distant goal line."""
+        return cls(pallets=(), goal_x=goal_x, friction=friction)
+
+    @classmethod
+    def random(cls, rng: np.random.Generator, **overrides: Any) -> "TerrainSpec":
+        """A random course of 1-4 pallets ahead of the robot (see :class:`RandomCourseConfig`)."""
+        return RandomCourseConfig(**overrides).sample(rng)
+
+    # --- geometry -------------------------------------------------------------------------
+
+    @functools.cached_property
+    def _arrays(self) -> tuple[np.ndarray, ...]:
+        p = self.pallets
+        centers = np.array([q.center for q in p], dtype=float).reshape(-1, 2)  # (P, 2) [m]
+        half = np.array([q.size for q in p], dtype=float).reshape(-1, 2) / 2  # (P, 2) [m]
+        yaw = np.array([q.yaw for q in p], dtype=float)  # (P,)
+        heights = np.array([q.height for q in p], dtype=float)  # (P,) [m]
+        return centers, half, np.cos(yaw), np.sin(yaw), heights
+
+    def _local(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Absolute pallet-frame coordinates (P, ...) of world points (..., 2)."""
+        centers, half, cos, sin, _ = self._arrays
+        xy = np.asarray(xy, dtype=float)
+        shape = (-1,) + (1,) * (xy.ndim - 1)
+        dx = xy[..., 0] - centers[:, 0].reshape(shape)
+        dy = xy[..., 1] - centers[:, 1].reshape(shape)
+        lx = np.abs(cos.reshape(shape) * dx + sin.reshape(shape) * dy)
+        ly = np.abs(-sin.reshape(shape) * dx + cos.reshape(shape) * dy)
+        return lx - half[:, 0].reshape(shape), ly - half[:, 1].reshape(shape)
+
+    def height_at(self, xy: np.ndarray) -> np.ndarray:
+        """Exact terrain height [m] at world points ``xy`` (..., 2); ground is 0."""
+        xy = np.asarray(xy, dtype=float)
+        if not self.pallets:
+            return np.zeros(xy.shape[:-1])
+        if xy.shape == (2,):  # one point, as the env asks every tick
+            return np.asarray(self.height_at_local(np.zeros(2), xy, 0.0, 0.0))
+        ox, oy = self._local(xy)
+        heights = self._arrays[4].reshape((-1,) + (1,) * (xy.ndim - 1))
+        inside = (ox <= 0) & (oy <= 0)
+        return np.max(np.where(inside, heights, 0.0), axis=0)
+
+    def height_at_local(self, local_xy: np.ndarray, origin_xy: np.ndarray, yaw: float,
+                        reach: float) -> np.ndarray:
+        """Exact heights [m] at world points ``origin + R(yaw) @ local`` for ``local_xy`` (..., 2).
+
+        Same values as :meth:`height_at`, computed pallet by pallet in each pallet's frame and
+        skipping pallets farther than ``reach`` (the largest ``|local_xy|``) from the origin:
+        the fast path of the height-map sensor.
+        """
+        lx0, ly0 = local_xy[..., 0], local_xy[..., 1]
+        heights = np.zeros(lx0.shape)
+        ox, oy = float(origin_xy[0]), float(origin_xy[1])
+        for p in self.pallets:
+            dx, dy = ox - p.center[0], oy - p.center[1]
+            hx, hy = p.size[0] / 2, p.size[1] / 2
+            if math.hypot(dx, dy) > reach + math.hypot(hx, hy):
+                continue
+            cp, sp = math.cos(p.yaw), math.sin(p.yaw)
+            rel = yaw - p.yaw
+            cr, sr = math.cos(rel), math.sin(rel)
+            px, py = cp * dx + sp * dy, -sp * dx + cp * dy
+            inside = (np.abs(cr * lx0 - sr * ly0 + px) <= hx) & (np.abs(sr * lx0 + cr * ly0 + py) <= hy)
+            heights[inside] = np.maximum(heights[inside], p.height)
+        return heights
+
+    def edge_distance(self, xy: np.ndarray) -> np.ndarray:
+        """Distance [m] from world points (..., 2) to the nearest pallet edge (inf if none)."""
+        xy = np.asarray(xy, dtype=float)
+        if not self.pallets:
+            return np.full(xy.shape[:-1], np.inf)
+        ox, oy = self._local(xy)
+        outside = np.hypot(np.maximum(ox, 0), np.maximum(oy, 0))
+        inside = -np.maximum(ox, oy)
+        return np.min(np.where((ox <= 0) & (oy <= 0), inside, outside), axis=0)
+
+    @property
+    def max_height(self) -> float:
+        """Height [m] of the highest pallet (0 on flat ground)."""
+        return max((p.height for p in self.pallets), default=0.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class RandomCourseConfig:
+    """Distribution of :meth:`TerrainSpec.random` courses: pallets placed one after another
+    along +x, each either touching the previous one (a step between two pallet heights) or
+    separated from it by flat ground (a down-step and an up-step)."""
+
+    num_pallets: tuple[int, int] = (1, 4)  # inclusive range
+    height_m: tuple[float, float] = (0.02, MAX_PALLET_HEIGHT_M)
+    length_m: tuple[float, float] = (0.6, 2.0)
+    width_m: tuple[float, float] = (1.2, 2.0)
+    lateral_offset_m: float = 0.15  # |centre y| bound
+    max_yaw_rad: float = 0.2
+    first_edge_m: tuple[float, float] = (0.9, 1.3)  # x of the first pallet's nearest corner
+    touch_probability: float = 0.5
+    gap_m: tuple[float, float] = (0.6, 1.2)
+    goal_margin_m: float = 0.8  # goal line past the last pallet
+    max_course_length_m: float = 9.0  # no pallet ends past this x
+    friction: float = 1.0
+
+    def sample(self, rng: np.random.Generator) -> TerrainSpec:
+        """Draw one course; all randomness comes from ``rng``."""
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng must be a numpy Generator, got {type(rng).__name__}")
+        count = int(rng.integers(self.num_pallets[0], self.num_pallets[1] + 1))
+        cursor = float(rng.uniform(*self.first_edge_m))
+        pallets: list[Pallet] = []
+        for _ in range(count):
+            length, width = rng.uniform(*self.length_m), rng.uniform(*self.width_m)
+            yaw = float(rng.uniform(-self.max_yaw_rad, self.max_yaw_rad))
+            half_x = abs(math.cos(yaw)) * length / 2 + abs(math.sin(yaw)) * width / 2
+            if pallets and cursor + 2 * half_x > self.max_course_length_m:
+                break
+            pallets.append(Pallet(
+                center=(cursor + half_x, float(rng.uniform(-1, 1) * self.lateral_offset_m)),
+                size=(float(length), float(width)),
+                height=float(rng.uniform(*self.height_m)), yaw=yaw))
+            gap = 0.0 if rng.random() < self.touch_probability else rng.uniform(*self.gap_m)
+            cursor += 2 * half_x + float(gap)
+        goal = max(p.x_extent()[1] for p in pallets) + self.goal_margin_m
+        return TerrainSpec(pallets=tuple(pallets), goal_x=goal, friction=self.friction)
