@@ -131,11 +131,9 @@ class HeightMap:
 
     @classmethod
     def from_observation(cls, obs: dict, config: HeightMapConfig = HeightMapConfig()):
-        """The map of a ``GaitorPallet-v0`` observation (taken at the observed base pose)."""
-        from gaitor_env.rotations import roll_pitch_yaw
-
-        yaw = roll_pitch_yaw(np.asarray(obs["base_quat"], dtype=float))[2]
-        return cls(np.asarray(obs["height_map"]), np.asarray(obs["base_pos"]), yaw, config)
+        """The latest scan of a ``GaitorPallet-v0`` observation, at the pose it was taken."""
+        pose = np.asarray(obs["height_map_pose"], dtype=float)
+        return cls(np.asarray(obs["height_map"]), pose[:2], float(pose[2]), config)
 
     def height_at(self, xy: np.ndarray) -> np.ndarray:
         """Bilinearly interpolated terrain heights [m] at world points ``xy`` (..., 2).

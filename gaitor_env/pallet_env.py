@@ -49,8 +49,10 @@ class EnvConfig:
     yaw_noise_rad: float = 0.02  # half-range of the start yaw noise
     settle_seconds: float = 1.0  # settling of the nominal stance, once per env
     start_settle_seconds: float = 0.2  # settling of each episode's noisy start pose
+    start_height_offset_m: float = 0.0  # start this much above the settled stance (drop tests)
     contact_force_threshold_n: float = 1.0  # a foot is in contact above this normal force
     height_map: HeightMapConfig = HeightMapConfig()
+    height_map_period_ticks: int = 8  # a new scan every 8 ticks: 50 Hz, like an elevation map
     random_course: RandomCourseConfig = RandomCourseConfig()
     reward_tracking_sigma: float = 0.25  # [m/s] and [rad/s]
     reward_weights: tuple[tuple[str, float], ...] = (
@@ -100,7 +102,10 @@ class GaitorPalletEnv(gym.Env):
     foot_force       (4, 3)    contact force of the terrain on each foot [N], world
     foot_contact     (4,)      1 where the normal force exceeds 1 N (MultiBinary)
     height_map       (41, 26)  terrain heights [m, world z] on the robot-centric
-                               grid of :mod:`gaitor_env.height_map`
+                               grid of :mod:`gaitor_env.height_map`, scanned at
+                               50 Hz (the latest scan)
+    height_map_pose  (3,)      x, y [m], yaw [rad], world: where that scan was
+                               centred and how it was turned
     command          (5,)      vx, vy [m/s], yaw_rate [rad/s] (base frame), gait
                                label (trot 1, crawl 0, pace -1), cadence [Hz]
     time             (1,)      time since reset [s]
@@ -120,6 +125,9 @@ class GaitorPalletEnv(gym.Env):
     ``None`` for a random course drawn from the reset seed; ``command`` is a command dict, a
     schedule (list of dicts with ``"t"``), a :class:`CommandSchedule`, or ``None`` for a random
     trot/crawl command. Both can be overridden per episode with ``reset(options={...})``.
+
+    **Perception**: :class:`gaitor_env.HeightMap` ``.from_observation(obs)`` answers height
+    queries at world points from the latest scan, exactly where the scan was taken.
 
     **Start**: the nominal stance, settled on flat ground at the course's start pose, with
     small joint and yaw noise from ``np_random``.
@@ -146,6 +154,9 @@ class GaitorPalletEnv(gym.Env):
                 raise TypeError(f"unknown GaitorPalletEnv option(s) {sorted(unknown)}; "
                                 f"EnvConfig fields are {sorted(fields)}")
             config = dataclasses.replace(config, **config_overrides)
+        if config.height_map_period_ticks < 1:
+            raise ValueError(f"height_map_period_ticks must be >= 1, got "
+                             f"{config.height_map_period_ticks}")
         if render_mode == "human" and not _display_available():
             raise ValueError("render_mode='human' needs a display (DISPLAY is not set); use "
                              "render_mode='rgb_array' with MUJOCO_GL=egl or osmesa instead")
@@ -165,7 +176,7 @@ class GaitorPalletEnv(gym.Env):
         self.terrain: TerrainSpec = self.scene.terrain
         self.schedule = self._command_arg or CommandSchedule.constant(random_command(
             np.random.default_rng(0)))
-        self._t0 = 0.0
+        self._ticks = 0  # control ticks since reset (MuJoCo's clock restarts after divergence)
         self._renderer = None
         self._viewer = None
 
@@ -176,7 +187,6 @@ class GaitorPalletEnv(gym.Env):
 
     def _make_observation_space(self) -> spaces.Dict:
         inf = np.inf
-        facts = self.scene.facts
 
         def box(low, high, shape):
             return spaces.Box(low, high, shape, dtype=np.float64)
@@ -186,8 +196,8 @@ class GaitorPalletEnv(gym.Env):
             "base_quat": box(-1.0, 1.0, (4,)),
             "base_lin_vel": box(-inf, inf, (3,)),
             "base_ang_vel": box(-inf, inf, (3,)),
-            "joint_pos": spaces.Box(facts.lower_limit_rad - 0.1, facts.upper_limit_rad + 0.1,
-                                    dtype=np.float64),
+            # MuJoCo's joint limits are soft: a hard fall can push a joint past them.
+            "joint_pos": box(-inf, inf, (12,)),
             "joint_vel": box(-inf, inf, (12,)),
             "joint_torque": spaces.Box(-self.scene.torque_limits, self.scene.torque_limits,
                                        dtype=np.float64),
@@ -195,6 +205,7 @@ class GaitorPalletEnv(gym.Env):
             "foot_force": box(-inf, inf, (4, 3)),
             "foot_contact": spaces.MultiBinary(4),
             "height_map": box(-1.0, 1.0, self.config.height_map.shape),
+            "height_map_pose": box(-inf, inf, (3,)),
             "command": spaces.Box(COMMAND_LOW, COMMAND_HIGH, dtype=np.float64),
             "time": box(0.0, inf, (1,)),
         })
@@ -222,7 +233,7 @@ class GaitorPalletEnv(gym.Env):
         start = self._start_state(terrain)
         self.scene.place(start)
         self.scene.hold(start.joint_pos, self.config.start_settle_seconds)
-        self._t0 = self.scene.data.time
+        self._ticks = 0
         obs = self._observation()
         info = {"terrain": terrain.to_dict(), "command": self.schedule.to_list(),
                 "success": False, "termination_reason": "", "diverged": False}
@@ -235,7 +246,8 @@ class GaitorPalletEnv(gym.Env):
         rot = quat_to_matrix(quat_from_yaw(yaw))
         return dataclasses.replace(
             s,
-            base_pos=np.array([x, y, 0.0]) + rot @ (s.base_pos * [1, 1, 0]) + [0, 0, s.base_pos[2]],
+            base_pos=(np.array([x, y, s.base_pos[2] + cfg.start_height_offset_m])
+                      + rot @ (s.base_pos * [1, 1, 0])),
             base_quat=quat_mul(quat_from_yaw(yaw), s.base_quat),
             joint_pos=s.joint_pos + rng.normal(0.0, cfg.joint_noise_rad, C.NUM_JOINTS),
             base_lin_vel=np.zeros(3), base_ang_vel=np.zeros(3), joint_vel=np.zeros(C.NUM_JOINTS),
@@ -246,6 +258,7 @@ class GaitorPalletEnv(gym.Env):
         cfg = self.config
         scene = self.scene
         clipped = scene.apply(q_des, qd_des, tau_ff)
+        self._ticks += 1
         diverged = scene.diverged()
         obs = self._observation()
         state = self._state
@@ -281,10 +294,13 @@ class GaitorPalletEnv(gym.Env):
     def _observation(self) -> dict:
         scene = self.scene
         state = self._state = scene.state()
-        yaw = roll_pitch_yaw(state.base_quat)[2]
-        height_map = self._sensor.measure(self.terrain, state.base_pos[:2], yaw, self.np_random)
+        if self._ticks % self.config.height_map_period_ticks == 0:
+            yaw = roll_pitch_yaw(state.base_quat)[2]
+            self._scan = self._sensor.measure(self.terrain, state.base_pos[:2], yaw,
+                                              self.np_random)
+            self._scan_pose = np.array([state.base_pos[0], state.base_pos[1], yaw])
         force = scene.foot_forces()
-        t = scene.data.time - self._t0
+        t = self._ticks * self.config.control_dt_s
         return {
             "base_pos": state.base_pos,
             "base_quat": state.base_quat,
@@ -296,7 +312,8 @@ class GaitorPalletEnv(gym.Env):
             "foot_pos_base": (scene.foot_positions() - state.base_pos) @ scene.base_rotation(),
             "foot_force": force,
             "foot_contact": (force[:, 2] > self.config.contact_force_threshold_n).astype(np.int8),
-            "height_map": height_map,
+            "height_map": self._scan.copy(),
+            "height_map_pose": self._scan_pose.copy(),
             "command": self.schedule.at(t),
             "time": np.array([t]),
         }

@@ -17,6 +17,7 @@ from gaitor_env.state import MujocoLayout, RobotState
 from gaitor_env.terrain import TerrainSpec
 
 FLOOR_GEOM = "floor"
+HOLD_GAINS = (300.0, 8.0)  # (kp [N·m/rad], kd [N·m·s/rad]) that settle the start pose
 PALLET_RGBA = (0.72, 0.55, 0.33, 1.0)
 
 
@@ -135,10 +136,22 @@ class Scene:
         return self.state()
 
     def hold(self, joint_pos: np.ndarray, seconds: float) -> None:
-        """Hold ``joint_pos`` (12,) with the drives and the stance feed-forward for ``seconds``."""
+        """Hold ``joint_pos`` (12,) for ``seconds`` with the stance feed-forward.
+
+        Holding uses :data:`HOLD_GAINS`, whatever gains the env's controller will get, so the
+        start pose never depends on them.
+        """
         zeros = np.zeros(C.NUM_JOINTS)
-        for _ in range(int(round(seconds / self.config.control_dt_s))):
-            self.apply(joint_pos, zeros, self.stance_torque)
+        self._set_gains(*HOLD_GAINS)
+        try:
+            for _ in range(int(round(seconds / self.config.control_dt_s))):
+                self.apply(joint_pos, zeros, self.stance_torque)
+        finally:
+            self._set_gains(self.config.kp_nm_per_rad, self.config.kd_nms_per_rad)
+
+    def _set_gains(self, kp: float, kd: float) -> None:
+        self._kp, self._kd = kp, kd
+        self.model.actuator_biasprm[:C.NUM_JOINTS, 1:3] = [-kp, -kd]
 
     # --- stepping -------------------------------------------------------------------------
 

@@ -1,0 +1,13 @@
+"""Shared fixtures. Rendering tests run headless through EGL unless the caller chose a backend."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)

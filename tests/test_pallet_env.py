@@ -1,0 +1,204 @@
+"""GaitorPallet-v0 keeps the Gymnasium contract and simulates what it documents."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import gaitor_env  # noqa: F401  (registers the env)
+from gaitor_env import constants as C
+from gaitor_env.action import encode_action
+from gaitor_env.terrain import Pallet, TerrainSpec
+
+STAND = encode_action(C.NOMINAL_JOINT_POS, np.zeros(12), np.zeros(12))
+STEP_COURSE = TerrainSpec(pallets=(Pallet((1.6, 0.0), (1.0, 1.5), 0.1),), goal_x=3.0)
+
+
+def make(**kwargs):
+    return gym.make("GaitorPallet-v0", **kwargs)
+
+
+def test_gymnasium_checker_warns_only_about_infinite_bounds():
+    env = make()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    messages = {str(w.message) for w in caught}
+    others = [m for m in messages if "infinity" not in m]
+    assert not others, others
+    env.close()
+
+
+def test_stable_baselines3_checker_passes():
+    env = make()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # SB3 notes the 2-D entries; they are meant that way
+        sb3_check_env(env)
+    env.close()
+
+
+def rollout(env, seed, actions):
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for a in actions:
+        out.append(env.step(a)[0])
+    return out
+
+
+def test_same_seed_gives_bit_identical_observations(rng):
+    actions = [np.clip(STAND + rng.normal(0, 0.01, 36), -1, 1) for _ in range(200)]
+    a, b = make(), make()
+    for oa, ob in zip(rollout(a, 3, actions), rollout(b, 3, actions)):
+        for key in oa:
+            assert np.array_equal(oa[key], ob[key]), key
+
+
+def test_reset_really_resets():
+    env = make()
+    first, _ = env.reset(seed=11)
+    for _ in range(300):
+        env.step(np.clip(STAND + 0.05, -1, 1))
+    again, _ = env.reset(seed=11)
+    for key in first:
+        assert np.array_equal(first[key], again[key]), key
+
+
+def test_seed_draws_the_course_and_the_command():
+    env = make()
+    _, info_a = env.reset(seed=1)
+    _, info_b = env.reset(seed=2)
+    _, info_c = env.reset(seed=1)
+    assert info_a["terrain"] == info_c["terrain"] and info_a["terrain"] != info_b["terrain"]
+    assert info_a["command"] == info_c["command"]
+    assert len(env.unwrapped.scene.model.geom("pallet_0").name) > 0
+
+
+def test_pd_stand_stays_up_for_ten_seconds():
+    env = make(terrain=TerrainSpec.flat())
+    obs, _ = env.reset(seed=0)
+    for _ in range(4000):
+        obs, reward, terminated, truncated, info = env.step(STAND)
+        assert not terminated and not truncated, info
+    assert obs["base_pos"][2] > 0.45
+    assert obs["foot_contact"].sum() == 4
+    # The feet carry the robot's weight (52.1 kg).
+    assert obs["foot_force"][:, 2].sum() == pytest.approx(52.135 * 9.81, rel=0.02)
+
+
+def test_dropped_from_ten_centimetres_it_lands_and_stands():
+    env = make(terrain=TerrainSpec.flat(), start_height_offset_m=0.1, start_settle_seconds=0.0)
+    obs, _ = env.reset(seed=0)
+    start_height = obs["base_pos"][2]
+    assert obs["foot_contact"].sum() == 0
+    for _ in range(1200):
+        obs, _, terminated, _, info = env.step(STAND)
+        assert not terminated, info
+    assert obs["foot_contact"].sum() == 4
+    assert 0.45 < obs["base_pos"][2] < start_height - 0.1
+
+
+def test_observation_reports_the_course_and_the_command_schedule():
+    schedule = [{"t": 0.0, "vx": 0.3, "gait": 1.0}, {"t": 0.1, "vx": 0.1, "gait": 0.0}]
+    env = make(terrain=STEP_COURSE, command=schedule)
+    obs, _ = env.reset(seed=0)
+    assert obs["command"][0] == 0.3 and obs["command"][3] == 1.0
+    # Cells more than 1.1 m ahead of the base lie on the pallet, the rest on the ground.
+    xs = env.unwrapped.config.height_map.local_points()[:, 0, 0] + obs["base_pos"][0]
+    assert np.allclose(obs["height_map"][xs > 1.12], 0.1)
+    assert np.allclose(obs["height_map"][xs < 1.08], 0.0)
+    for _ in range(40):
+        obs, *_ = env.step(STAND)
+    assert obs["command"][0] == 0.1 and obs["command"][3] == 0.0
+    assert obs["time"][0] == pytest.approx(0.1)
+
+
+def test_reset_options_switch_terrain_and_command():
+    env = make(terrain=TerrainSpec.flat())
+    env.reset(seed=0, options={"terrain": STEP_COURSE.to_dict(), "command": {"vx": 0.2}})
+    model = env.unwrapped.scene.model
+    assert model.geom("pallet_0").size[2] == pytest.approx(0.05)
+    with pytest.raises(ValueError, match="unknown reset option"):
+        env.reset(options={"terrian": STEP_COURSE})
+
+
+def test_torque_clipping_is_reported():
+    env = make(terrain=TerrainSpec.flat())
+    env.reset(seed=0)
+    # Feed-forward and PD push the same way on every joint: all 12 drives saturate.
+    full = encode_action(C.NOMINAL_JOINT_POS + 0.5, np.zeros(12), np.full(12, 80.0))
+    _, _, _, _, info = env.step(full)
+    assert info["torque_clipped"] == 12
+    for _ in range(400):  # the kick passes, the stand settles again
+        _, _, _, _, info = env.step(STAND)
+    assert info["torque_clipped"] == 0
+
+
+def test_limp_robot_falls_and_says_why():
+    env = make(terrain=TerrainSpec.flat(), kp_nm_per_rad=0.0, kd_nms_per_rad=0.0)
+    env.reset(seed=0)
+    for _ in range(2000):
+        _, _, terminated, _, info = env.step(np.zeros(36))
+        if terminated:
+            break
+    assert terminated and info["termination_reason"] in {"base_low", "body_contact"}
+    assert not info["success"]
+
+
+def test_crossing_the_goal_line_is_success():
+    env = make(terrain=TerrainSpec.flat(goal_x=0.002))
+    obs, _ = env.reset(seed=0)
+    state = gaitor_env.RobotState.from_observation(obs)
+    env.unwrapped.scene.place(gaitor_env.RobotState(
+        state.base_pos + [0.05, 0, 0], *[getattr(state, k) for k in (
+            "base_quat", "base_lin_vel", "base_ang_vel", "joint_pos", "joint_vel")]))
+    _, _, terminated, _, info = env.step(STAND)
+    assert info["success"] and terminated
+
+
+def test_divergence_is_flagged_not_raised():
+    env = make(terrain=TerrainSpec.flat())
+    env.reset(seed=0)
+    env.unwrapped.scene.data.qvel[:] = 1e12  # a state no integrator survives
+    obs, _, terminated, _, info = env.step(STAND)
+    assert terminated and info["diverged"] and info["termination_reason"] == "diverged"
+    assert all(np.isfinite(np.asarray(v)).all() for v in obs.values())
+
+
+@pytest.mark.parametrize("action, match", [
+    (np.zeros(35), "shape"), (np.full(36, np.nan), "non-finite"), (np.full(36, 2.0), "outside"),
+])
+def test_bad_actions_are_value_errors(action, match):
+    env = make(terrain=TerrainSpec.flat())
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=match):
+        env.step(action)
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"terrain": {"pallets": [{"center": [2, 0], "size": [1, 1], "height": 0.2}], "goal_x": 3}},
+     ValueError, "height"),
+    ({"command": {"vx": 0.5, "speed": 1}}, ValueError, "unknown command key"),
+    ({"terrain": "/no/such/course.json"}, FileNotFoundError, "does not exist"),
+    ({"kp": 3.0}, TypeError, "unknown GaitorPalletEnv option"),
+    ({"render_mode": "movie"}, ValueError, "render_mode"),
+])
+def test_bad_construction_arguments_are_clear_errors(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        make(**kwargs)
+
+
+def test_added_payload_increases_the_mass():
+    env = make(terrain=TerrainSpec.flat(), added_base_mass_kg=5.0)
+    model = env.unwrapped.scene.model
+    assert model.body_subtreemass[model.body("base").id] == pytest.approx(57.135, abs=0.01)
+
+
+def test_rgb_array_rendering():
+    env = make(render_mode="rgb_array", terrain=STEP_COURSE)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (480, 640, 3) and frame.dtype == np.uint8 and frame.std() > 5
+    env.close()
