@@ -90,6 +90,12 @@ def roll_pitch_yaw(quat: np.ndarray) -> np.ndarray:
 def so3_log(rot: np.ndarray) -> np.ndarray:
     """Tangent-space vectors (..., 3) [rad] (axis times angle) of rotation matrices (..., 3, 3)."""
     rot = np.asarray(rot, dtype=float)
+    if rot.shape == (3, 3):  # the per-tick case
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rot.tolist()
+        angle = math.acos(min(1.0, max(-1.0, (r00 + r11 + r22 - 1) / 2)))
+        sin = math.sin(angle)
+        scale = angle / (2 * sin) if sin > 1e-6 else 0.5 + angle * angle / 12
+        return np.array([(r21 - r12) * scale, (r02 - r20) * scale, (r10 - r01) * scale])
     cos = np.clip((np.trace(rot, axis1=-2, axis2=-1) - 1) / 2, -1.0, 1.0)
     angle = np.arccos(cos)
     vee = np.stack([rot[..., 2, 1] - rot[..., 1, 2], rot[..., 0, 2] - rot[..., 2, 0],

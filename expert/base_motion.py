@@ -1,0 +1,174 @@
+"""Base motion: where the centre of mass and the base orientation should be, tick by tick.
+
+- Velocity: the commanded base heading, ramped in at the start, integrated into a position
+  reference that never leads the robot by more than a few centimetres.
+- Height: the gait's base height above the terrain under the footholds (stance feet where
+  they stand, swing feet where they will land), filtered.
+- Pitch: the control pitch, front minus hind foothold heights over their distance, filtered;
+  roll stays level and yaw integrates the commanded yaw rate.
+- Crawl: the centre of mass is kept inside the support triangle of the three feet that stay
+  down during each swing (shrunk by a margin), and moves to the next triangle while all four
+  feet are down (critically damped filter toward the next triangle).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from expert.gaits import Gait
+from gaitor_env.constants import LEG_IS_FRONT, NUM_LEGS
+
+
+@dataclasses.dataclass(frozen=True)
+class BaseMotionConfig:
+    command_ramp_s: float = 0.6  # the commanded velocity ramps in over this time
+    max_lead_m: float = 0.05  # the position reference stays this close to the robot
+    max_yaw_lead_rad: float = 0.1
+    height_time_constant_s: float = 0.12
+    pitch_time_constant_s: float = 0.15
+    hip_x_m: float = 0.36  # |x| of the hips in the base frame
+    max_hip_height_m: float = 0.54  # a hip at most this far above its foot centre (reach)
+    min_hip_height_m: float = 0.36  # ... and at least this far (knee room)
+    support_margin_m: float = 0.06  # crawl: COM this far inside the support triangle
+    crawl_filter_period_s: float = 0.25  # natural period of the crawl COM-shift filter
+
+
+@dataclasses.dataclass(frozen=True)
+class BaseReference:
+    com_pos: np.ndarray  # (3,) [m] world
+    com_vel: np.ndarray  # (3,) [m/s]
+    com_acc: np.ndarray  # (3,) [m/s^2]
+    rot: np.ndarray  # (3, 3) base to world
+    ang_vel: np.ndarray  # (3,) [rad/s] world
+    base_pos: np.ndarray  # (3,) [m] world, the base origin that goes with com_pos
+    control_pitch: float  # [rad] front minus hind foothold heights over their distance
+
+
+def rotation_yaw_pitch(yaw: float, pitch: float) -> np.ndarray:
+    """Rz(yaw) @ Ry(pitch): a level-roll base turned by yaw and pitched (nose down > 0)."""
+    cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+    return np.array([[cy * cp, -sy, cy * sp], [sy * cp, cy, sy * sp], [-sp, 0.0, cp]])
+
+
+def control_pitch(footholds: np.ndarray, foot_radius_m: float) -> float:
+    """[rad] nose-up angle of the line from hind to front foothold heights (paper, Fig. 3)."""
+    front, hind = footholds[LEG_IS_FRONT], footholds[~LEG_IS_FRONT]
+    rise = front[:, 2].mean() - hind[:, 2].mean()
+    run = np.linalg.norm(front[:, :2].mean(0) - hind[:, :2].mean(0))
+    return math.atan2(rise, max(run, 0.3))
+
+
+class BaseMotionPlanner:
+    """Stateful reference generator; :meth:`reset` at every episode start."""
+
+    def __init__(self, config: BaseMotionConfig = BaseMotionConfig(), dt_s: float = 0.0025):
+        self.config = config
+        self.dt = dt_s
+
+    def reset(self, base_pos: np.ndarray, yaw: float, terrain_z: float) -> None:
+        self.t = 0.0
+        self.pos = np.array(base_pos, dtype=float)  # base-origin reference, world
+        self.yaw = yaw
+        self.terrain_z = terrain_z
+        self.pitch = 0.0
+        self._crawl_prev = None  # COM offset target of the previous swing, for blending
+
+    def update(self, *, base_pos: np.ndarray, yaw: float, command: np.ndarray, gait: Gait,
+               phase: float, period_s: float, feet: np.ndarray, footholds: np.ndarray,
+               stance: np.ndarray, com_offset: np.ndarray, foot_radius_m: float) -> BaseReference:
+        """Advance one tick.
+
+        Args:
+            base_pos: (3,) measured base position; yaw: measured yaw [rad].
+            command: (5,) env command. gait, phase, period_s: the gait timing.
+            feet: (4, 3) measured foot centres; footholds: (4, 3) next footholds.
+            stance: (4,) legs in stance now. com_offset: (3,) COM minus base origin (world).
+        """
+        c, dt = self.config, self.dt
+        self.t += dt
+        ramp = min(1.0, self.t / c.command_ramp_s)
+        cy, sy = math.cos(self.yaw), math.sin(self.yaw)
+        vx, vy = ramp * command[0], ramp * command[1]
+        vel = np.array([cy * vx - sy * vy, sy * vx + cy * vy, 0.0])
+        yaw_rate = ramp * command[2]
+        self.yaw = yaw + float(np.clip(self.yaw + yaw_rate * dt - yaw, -c.max_yaw_lead_rad,
+                                       c.max_yaw_lead_rad))
+        self.pos[:2] = base_pos[:2] + np.clip(self.pos[:2] + vel[:2] * dt - base_pos[:2],
+                                              -c.max_lead_m, c.max_lead_m)
+        # Terrain under the robot: where stance feet stand and swing feet will land.
+        support = np.where(stance[:, None], feet, footholds)
+        terrain = support[:, 2].mean() - foot_radius_m
+        alpha_h = dt / (c.height_time_constant_s + dt)
+        self.terrain_z += alpha_h * (terrain - self.terrain_z)
+        pitch_c = control_pitch(support, foot_radius_m)
+        alpha_p = dt / (c.pitch_time_constant_s + dt)
+        self.pitch += alpha_p * (-pitch_c - self.pitch)
+        self.pos[2] = self._reachable_height(self.terrain_z + gait.base_height_m, support)
+        rot = rotation_yaw_pitch(self.yaw, self.pitch)
+
+        com_pos, com_vel, com_acc = self.pos + com_offset, vel, np.zeros(3)
+        if gait.name == "crawl":
+            shift, shift_vel, shift_acc = self._crawl_shift(gait, phase, period_s, support,
+                                                            com_pos)
+            com_pos = com_pos + shift
+            com_vel = com_vel + shift_vel
+            com_acc = com_acc + shift_acc
+        return BaseReference(com_pos=com_pos, com_vel=com_vel, com_acc=com_acc, rot=rot,
+                             ang_vel=np.array([0.0, 0.0, yaw_rate]), base_pos=self.pos.copy(),
+                             control_pitch=pitch_c)
+
+    def _reachable_height(self, height: float, support: np.ndarray) -> float:
+        """Clamp a base height so every hip stays within reach of its foot (pitch included)."""
+        c = self.config
+        hip_x = np.where(LEG_IS_FRONT, c.hip_x_m, -c.hip_x_m)
+        # A hip at base-frame x sits x*sin(pitch) below the base origin (nose down > 0).
+        drop = hip_x * math.sin(self.pitch)
+        upper = np.min(support[:, 2] + c.max_hip_height_m + drop)
+        lower = np.max(support[:, 2] + c.min_hip_height_m + drop)
+        return float(min(max(height, lower), upper)) if lower <= upper else float(upper)
+
+    def _crawl_shift(self, gait: Gait, phase: float, period_s: float, support: np.ndarray,
+                     com: np.ndarray):
+        """Horizontal COM offset (3,) with its velocity and acceleration for the crawl.
+
+        The goal is the next swing's support triangle; while a leg is in the air the goal is
+        kept inside the present triangle too. A critically damped filter turns the goal into
+        a smooth reference (so it moves early whenever the geometry allows, and crosses a
+        diagonal only while all four feet are down).
+        """
+        margin = self.config.support_margin_m
+        others = lambda leg: support[np.arange(NUM_LEGS) != leg, :2]  # noqa: E731
+        upcoming = int(np.argmin(gait.time_to_liftoff(phase, period_s)))
+        goal = _into_triangle(com[:2], others(upcoming), margin)
+        in_swing = np.flatnonzero(gait.leg_phases(phase) >= gait.duty_factor)
+        if len(in_swing):
+            goal = _into_triangle(goal, others(int(in_swing[0])), margin)
+        if self._crawl_prev is None:
+            self._crawl_prev = (np.zeros(2), np.zeros(2))
+        offset, vel = self._crawl_prev
+        w = 2 * math.pi / (self.config.crawl_filter_period_s)
+        acc = w * w * (goal - com[:2] - offset) - 2 * w * vel
+        vel = vel + acc * self.dt
+        offset = offset + vel * self.dt
+        self._crawl_prev = (offset, vel)
+        return np.append(offset, 0.0), np.append(vel, 0.0), np.append(acc, 0.0)
+
+
+def _into_triangle(point: np.ndarray, corners: np.ndarray, margin: float) -> np.ndarray:
+    """The point of the triangle ``corners`` (3, 2), shrunk by ``margin``, nearest ``point``."""
+    centroid = corners.mean(axis=0)
+    p = point.copy()
+    for _ in range(3):  # project onto each shrunk edge half-plane in turn (converges fast)
+        for i in range(3):
+            a, b = corners[i], corners[(i + 1) % 3]
+            edge = b - a
+            normal = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)
+            if normal @ (centroid - a) < 0:
+                normal = -normal
+            depth = normal @ (p - a) - margin
+            if depth < 0:
+                p = p - depth * normal
+    return p

@@ -1,0 +1,163 @@
+"""Footstep planning: where each foot lands next.
+
+Every planner implements :class:`FootstepPlanner`: ``plan(state, command, height_at)`` returns
+the (4, 3) world positions of the foot-sphere centres at each leg's next touchdown (for a leg in
+swing, the foothold it is swinging to; for a leg in stance, the one after its coming swing).
+
+:class:`HeuristicFootstepPlanner` is Raibert's rule with capture-point velocity feedback,
+followed by a search for a flat foothold near the nominal one, so feet land a margin away from
+pallet edges. The RL planner of :mod:`expert.rl_footstep` corrects the same nominal footholds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Callable, Protocol
+
+import numpy as np
+
+from expert.gaits import Gait
+from gaitor_env.constants import GRAVITY_MPS2, NUM_LEGS
+from gaitor_env.state import RobotState
+
+HeightFn = Callable[[np.ndarray], np.ndarray]
+
+NOMINAL_FOOT_XY = np.array([[0.45, 0.30], [-0.45, 0.30], [0.45, -0.30], [-0.45, -0.30]])
+"""(4, 2) [m] nominal foot offsets from the base in the yaw-aligned base frame, LEGS order
+(the nominal stance of the URDF, see tests/test_robot.py)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class FootstepState:
+    """What a footstep planner may know: the robot, its feet and its gait timing."""
+
+    robot: RobotState
+    yaw: float  # [rad] base yaw
+    feet: np.ndarray  # (4, 3) [m] world foot centres now
+    gait: Gait
+    phase: float  # gait phase phi in [0, 1)
+    period_s: float  # gait cycle duration
+    foot_radius_m: float
+    base_height_m: float  # nominal base height above the terrain
+
+    def time_to_touchdown(self) -> np.ndarray:
+        return self.gait.time_to_touchdown(self.phase, self.period_s)
+
+    @property
+    def stance_duration_s(self) -> float:
+        return self.gait.duty_factor * self.period_s
+
+
+class FootstepPlanner(Protocol):
+    def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
+        """(4, 3) [m] world foot-centre positions at each leg's next touchdown."""
+
+
+def _rot(yaw: np.ndarray) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+
+
+def neutral_points(state: FootstepState, command: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(4, 2) [m] world positions of each leg's neutral point (its nominal foot position
+    under the base) at the next touchdown and at the lift-off that follows, predicted with
+    the measured velocity and the commanded one."""
+    t_td = state.time_to_touchdown()
+    rot = _rot(np.array(state.yaw))
+    v_world = rot @ state.robot.base_lin_vel[:2]
+    yaw_td = state.yaw + command[2] * t_td
+    at_td = state.robot.base_pos[:2] + v_world * t_td[:, None] + np.einsum(
+        "kij,kj->ki", _rot(yaw_td), NOMINAL_FOOT_XY)
+    return at_td, at_td + (rot @ command[:2]) * state.stance_duration_s
+
+
+def nominal_footholds(state: FootstepState, command: np.ndarray,
+                      feedback_gain: float | None = None) -> np.ndarray:
+    """(4, 2) [m] Raibert footholds in the world: under the hip at mid-stance, plus
+    capture-point feedback on the velocity error. ``command`` is the env's (5,) command."""
+    rot = _rot(np.array(state.yaw))
+    v_world = rot @ state.robot.base_lin_vel[:2]  # (2,) [m/s] (ignores the small tilt)
+    v_cmd = rot @ command[:2]
+    if feedback_gain is None:
+        feedback_gain = math.sqrt(state.base_height_m / GRAVITY_MPS2)
+    at_td, _ = neutral_points(state, command)
+    return at_td + v_cmd * state.stance_duration_s / 2 + feedback_gain * (v_world - v_cmd)
+
+
+def travel_direction(yaw: float, command: np.ndarray) -> float:
+    """[rad] world direction of the commanded base velocity (the heading when standing)."""
+    if math.hypot(command[0], command[1]) < 0.05:
+        return yaw
+    return yaw + math.atan2(command[1], command[0])
+
+
+@dataclasses.dataclass(frozen=True)
+class HeuristicPlannerConfig:
+    """Foothold search around the nominal foothold."""
+
+    edge_margin_m: float = 0.07  # radius of the flat disk a foothold needs
+    flatness_tol_m: float = 0.01  # height range allowed over that disk
+    search_ahead_m: float = 0.27  # the search reaches this far ahead of the nominal foothold
+    search_behind_m: float = 0.15  # ... this far behind it
+    search_y_m: float = 0.06  # half range across the heading
+    search_step_m: float = 0.03
+    behind_cost: float = 1.5  # a step shortened by d costs like one lengthened by 1.5 d
+    max_reach_m: float = 0.26  # foothold within this of the neutral point at touchdown and
+    # at lift-off: the leg never stretches toward its singularity during the stance
+    max_leg_length_m: float = 0.57  # hip to foot centre; lower footholds allow less reach
+    feedback_gain: float | None = None  # None: sqrt(h / g), the capture-point gain
+
+
+class HeuristicFootstepPlanner:
+    """Raibert footholds moved to the nearest flat spot (see the module docstring)."""
+
+    def __init__(self, config: HeuristicPlannerConfig = HeuristicPlannerConfig()):
+        self.config = config
+        c = config
+        xs = np.arange(-c.search_behind_m, c.search_ahead_m + 1e-9, c.search_step_m)
+        ys = np.arange(-c.search_y_m, c.search_y_m + 1e-9, c.search_step_m)
+        grid = np.stack(np.meshgrid(xs, ys, indexing="ij"), -1).reshape(-1, 2)  # (K, 2)
+        # Shortening a step slows the robot down, lengthening it does not: rank the offsets
+        # (x along the direction of travel) by a distance that weighs steps backward more.
+        cost = np.hypot(np.where(grid[:, 0] < 0, c.behind_cost, 1.0) * grid[:, 0], grid[:, 1])
+        order = np.argsort(cost, kind="stable")
+        self._offsets, self._cost = grid[order], cost[order]
+        angles = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+        ring = c.edge_margin_m * np.stack([np.cos(angles), np.sin(angles)], -1)
+        self._disk = np.vstack([[0.0, 0.0], ring, 0.5 * ring])  # (17, 2) samples of a foothold
+
+    def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
+        nominal = nominal_footholds(state, command, self.config.feedback_gain)  # (4, 2)
+        xy = self.flat_nearest(nominal, travel_direction(state.yaw, command), height_at,
+                               neutral_points(state, command), state.robot.base_pos[2])
+        return np.column_stack([xy, height_at(xy) + state.foot_radius_m])
+
+    def flat_nearest(self, nominal: np.ndarray, direction: float, height_at: HeightFn,
+                     neutral: tuple[np.ndarray, np.ndarray] | None = None,
+                     hip_z: float | None = None) -> np.ndarray:
+        """(4, 2) the cheapest flat candidates around the nominal footholds (4, 2), with
+        "ahead" along the world angle ``direction`` [rad]; with ``neutral`` (the neutral
+        points at touchdown and lift-off, each (4, 2)) and the hips' height ``hip_z`` [m],
+        only candidates within reach."""
+        rot = _rot(np.array(direction))
+        candidates = nominal[:, None, :] + self._offsets @ rot.T  # (4, K, 2)
+        samples = candidates[:, :, None, :] + self._disk  # (4, K, D, 2)
+        heights = height_at(samples)  # (4, K, D)
+        reach = np.ones(candidates.shape[:2], dtype=bool)
+        if neutral is not None:
+            c = self.config
+            drop = hip_z - heights[:, :, 0] if hip_z is not None else 0.0
+            limit = np.minimum(c.max_reach_m, np.sqrt(np.maximum(
+                c.max_leg_length_m ** 2 - np.square(drop), 0.0)))
+            for point in neutral:
+                reach &= np.linalg.norm(candidates - point[:, None, :], axis=-1) <= limit
+        spread = heights.max(axis=2) - heights.min(axis=2)  # (4, K)
+        flat = (spread <= self.config.flatness_tol_m) & reach
+        # Where nothing is flat, take the flattest spot that is not the bottom of a crack
+        # (a centre lower than the disk around it), preferring spots near the nominal one.
+        crack = heights[:, :, 0] < heights.max(axis=2) - 0.5 * spread - 1e-3
+        score = spread + 0.1 * self._cost + np.where(crack, 1.0, 0.0) + np.where(reach, 0, 10.0)
+        # Offsets are sorted by cost: the first flat candidate is the cheapest one.
+        best = np.where(flat.any(axis=1), flat.argmax(axis=1), score.argmin(axis=1))
+        return candidates[np.arange(NUM_LEGS), best]

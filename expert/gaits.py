@@ -1,0 +1,93 @@
+"""Gaits as data: duty factor and per-leg phase offsets, and the phase clock that runs them.
+
+Each leg's cycle starts at its touchdown: leg phase ``p = (phi - offset) mod 1`` is in stance
+for ``p < duty`` and in swing for ``p >= duty``. ``phi`` advances by ``cadence * dt`` per tick,
+with the cadence taken from the operator's command.
+
+The offsets give the paper's phase relations to LF: trot LH 0.5 (diagonal pairs), pace LH 0
+(lateral pairs), crawl LH 0.78 (the lateral-sequence walk LF, RH, RF, LH: one leg at a time,
+the most stable order for walking forward), so the LF-LH lag moves 0.5 -> 0.78 -> 1 (= 0)
+from trot through crawl to pace.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from gaitor_env.constants import GAIT_LABELS, LEGS
+
+
+@dataclasses.dataclass(frozen=True)
+class Gait:
+    """A periodic contact schedule."""
+
+    name: str
+    label: float  # the paper's gait label g
+    duty_factor: float  # fraction of the cycle each leg is in stance
+    offsets: tuple[float, float, float, float]  # phase of each leg's touchdown, LEGS order
+    base_height_m: float  # nominal base height above the terrain under the feet
+    swing_height_m: float  # nominal apex of a swing above the higher of its two ends
+
+    def __post_init__(self) -> None:
+        if not 0 < self.duty_factor < 1:
+            raise ValueError(f"duty_factor must be in (0, 1), got {self.duty_factor}")
+        if len(self.offsets) != len(LEGS):
+            raise ValueError(f"one offset per leg {LEGS}, got {self.offsets}")
+
+    def leg_phases(self, phi: float) -> np.ndarray:
+        """(4,) phase of each leg within its own cycle, in [0, 1), 0 at touchdown."""
+        return np.mod(phi - np.asarray(self.offsets), 1.0)
+
+    def in_stance(self, phi: float) -> np.ndarray:
+        """(4,) bool: scheduled stance."""
+        return self.leg_phases(phi) < self.duty_factor
+
+    def swing_progress(self, phi: float) -> np.ndarray:
+        """(4,) progress through the swing in [0, 1) (0 during stance)."""
+        p = self.leg_phases(phi)
+        return np.where(p >= self.duty_factor, (p - self.duty_factor) / (1 - self.duty_factor), 0.0)
+
+    def stance_progress(self, phi: float) -> np.ndarray:
+        """(4,) progress through the stance in [0, 1) (1 during swing)."""
+        p = self.leg_phases(phi)
+        return np.where(p < self.duty_factor, p / self.duty_factor, 1.0)
+
+    def time_to_touchdown(self, phi: float, period_s: float) -> np.ndarray:
+        """(4,) [s] until each leg's next touchdown."""
+        return (1.0 - self.leg_phases(phi)) * period_s
+
+    def time_to_liftoff(self, phi: float, period_s: float) -> np.ndarray:
+        """(4,) [s] until each leg's next lift-off."""
+        return np.mod(self.duty_factor - self.leg_phases(phi), 1.0) * period_s
+
+
+TROT = Gait("trot", GAIT_LABELS["trot"], 0.5, (0.0, 0.5, 0.5, 0.0), 0.52, 0.085)
+# Crawl: after each front touchdown the four-leg phase is long (0.08 of the cycle), because the
+# COM has to cross a support diagonal there; after each hind touchdown it is short (0.02).
+CRAWL = Gait("crawl", GAIT_LABELS["crawl"], 0.8, (0.0, 0.78, 0.5, 0.28), 0.50, 0.06)
+PACE = Gait("pace", GAIT_LABELS["pace"], 0.5, (0.0, 0.0, 0.5, 0.5), 0.52, 0.07)
+GAITS = {g.name: g for g in (TROT, CRAWL, PACE)}
+
+
+def gait_by_name(name: str) -> Gait:
+    if name not in GAITS:
+        raise ValueError(f"unknown gait {name!r}; choose one of {sorted(GAITS)}")
+    return GAITS[name]
+
+
+def nearest_gait(label: float) -> Gait:
+    """The demonstrated gait whose label is closest to a continuous label g."""
+    return min(GAITS.values(), key=lambda g: abs(g.label - label))
+
+
+@dataclasses.dataclass
+class GaitClock:
+    """The gait phase phi in [0, 1), advanced by the commanded cadence."""
+
+    phi: float = 0.0
+
+    def advance(self, cadence_hz: float, dt_s: float) -> float:
+        self.phi = (self.phi + cadence_hz * dt_s) % 1.0
+        return self.phi

@@ -1,0 +1,95 @@
+"""Swing-foot trajectories: lift, travel high, descend onto the planned foothold.
+
+The vertical profile rises to the apex over the first part of the swing, holds it, and
+descends over the last part; the horizontal travel happens in between. So the foot is high
+before it moves over a pallet edge and comes down almost vertically onto the foothold, and a
+step-up never drags the toe into the riser. Every segment is a minimum-jerk polynomial, so
+position, velocity and acceleration are continuous.
+
+The apex is terrain-aware: at least the gait's nominal height above the higher end of the
+swing, and a clearance above the highest terrain under the straight path between the ends.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Callable
+
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class SwingConfig:
+    """Shape of the swing (fractions of the swing duration)."""
+
+    rise_end: float = 0.4  # the apex height is reached here
+    fall_start: float = 0.6  # the descent starts here
+    travel_start: float = 0.1  # horizontal travel starts here
+    travel_end: float = 0.85  # ... and ends here
+    obstacle_clearance_m: float = 0.06  # foot centre above the highest terrain under the path
+    path_samples: int = 12
+    late_descent_mps: float = 0.25  # keep lowering at this speed when touchdown is late
+    max_late_descent_m: float = 0.08
+
+
+def min_jerk(u: np.ndarray):
+    """Minimum-jerk blend b(u) on [0, 1] with its first and second derivatives."""
+    u = np.clip(u, 0.0, 1.0)
+    u2 = u * u
+    return (u2 * u * (10 - 15 * u + 6 * u2), 30 * u2 * (1 - 2 * u + u2),
+            60 * u * (1 - 3 * u + 2 * u2))
+
+
+def swing_apex(start: np.ndarray, target: np.ndarray, nominal_height_m: float,
+               height_at: Callable[[np.ndarray], np.ndarray], foot_radius_m: float,
+               config: SwingConfig = SwingConfig()) -> np.ndarray:
+    """(k,) apex height [m, world z of the foot centre] of swings from ``start`` to ``target``
+    (each (k, 3), foot centres)."""
+    u = np.linspace(0.0, 1.0, config.path_samples)
+    path = start[:, None, :2] + (target - start)[:, None, :2] * u[None, :, None]  # (k, S, 2)
+    ground = height_at(path).max(axis=1)  # (k,)
+    return np.maximum(np.maximum(start[:, 2], target[:, 2]) + nominal_height_m,
+                      ground + foot_radius_m + config.obstacle_clearance_m)
+
+
+def swing_reference(start: np.ndarray, target: np.ndarray, apex: np.ndarray,
+                    progress: np.ndarray, duration_s: np.ndarray,
+                    config: SwingConfig = SwingConfig()):
+    """Position, velocity and acceleration (each (k, 3), world) of ``k`` swinging feet.
+
+    Args:
+        start: (k, 3) [m] foot centres at lift-off.
+        target: (k, 3) [m] planned foot centres at touchdown.
+        apex: (k,) [m] apex heights.
+        progress: (k,) swing progress; beyond 1 the touchdown is late and the foot keeps
+            descending at ``late_descent_mps`` (at most ``max_late_descent_m``).
+        duration_s: (k,) swing durations [s].
+    """
+    c = config
+    s = np.asarray(progress, dtype=float)
+    duration_s = np.broadcast_to(np.asarray(duration_s, dtype=float), s.shape)
+    span = c.travel_end - c.travel_start
+    b, db, ddb = min_jerk((s - c.travel_start) / span)
+    delta = target - start
+    pos = start + delta * b[:, None]
+    vel = delta * (db / (span * duration_s))[:, None]
+    acc = delta * (ddb / (span * duration_s) ** 2)[:, None]
+
+    rising = s < c.fall_start
+    t_seg = np.where(rising, c.rise_end, 1.0 - c.fall_start) * duration_s
+    u = np.where(rising, s / c.rise_end, (s - c.fall_start) / (1.0 - c.fall_start))
+    z_from = np.where(rising, start[:, 2], apex)
+    z_to = np.where(rising, apex, target[:, 2])
+    bz, dbz, ddbz = min_jerk(u)
+    pos[:, 2] = z_from + (z_to - z_from) * bz
+    vel[:, 2] = (z_to - z_from) * dbz / t_seg
+    acc[:, 2] = (z_to - z_from) * ddbz / t_seg ** 2
+
+    late = s > 1.0
+    if late.any():
+        depth = np.minimum((s - 1.0) * duration_s * c.late_descent_mps, c.max_late_descent_m)
+        pos[late, 2] = target[late, 2] - depth[late]
+        still = depth < c.max_late_descent_m
+        vel[late, 2] = np.where(still[late], -c.late_descent_mps, 0.0)
+        acc[late, 2] = 0.0
+    return pos, vel, acc

@@ -1,0 +1,7 @@
+"""Whole-body control of ANYmal C: a weighted QP over accelerations and contact forces."""
+
+from expert.wbc.controller import WBCCommand, WBCConfig, WBCReference, WholeBodyController
+from expert.wbc.qp import QPSolver, WBCProblem
+
+__all__ = ["QPSolver", "WBCCommand", "WBCConfig", "WBCProblem", "WBCReference",
+           "WholeBodyController"]

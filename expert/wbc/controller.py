@@ -1,0 +1,216 @@
+"""The whole-body controller: one weighted QP per tick over accelerations and contact forces.
+
+Hard constraints: the floating-base rows of the equations of motion (``M_b qdd + h_b = J_b^T f``),
+stance feet without acceleration, linearised (pyramid) friction cones, normal-force bounds,
+drive torque limits, and knee-bend bounds (no knee straightens through its singularity). Tasks are weighted, not prioritised: COM position, base orientation, swing
+feet, joint posture, and small regularisations of forces and accelerations (see
+:mod:`expert.wbc.tasks`). The torques follow from the joint rows of the equations of motion;
+joint position and velocity commands integrate the QP accelerations over one tick from the
+measured state, so the drives' PD law only corrects what happens within the tick.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from expert.kinematics import Dynamics, RobotModel
+from expert.wbc.qp import QPSolver, WBCProblem
+from expert.wbc.tasks import (NV, AccelerationTask, BaseOrientationTask, ComTask, CostTerm,
+                              ForceTask, PostureTask, SwingFootTask)
+from gaitor_env.constants import CONTROL_DT_S, GRAVITY_MPS2, LEG_IS_FRONT, NUM_JOINTS, NUM_LEGS
+
+_INF = 1e20
+
+
+@dataclasses.dataclass(frozen=True)
+class WBCConfig:
+    """Gains, weights and limits of the whole-body QP."""
+
+    friction_coefficient: float = 0.5  # of the pyramid; the env's floors have 0.5-1.2
+    min_normal_force_n: float = 10.0
+    max_normal_force_n: float = 800.0
+    torque_limit_nm: float = 80.0
+    com_kp: tuple[float, float, float] = (80.0, 80.0, 200.0)
+    com_kd: tuple[float, float, float] = (18.0, 18.0, 28.0)
+    com_weight: float = 10.0
+    # Dynamic gaits (trot, pace) stand on a line of two feet most of the time: the COM cannot
+    # follow a horizontal position reference across it; foot placement regulates the
+    # velocity instead, and the WBC only damps the velocity error (WBCReference.com_xy_stiff).
+    dynamic_com_kp_xy: float = 0.0
+    dynamic_com_kd_xy: float = 6.0
+    orientation_kp: tuple[float, float, float] = (250.0, 250.0, 120.0)
+    orientation_kd: tuple[float, float, float] = (30.0, 30.0, 22.0)
+    orientation_weight: float = 10.0
+    swing_kp: float = 1500.0
+    swing_kd: float = 75.0
+    swing_weight: float = 10.0
+    posture_kp: float = 40.0
+    posture_kd: float = 8.0
+    posture_weight: float = 0.02
+    force_weight: float = 1e-4
+    acceleration_weight: float = 1e-5
+    # Knees never straighten through their singularity: front knees bend with KFE < 0, hind
+    # knees with KFE > 0. Bounds [rad] on |KFE|, enforced through the acceleration over a
+    # look-ahead horizon.
+    knee_min_bend_rad: float = 0.25
+    knee_max_bend_rad: float = 2.6
+    joint_limit_horizon_s: float = 0.05
+    max_limit_acceleration: float = 400.0  # [rad/s^2] cap, so the bounds stay feasible
+    relaxed_contact_weight: float = 1e3  # contacts as a cost in the fallback QP
+    control_dt_s: float = CONTROL_DT_S
+    backend: str = "proxsuite"
+
+
+@dataclasses.dataclass(frozen=True)
+class WBCReference:
+    """What the motion planner asks of the WBC for one tick (world frame)."""
+
+    stance: np.ndarray  # (4,) bool: feet that carry load this tick
+    com_pos: np.ndarray  # (3,) [m]
+    com_vel: np.ndarray  # (3,) [m/s]
+    com_acc: np.ndarray  # (3,) [m/s^2]
+    base_rot: np.ndarray  # (3, 3)
+    base_ang_vel: np.ndarray  # (3,) [rad/s]
+    base_ang_acc: np.ndarray  # (3,) [rad/s^2]
+    foot_pos: np.ndarray  # (4, 3) [m]; used for swing feet
+    foot_vel: np.ndarray  # (4, 3) [m/s]
+    foot_acc: np.ndarray  # (4, 3) [m/s^2]
+    joint_pos: np.ndarray  # (12,) [rad] posture reference
+    max_normal_force: np.ndarray | None = None  # (4,) [N] per-foot cap (unloading)
+    com_xy_stiff: bool = True  # track the horizontal COM position (static gaits) or only
+    # damp its velocity error (dynamic gaits)
+
+
+@dataclasses.dataclass(frozen=True)
+class WBCCommand:
+    """The QP's answer, and the joint impedance command that realises it."""
+
+    base_acc: np.ndarray  # (6,) pinocchio base acceleration (base frame)
+    joint_acc: np.ndarray  # (12,) [rad/s^2]
+    forces: np.ndarray  # (4, 3) [N], world; zero for swing feet
+    torques: np.ndarray  # (12,) [N·m] feed-forward
+    joint_pos: np.ndarray  # (12,) [rad] commanded positions
+    joint_vel: np.ndarray  # (12,) [rad/s] commanded velocities
+
+
+class WholeBodyController:
+    """Builds and solves the QP of one tick (see the module docstring)."""
+
+    def __init__(self, robot: RobotModel, config: WBCConfig = WBCConfig()):
+        self.robot = robot
+        self.config = config
+        c = config
+        self.com_task = ComTask(np.array(c.com_kp), np.array(c.com_kd), c.com_weight)
+        self.dynamic_com_task = ComTask(
+            np.array([c.dynamic_com_kp_xy, c.dynamic_com_kp_xy, c.com_kp[2]]),
+            np.array([c.dynamic_com_kd_xy, c.dynamic_com_kd_xy, c.com_kd[2]]),
+            c.com_weight)
+        self.orientation_task = BaseOrientationTask(np.array(c.orientation_kp),
+                                                    np.array(c.orientation_kd),
+                                                    c.orientation_weight)
+        self.swing_task = SwingFootTask(c.swing_kp, c.swing_kd, c.swing_weight)
+        self.posture_task = PostureTask(c.posture_kp, c.posture_kd, c.posture_weight)
+        self.force_task = ForceTask(c.force_weight)
+        self.acceleration_task = AccelerationTask(c.acceleration_weight)
+        self.solver = QPSolver(c.backend)
+        mu = c.friction_coefficient
+        self._cone = np.array([[1, 0, -mu], [-1, 0, -mu], [0, 1, -mu], [0, -1, -mu], [0, 0, 1]],
+                              dtype=float)
+        self._knee_joints = np.array([3 * leg + 2 for leg in range(NUM_LEGS)])  # KFE indices
+        self._knee_cols = 6 + self._knee_joints  # their columns in x
+        self._knee_sign = np.where(LEG_IS_FRONT, -1.0, 1.0)  # front knees bend negative
+
+    def problem(self, dyn: Dynamics, ref: WBCReference, relaxed: bool = False) -> WBCProblem:
+        """The QP of this tick (exposed for tests and for debugging a failure).
+
+        ``relaxed`` turns the stance-foot constraints into a heavily weighted cost: that QP
+        always has a solution (free base and joint accelerations absorb the rest).
+        """
+        stance = np.flatnonzero(ref.stance)
+        swing = np.flatnonzero(~np.asarray(ref.stance, dtype=bool))
+        nc = len(stance)
+        n = NV + 3 * nc
+        com_task = self.com_task if ref.com_xy_stiff else self.dynamic_com_task
+        terms = [
+            com_task.cost(dyn, ref.com_pos, ref.com_vel, ref.com_acc),
+            self.orientation_task.cost(dyn, ref.base_rot, ref.base_ang_vel, ref.base_ang_acc),
+            self.swing_task.cost(dyn, swing, ref.foot_pos, ref.foot_vel, ref.foot_acc),
+            self.posture_task.cost(dyn, ref.joint_pos),
+            self.acceleration_task.cost(),
+        ]
+        if nc:
+            terms.append(self.force_task.cost(nc, self.robot.mass * GRAVITY_MPS2))
+        eq_matrix, eq_vector = self._equalities(dyn, stance, n)
+        if relaxed and nc:
+            terms.append(CostTerm(eq_matrix[6:, :NV], eq_vector[6:],
+                                  self.config.relaxed_contact_weight))
+            eq_matrix, eq_vector = eq_matrix[:6], eq_vector[:6]
+        ineq = self._inequalities(dyn, stance, n, ref.max_normal_force)
+        return WBCProblem.from_terms(n, terms, eq_matrix, eq_vector, *ineq)
+
+    def _equalities(self, dyn: Dynamics, stance: np.ndarray, n: int):
+        nc = len(stance)
+        jac = dyn.foot_jac[stance].reshape(3 * nc, NV)  # (3nc, 18)
+        matrix = np.zeros((6 + 3 * nc, n))
+        matrix[:6, :NV] = dyn.mass_matrix[:6]
+        matrix[:6, NV:] = -jac[:, :6].T
+        matrix[6:, :NV] = jac
+        vector = np.concatenate([-dyn.nonlinear[:6], -dyn.foot_drift[stance].ravel()])
+        return matrix, vector
+
+    def _inequalities(self, dyn: Dynamics, stance: np.ndarray, n: int, max_force):
+        c = self.config
+        nc = len(stance)
+        cone = self._cone
+        rows = np.zeros((5 * nc + NUM_JOINTS + NUM_LEGS, n))
+        lower = np.full(5 * nc + NUM_JOINTS + NUM_LEGS, -_INF)
+        upper = np.zeros(5 * nc + NUM_JOINTS + NUM_LEGS)
+        for k, leg in enumerate(stance):
+            rows[5 * k:5 * k + 5, NV + 3 * k:NV + 3 * k + 3] = cone
+            lower[5 * k + 4] = c.min_normal_force_n
+            cap = c.max_normal_force_n if max_force is None else max_force[leg]
+            upper[5 * k + 4] = max(cap, c.min_normal_force_n)
+        jac = dyn.foot_jac[stance].reshape(3 * nc, NV)
+        tau = slice(5 * nc, 5 * nc + NUM_JOINTS)
+        rows[tau, :NV] = dyn.mass_matrix[6:]
+        rows[tau, NV:] = -jac[:, 6:].T
+        lower[tau] = -c.torque_limit_nm - dyn.nonlinear[6:]
+        upper[tau] = c.torque_limit_nm - dyn.nonlinear[6:]
+        knees = slice(5 * nc + NUM_JOINTS, None)
+        rows[knees, self._knee_cols] = self._knee_sign
+        lower[knees], upper[knees] = self._knee_acceleration_bounds(dyn)
+        return rows, lower, upper
+
+    def _knee_acceleration_bounds(self, dyn: Dynamics):
+        """Bounds on s*qdd_KFE (s = bend sign) that keep |KFE| inside its range over the
+        look-ahead horizon h: q + qd h + qdd h^2 / 2 within the range."""
+        c = self.config
+        h = c.joint_limit_horizon_s
+        bend = self._knee_sign * dyn.q[7:][self._knee_joints]  # (4,) >0 when bent right
+        bend_vel = self._knee_sign * dyn.v[6:][self._knee_joints]
+        low = 2 * (c.knee_min_bend_rad - bend - bend_vel * h) / (h * h)
+        high = 2 * (c.knee_max_bend_rad - bend - bend_vel * h) / (h * h)
+        cap = c.max_limit_acceleration
+        return np.clip(low, -_INF, cap), np.clip(high, -cap, _INF)
+
+    def solve(self, dyn: Dynamics, ref: WBCReference, relaxed: bool = False) -> WBCCommand:
+        """Solve this tick's QP (``relaxed``: see :meth:`problem`).
+
+        Raises:
+            WBCInfeasible: if the QP has no solution; the exception carries the problem.
+        """
+        stance = np.flatnonzero(ref.stance)
+        x = self.solver.solve(self.problem(dyn, ref, relaxed))
+        qdd, f = x[:NV], x[NV:]
+        jac = dyn.foot_jac[stance].reshape(3 * len(stance), NV)
+        torques = dyn.mass_matrix[6:] @ qdd + dyn.nonlinear[6:] - jac[:, 6:].T @ f
+        forces = np.zeros((NUM_LEGS, 3))
+        forces[stance] = f.reshape(-1, 3)
+        dt = self.config.control_dt_s
+        q, v = dyn.q[7:], dyn.v[6:]
+        joint_acc = qdd[6:]
+        return WBCCommand(base_acc=qdd[:6], joint_acc=joint_acc, forces=forces, torques=torques,
+                          joint_pos=q + v * dt + 0.5 * joint_acc * dt * dt,
+                          joint_vel=v + joint_acc * dt)

@@ -1,0 +1,116 @@
+"""The whole-body QP: assembled from cost terms and constraints, solved with proxsuite.
+
+``min ½ xᵀ P x + gᵀ x  s.t.  A x = b,  l <= C x <= u`` is kept in proxsuite's two-sided form.
+:meth:`WBCProblem.to_qpsolvers` gives the same problem as a ``qpsolvers.Problem`` (one-sided
+inequalities), which is what a failure carries and what the ``"qpsolvers"`` backend solves.
+The default backend keeps one warm-started ``proxsuite.proxqp.dense.QP`` per problem shape: the
+same solver qpsolvers calls "proxqp", without rebuilding it every tick (5x faster).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import proxsuite
+import qpsolvers
+
+from expert.errors import WBCInfeasible
+
+_INF = 1e20
+
+
+@dataclasses.dataclass(frozen=True)
+class WBCProblem:
+    hessian: np.ndarray  # (n, n)
+    gradient: np.ndarray  # (n,)
+    eq_matrix: np.ndarray  # (neq, n)
+    eq_vector: np.ndarray  # (neq,)
+    ineq_matrix: np.ndarray  # (nin, n)
+    ineq_lower: np.ndarray  # (nin,)
+    ineq_upper: np.ndarray  # (nin,)
+
+    @classmethod
+    def from_terms(cls, n: int, terms, eq_matrix, eq_vector, ineq_matrix, ineq_lower, ineq_upper):
+        hessian = np.zeros((n, n))
+        gradient = np.zeros(n)
+        diagonal = hessian.reshape(-1)[:: n + 1]  # a view on the diagonal
+        for term in terms:
+            if term is None:
+                continue
+            if term.matrix is None:
+                cols = slice(term.start, term.start + len(term.target))
+                diagonal[cols] += term.weight
+                gradient[cols] -= term.weight * term.target
+                continue
+            cols = slice(term.start, term.start + term.matrix.shape[1])
+            weighted = term.weight * term.matrix.T
+            hessian[cols, cols] += weighted @ term.matrix
+            gradient[cols] -= weighted @ term.target
+        return cls(hessian, gradient, eq_matrix, eq_vector, ineq_matrix, ineq_lower, ineq_upper)
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return self.hessian.shape[0], self.eq_matrix.shape[0], self.ineq_matrix.shape[0]
+
+    def to_qpsolvers(self) -> qpsolvers.Problem:
+        lower_finite = self.ineq_lower > -_INF / 2
+        upper_finite = self.ineq_upper < _INF / 2
+        G = np.vstack([self.ineq_matrix[upper_finite], -self.ineq_matrix[lower_finite]])
+        h = np.concatenate([self.ineq_upper[upper_finite], -self.ineq_lower[lower_finite]])
+        return qpsolvers.Problem(self.hessian, self.gradient, G, h, self.eq_matrix, self.eq_vector)
+
+
+class QPSolver:
+    """Solves WBC problems; raises :class:`WBCInfeasible` (carrying the problem) on failure."""
+
+    def __init__(self, backend: str = "proxsuite", eps_abs: float = 1e-6, max_iter: int = 200):
+        if backend not in ("proxsuite", "qpsolvers"):
+            raise ValueError(f"backend must be 'proxsuite' or 'qpsolvers', got {backend!r}")
+        self.backend = backend
+        self.eps_abs = eps_abs
+        self.max_iter = max_iter
+        self._solvers: dict[tuple[int, int, int], proxsuite.proxqp.dense.QP] = {}
+
+    def reset(self) -> None:
+        """Drop the warm-started solvers."""
+        self._solvers.clear()
+
+    def solve(self, problem: WBCProblem) -> np.ndarray:
+        if self.backend == "qpsolvers":
+            return self._solve_qpsolvers(problem)
+        shape = problem.shape
+        args = (problem.hessian, problem.gradient, problem.eq_matrix, problem.eq_vector,
+                problem.ineq_matrix, problem.ineq_lower, problem.ineq_upper)
+        qp = self._solvers.get(shape)
+        if qp is not None:
+            qp.update(*args)
+            qp.solve()
+            if self._solved(qp):
+                return qp.results.x.copy()
+        # A new shape, or the warm start failed (with the first problem's preconditioner it
+        # can report false infeasibility once the forces have moved far): solve from scratch.
+        qp = proxsuite.proxqp.dense.QP(*shape)
+        qp.settings.eps_abs = self.eps_abs
+        qp.settings.max_iter = self.max_iter
+        qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        qp.init(*args)
+        qp.solve()
+        if not self._solved(qp):
+            self._solvers.pop(shape, None)
+            raise WBCInfeasible(f"proxsuite: {qp.results.info.status.name} after "
+                                f"{qp.results.info.iter} iterations", problem.to_qpsolvers())
+        self._solvers[shape] = qp
+        return qp.results.x.copy()
+
+    @staticmethod
+    def _solved(qp) -> bool:
+        return (qp.results.info.status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+                and bool(np.isfinite(qp.results.x).all()))
+
+    def _solve_qpsolvers(self, problem: WBCProblem) -> np.ndarray:
+        qp_problem = problem.to_qpsolvers()
+        solution = qpsolvers.solve_problem(qp_problem, solver="proxqp", eps_abs=self.eps_abs)
+        if not solution.found or solution.x is None or not np.isfinite(solution.x).all():
+            raise WBCInfeasible("qpsolvers/proxqp found no solution", qp_problem)
+        return solution.x
