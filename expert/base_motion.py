@@ -30,8 +30,10 @@ class BaseMotionConfig:
     height_time_constant_s: float = 0.12
     pitch_time_constant_s: float = 0.15
     hip_x_m: float = 0.36  # |x| of the hips in the base frame
-    max_hip_height_m: float = 0.54  # a hip at most this far above its foot centre (reach)
-    min_hip_height_m: float = 0.36  # ... and at least this far (knee room)
+    # A hip stays at most this far above its foot centre: about the nominal posture, so a leg
+    # stepping down is never stretched (the feet also sit off the hips horizontally) ...
+    max_hip_height_m: float = 0.50
+    min_hip_height_m: float = 0.34  # ... and at least this far (knee room)
     support_margin_m: float = 0.06  # crawl: COM this far inside the support triangle
     crawl_filter_period_s: float = 0.25  # natural period of the crawl COM-shift filter
 

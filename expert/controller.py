@@ -34,6 +34,8 @@ class ExpertConfig:
     start_delay_s: float = 0.2  # stand still this long before the first step
     replan_ticks: int = 8  # footholds are re-planned at 50 Hz
     freeze_progress: float = 0.7  # a swing's foothold is fixed from this progress on
+    height_lock_progress: float = 0.4  # from here on a new foothold must keep the height
+    height_lock_tol_m: float = 0.02  # ... within this: the base has no time left to adapt
     early_touchdown_progress: float = 0.55  # contact after this progress ends the swing
     max_wait_s: float = 0.2  # the gait clock waits this long at most for a late foot
     max_qp_failures: int = 40  # infeasible QPs in a row (0.1 s) before the controller gives up
@@ -131,7 +133,9 @@ class ExpertController:
             fs = FootstepState(robot, yaw, dyn.foot_pos, gait, phase, period,
                                self.foot_radius, gait.base_height_m)
             plan = self.planner.plan(fs, command, height_map.height_at)
-            movable = ~self.swinging | (self.progress < cfg.freeze_progress)
+            locked = self.swinging & (self.progress >= cfg.height_lock_progress) & (
+                np.abs(plan[:, 2] - self.footholds[:, 2]) > cfg.height_lock_tol_m)
+            movable = (~self.swinging | (self.progress < cfg.freeze_progress)) & ~locked
             self.footholds[movable] = plan[movable]
             self._set_apex(height_map, self.swinging & movable)
 

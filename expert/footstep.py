@@ -103,9 +103,10 @@ class HeuristicPlannerConfig:
     search_y_m: float = 0.06  # half range across the heading
     search_step_m: float = 0.03
     behind_cost: float = 1.5  # a step shortened by d costs like one lengthened by 1.5 d
-    max_reach_m: float = 0.26  # foothold within this of the neutral point at touchdown and
-    # at lift-off: the leg never stretches toward its singularity during the stance
-    max_leg_length_m: float = 0.57  # hip to foot centre; lower footholds allow less reach
+    # A foothold stays within an ellipse around the neutral point, at touchdown and at the
+    # lift-off that follows, so no leg stretches toward its singularity during the stance.
+    reach_along_m: float = 0.23  # half axis along the heading (the knee's working range)
+    reach_across_m: float = 0.23  # half axis across it (HAA abduction)
     feedback_gain: float | None = None  # None: sqrt(h / g), the capture-point gain
 
 
@@ -130,28 +131,35 @@ class HeuristicFootstepPlanner:
     def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
         nominal = nominal_footholds(state, command, self.config.feedback_gain)  # (4, 2)
         xy = self.flat_nearest(nominal, travel_direction(state.yaw, command), height_at,
-                               neutral_points(state, command), state.robot.base_pos[2])
+                               self.reachable(state, command))
         return np.column_stack([xy, height_at(xy) + state.foot_radius_m])
 
+    def reachable(self, state: FootstepState, command: np.ndarray):
+        """Callable: (4, K, 2) world candidates -> (4, K) bool, within each leg's reach."""
+        c = self.config
+        neutral = neutral_points(state, command)
+        rot_t = _rot(np.array(state.yaw)).T  # world -> heading frame
+
+        def mask(candidates: np.ndarray) -> np.ndarray:
+            ok = np.ones(candidates.shape[:2], dtype=bool)
+            for point in neutral:
+                d = (candidates - point[:, None, :]) @ rot_t.T
+                ok &= (d[..., 0] / c.reach_along_m) ** 2 + (d[..., 1] / c.reach_across_m) ** 2 <= 1
+            return ok
+
+        return mask
+
     def flat_nearest(self, nominal: np.ndarray, direction: float, height_at: HeightFn,
-                     neutral: tuple[np.ndarray, np.ndarray] | None = None,
-                     hip_z: float | None = None) -> np.ndarray:
+                     reachable=None) -> np.ndarray:
         """(4, 2) the cheapest flat candidates around the nominal footholds (4, 2), with
-        "ahead" along the world angle ``direction`` [rad]; with ``neutral`` (the neutral
-        points at touchdown and lift-off, each (4, 2)) and the hips' height ``hip_z`` [m],
-        only candidates within reach."""
+        "ahead" along the world angle ``direction`` [rad]; with ``reachable`` (see
+        :meth:`reachable`) only candidates within reach."""
         rot = _rot(np.array(direction))
         candidates = nominal[:, None, :] + self._offsets @ rot.T  # (4, K, 2)
         samples = candidates[:, :, None, :] + self._disk  # (4, K, D, 2)
         heights = height_at(samples)  # (4, K, D)
-        reach = np.ones(candidates.shape[:2], dtype=bool)
-        if neutral is not None:
-            c = self.config
-            drop = hip_z - heights[:, :, 0] if hip_z is not None else 0.0
-            limit = np.minimum(c.max_reach_m, np.sqrt(np.maximum(
-                c.max_leg_length_m ** 2 - np.square(drop), 0.0)))
-            for point in neutral:
-                reach &= np.linalg.norm(candidates - point[:, None, :], axis=-1) <= limit
+        reach = (np.ones(candidates.shape[:2], dtype=bool) if reachable is None
+                 else reachable(candidates))
         spread = heights.max(axis=2) - heights.min(axis=2)  # (4, K)
         flat = (spread <= self.config.flatness_tol_m) & reach
         # Where nothing is flat, take the flattest spot that is not the bottom of a crack

@@ -63,11 +63,11 @@ class Gait:
         return np.mod(self.duty_factor - self.leg_phases(phi), 1.0) * period_s
 
 
-TROT = Gait("trot", GAIT_LABELS["trot"], 0.5, (0.0, 0.5, 0.5, 0.0), 0.52, 0.085)
+TROT = Gait("trot", GAIT_LABELS["trot"], 0.5, (0.0, 0.5, 0.5, 0.0), 0.50, 0.085)
 # Crawl: after each front touchdown the four-leg phase is long (0.08 of the cycle), because the
 # COM has to cross a support diagonal there; after each hind touchdown it is short (0.02).
-CRAWL = Gait("crawl", GAIT_LABELS["crawl"], 0.8, (0.0, 0.78, 0.5, 0.28), 0.50, 0.06)
-PACE = Gait("pace", GAIT_LABELS["pace"], 0.5, (0.0, 0.0, 0.5, 0.5), 0.52, 0.07)
+CRAWL = Gait("crawl", GAIT_LABELS["crawl"], 0.8, (0.0, 0.78, 0.5, 0.28), 0.48, 0.06)
+PACE = Gait("pace", GAIT_LABELS["pace"], 0.5, (0.0, 0.0, 0.5, 0.5), 0.50, 0.07)
 GAITS = {g.name: g for g in (TROT, CRAWL, PACE)}
 
 
