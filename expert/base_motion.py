@@ -9,6 +9,10 @@
 - Crawl: the centre of mass is kept inside the support triangle of the three feet that stay
   down during each swing (shrunk by a margin), and moves to the next triangle while all four
   feet are down (critically damped filter toward the next triangle).
+- Pace: on one lateral pair the robot is an inverted pendulum beside its support line, so the
+  centre of mass follows the periodic orbit of the linear inverted pendulum (LIPM): it
+  crosses the centre line when the pairs switch, sways toward each support side and back
+  (:func:`pace_sway`). A quintic pre-sway during the start delay launches the orbit.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ import math
 import numpy as np
 
 from expert.gaits import Gait
-from gaitor_env.constants import LEG_IS_FRONT, NUM_LEGS
+from gaitor_env.constants import LEG_IS_FRONT, LEG_IS_LEFT, NUM_LEGS
 
 
 @dataclasses.dataclass(frozen=True)
@@ -38,6 +42,38 @@ class BaseMotionConfig:
     crawl_filter_period_s: float = 0.25  # natural period of the crawl COM-shift filter
 
 
+def pace_sway(tau: float, swing_s: float, half_width_m: float, com_height_m: float,
+              left_support: bool) -> tuple[float, float, float]:
+    """Lateral COM offset [m], velocity, acceleration on the periodic LIPM orbit.
+
+    The support line of the stance pair lies ``half_width_m`` to the side (+y for the left
+    pair); ``tau`` [s] is the time since the pairs switched. The orbit starts and ends on the
+    centre line, with the speed that makes it periodic, (d / Tc) tanh(T / 2 Tc).
+    """
+    tc = math.sqrt(com_height_m / 9.81)
+    d = half_width_m if left_support else -half_width_m
+    v0 = d / tc * math.tanh(swing_s / (2 * tc))
+    ch, sh = math.cosh(tau / tc), math.sinh(tau / tc)
+    y = d * (1 - ch) + tc * v0 * sh
+    return y, -d / tc * sh + v0 * ch, (y - d) / tc ** 2
+
+
+def quintic(s: float, end_pos: float, end_vel: float, duration_s: float):
+    """Position, velocity, acceleration of a quintic from rest at 0 to (end_pos, end_vel)
+    with zero end acceleration, at s in [0, 1] of ``duration_s``."""
+    s = min(max(s, 0.0), 1.0)
+    T = duration_s
+    # y(s) = a3 s^3 + a4 s^4 + a5 s^5 with y(1) = p, y'(1) = v T, y''(1) = 0.
+    p, v = end_pos, end_vel * T
+    a3 = 10 * p - 4 * v
+    a4 = -15 * p + 7 * v
+    a5 = 6 * p - 3 * v
+    y = a3 * s ** 3 + a4 * s ** 4 + a5 * s ** 5
+    dy = (3 * a3 * s ** 2 + 4 * a4 * s ** 3 + 5 * a5 * s ** 4) / T
+    ddy = (6 * a3 * s + 12 * a4 * s ** 2 + 20 * a5 * s ** 3) / T ** 2
+    return y, dy, ddy
+
+
 @dataclasses.dataclass(frozen=True)
 class BaseReference:
     com_pos: np.ndarray  # (3,) [m] world
@@ -47,6 +83,10 @@ class BaseReference:
     ang_vel: np.ndarray  # (3,) [rad/s] world
     base_pos: np.ndarray  # (3,) [m] world, the base origin that goes with com_pos
     control_pitch: float  # [rad] front minus hind foothold heights over their distance
+    sway_offset: np.ndarray  # (2,) [m] world, the pace's planned COM offset from its centre
+    # line (zero for trot and crawl)
+    sway_velocity: np.ndarray  # (2,) [m/s] world, the gait's planned deviation from the
+    # commanded velocity (the pace's lateral orbit; zero for trot and crawl)
 
 
 def rotation_yaw_pitch(yaw: float, pitch: float) -> np.ndarray:
@@ -66,9 +106,11 @@ def control_pitch(footholds: np.ndarray, foot_radius_m: float) -> float:
 class BaseMotionPlanner:
     """Stateful reference generator; :meth:`reset` at every episode start."""
 
-    def __init__(self, config: BaseMotionConfig = BaseMotionConfig(), dt_s: float = 0.0025):
+    def __init__(self, config: BaseMotionConfig = BaseMotionConfig(), dt_s: float = 0.0025,
+                 start_delay_s: float = 0.4):
         self.config = config
         self.dt = dt_s
+        self._start_delay = start_delay_s
 
     def reset(self, base_pos: np.ndarray, yaw: float, terrain_z: float) -> None:
         self.t = 0.0
@@ -80,7 +122,8 @@ class BaseMotionPlanner:
 
     def update(self, *, base_pos: np.ndarray, yaw: float, command: np.ndarray, gait: Gait,
                phase: float, period_s: float, feet: np.ndarray, footholds: np.ndarray,
-               stance: np.ndarray, com_offset: np.ndarray, foot_radius_m: float) -> BaseReference:
+               stance: np.ndarray, com_offset: np.ndarray, foot_radius_m: float,
+               start_progress: float | None = None) -> BaseReference:
         """Advance one tick.
 
         Args:
@@ -88,6 +131,7 @@ class BaseMotionPlanner:
             command: (5,) env command. gait, phase, period_s: the gait timing.
             feet: (4, 3) measured foot centres; footholds: (4, 3) next footholds.
             stance: (4,) legs in stance now. com_offset: (3,) COM minus base origin (world).
+            start_progress: fraction of the start delay gone by, None once stepping.
         """
         c, dt = self.config, self.dt
         self.t += dt
@@ -112,6 +156,13 @@ class BaseMotionPlanner:
         rot = rotation_yaw_pitch(self.yaw, self.pitch)
 
         com_pos, com_vel, com_acc = self.pos + com_offset, vel, np.zeros(3)
+        sway_vel, sway_pos = np.zeros(2), np.zeros(2)
+        if gait.name == "pace":
+            y, vy, ay = self._pace_sway(gait, phase, period_s, feet, com_pos[2] - self.terrain_z,
+                                        start_progress)
+            lateral = np.array([-math.sin(self.yaw), math.cos(self.yaw), 0.0])
+            com_pos, com_vel, com_acc = com_pos + y * lateral, com_vel + vy * lateral, ay * lateral
+            sway_vel, sway_pos = vy * lateral[:2], y * lateral[:2]
         if gait.name == "crawl":
             shift, shift_vel, shift_acc = self._crawl_shift(gait, phase, period_s, support,
                                                             com_pos)
@@ -120,7 +171,27 @@ class BaseMotionPlanner:
             com_acc = com_acc + shift_acc
         return BaseReference(com_pos=com_pos, com_vel=com_vel, com_acc=com_acc, rot=rot,
                              ang_vel=np.array([0.0, 0.0, yaw_rate]), base_pos=self.pos.copy(),
-                             control_pitch=pitch_c)
+                             control_pitch=pitch_c, sway_offset=sway_pos,
+                             sway_velocity=sway_vel)
+
+    def _pace_sway(self, gait: Gait, phase: float, period_s: float, feet: np.ndarray,
+                   com_height: float, start_progress: float | None):
+        """Lateral COM offset, velocity, acceleration (base-lateral axis) for the pace."""
+        swing = (1 - gait.duty_factor) * period_s
+        # Half the distance between the left and the right feet, across the heading.
+        lateral = np.array([-math.sin(self.yaw), math.cos(self.yaw)])
+        side = feet[:, :2] @ lateral
+        half_width = 0.5 * (side[LEG_IS_LEFT].mean() - side[~LEG_IS_LEFT].mean())
+        if start_progress is not None:
+            # Launch: reach the centre line with the orbit's speed toward the first support
+            # pair (the pair touching down at phase 0) as the first swing starts.
+            first_left = bool(np.asarray(gait.offsets)[LEG_IS_LEFT].min() == 0.0)
+            _, v0, _ = pace_sway(0.0, swing, half_width, com_height, first_left)
+            return quintic(start_progress, 0.0, v0, self._start_delay)
+        leg_phase = gait.leg_phases(phase)
+        left_support = bool(leg_phase[LEG_IS_LEFT].max() < gait.duty_factor)
+        tau = float(leg_phase[LEG_IS_LEFT if left_support else ~LEG_IS_LEFT].max()) * period_s
+        return pace_sway(tau, swing, half_width, com_height, left_support)
 
     def _reachable_height(self, height: float, support: np.ndarray) -> float:
         """Clamp a base height so every hip stays within reach of its foot (pitch included)."""

@@ -31,13 +31,15 @@ from gaitor_env.state import RobotState
 class ExpertConfig:
     """Timing rules of the expert and the configs of its parts."""
 
-    start_delay_s: float = 0.2  # stand still this long before the first step
+    start_delay_s: float = 0.4  # stand still (pace: sway) this long before the first step
     replan_ticks: int = 8  # footholds are re-planned at 50 Hz
     freeze_progress: float = 0.7  # a swing's foothold is fixed from this progress on
     height_lock_progress: float = 0.4  # from here on a new foothold must keep the height
     height_lock_tol_m: float = 0.02  # ... within this: the base has no time left to adapt
     early_touchdown_progress: float = 0.55  # contact after this progress ends the swing
     max_wait_s: float = 0.2  # the gait clock waits this long at most for a late foot
+    unload_s: float = 0.06  # a foot hands its load to the others over this time before
+    # lift-off (when at least two other feet are down to take it)
     max_qp_failures: int = 40  # infeasible QPs in a row (0.1 s) before the controller gives up
     wbc: WBCConfig = WBCConfig()
     base: BaseMotionConfig = BaseMotionConfig()
@@ -83,7 +85,7 @@ class ExpertController:
         self.config = config
         self.robot = RobotModel()
         self.wbc = WholeBodyController(self.robot, config.wbc)
-        self.base_planner = BaseMotionPlanner(config.base, CONTROL_DT_S)
+        self.base_planner = BaseMotionPlanner(config.base, CONTROL_DT_S, config.start_delay_s)
         self.foot_radius = urdf_facts().foot_radius_m
         self.last_tick: ExpertTick | None = None
         self._started = False
@@ -131,7 +133,8 @@ class ExpertController:
         self._ticks += 1
         if lifted.any() or self._ticks % cfg.replan_ticks == 0:
             fs = FootstepState(robot, yaw, dyn.foot_pos, gait, phase, period,
-                               self.foot_radius, gait.base_height_m)
+                               self.foot_radius, gait.base_height_m, self._sway[1],
+                               self._sway[0])
             plan = self.planner.plan(fs, command, height_map.height_at)
             locked = self.swinging & (self.progress >= cfg.height_lock_progress) & (
                 np.abs(plan[:, 2] - self.footholds[:, 2]) > cfg.height_lock_tol_m)
@@ -144,14 +147,18 @@ class ExpertController:
         base = self.base_planner.update(
             base_pos=robot.base_pos, yaw=yaw, command=command, gait=gait, phase=phase,
             period_s=period, feet=dyn.foot_pos, footholds=self.footholds, stance=~self.swinging,
-            com_offset=com_offset, foot_radius_m=self.foot_radius)
+            com_offset=com_offset, foot_radius_m=self.foot_radius,
+            start_progress=self._elapsed / cfg.start_delay_s if standing else None)
+        self._sway = (base.sway_offset, base.sway_velocity)
         self.q_plan = self.robot.inverse_kinematics(base.base_pos, base.rot, feet_ref,
                                                     self.q_plan)
         ref = WBCReference(stance=~self.swinging, com_pos=base.com_pos, com_vel=base.com_vel,
                            com_acc=base.com_acc, base_rot=base.rot, base_ang_vel=base.ang_vel,
                            base_ang_acc=np.zeros(3), foot_pos=feet_ref, foot_vel=feet_vel,
                            foot_acc=feet_acc, joint_pos=self.q_plan,
-                           com_xy_stiff=gait.name == "crawl")
+                           max_normal_force=self._unloading(phase, period, standing),
+                           com_xy_stiff=gait.name == "crawl",
+                           friction_coefficient=gait.friction_coefficient)
         q_des, qd_des, tau, failed = self._whole_body(dyn, ref, robot)
         self.last_tick = ExpertTick(
             phase=phase, gait_label=gait.label, contact_schedule=schedule,
@@ -182,11 +189,26 @@ class ExpertController:
         yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         self.base_planner.reset(robot.base_pos, yaw, feet[:, 2].mean() - self.foot_radius)
         self.q_plan = robot.joint_pos.copy()
+        self._sway = (np.zeros(2), np.zeros(2))  # planned COM sway offset and velocity
         self.qp_failures = 0
         self._failures_in_row = 0
         self.gave_up = False
         self._last_command = (robot.joint_pos.copy(), np.zeros(NUM_JOINTS), np.zeros(NUM_JOINTS))
         self._started = True
+
+    def _unloading(self, phase: float, period: float, standing: bool) -> np.ndarray | None:
+        """(4,) [N] normal-force caps that ramp down before each scheduled lift-off."""
+        cfg, wbc = self.config, self.config.wbc
+        to_liftoff = self.gait.time_to_liftoff(phase, period)
+        if standing:  # the legs that lift first do so when the start delay ends
+            first = ~self.gait.in_stance(phase)
+            to_liftoff = np.where(first, cfg.start_delay_s - self._elapsed, to_liftoff + 1.0)
+        unloading = ~self.swinging & (to_liftoff < cfg.unload_s)
+        if not unloading.any() or (~self.swinging & ~unloading).sum() < 2:
+            return None
+        ramp = np.clip(to_liftoff / cfg.unload_s, 0.0, 1.0)
+        caps = wbc.min_normal_force_n + (wbc.max_normal_force_n - wbc.min_normal_force_n) * ramp
+        return np.where(unloading, caps, wbc.max_normal_force_n)
 
     def _advance_clock(self, cadence_hz: float) -> None:
         """Advance the gait phase, except into a lift-off while a foot that should be down by

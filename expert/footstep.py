@@ -18,14 +18,20 @@ from typing import Callable, Protocol
 import numpy as np
 
 from expert.gaits import Gait
-from gaitor_env.constants import GRAVITY_MPS2, NUM_LEGS
+from gaitor_env.constants import GRAVITY_MPS2, LEG_IS_FRONT, LEG_IS_LEFT, NUM_LEGS
 from gaitor_env.state import RobotState
 
 HeightFn = Callable[[np.ndarray], np.ndarray]
 
-NOMINAL_FOOT_XY = np.array([[0.45, 0.30], [-0.45, 0.30], [0.45, -0.30], [-0.45, -0.30]])
-"""(4, 2) [m] nominal foot offsets from the base in the yaw-aligned base frame, LEGS order
-(the nominal stance of the URDF, see tests/test_robot.py)."""
+NOMINAL_FOOT_X_M = 0.45
+"""[m] nominal |x| of the feet in the yaw-aligned base frame (the URDF's nominal stance, see
+tests/test_robot.py); the nominal |y| is the gait's ``foot_y_m``."""
+
+
+def nominal_foot_xy(gait: Gait) -> np.ndarray:
+    """(4, 2) [m] nominal foot offsets from the base in the yaw-aligned base frame, LEGS order."""
+    return np.column_stack([np.where(LEG_IS_FRONT, NOMINAL_FOOT_X_M, -NOMINAL_FOOT_X_M),
+                            np.where(LEG_IS_LEFT, gait.foot_y_m, -gait.foot_y_m)])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,6 +46,11 @@ class FootstepState:
     period_s: float  # gait cycle duration
     foot_radius_m: float
     base_height_m: float  # nominal base height above the terrain
+    sway_velocity: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))
+    # (2,) [m/s] world: the gait's planned deviation from the commanded velocity (pace)
+    sway_offset: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))
+    # (2,) [m] world: the planned COM offset from the gait's centre line now (pace); the sway
+    # returns to the centre line at every touchdown
 
     def time_to_touchdown(self) -> np.ndarray:
         return self.gait.time_to_touchdown(self.phase, self.period_s)
@@ -65,10 +76,12 @@ def neutral_points(state: FootstepState, command: np.ndarray) -> tuple[np.ndarra
     the measured velocity and the commanded one."""
     t_td = state.time_to_touchdown()
     rot = _rot(np.array(state.yaw))
-    v_world = rot @ state.robot.base_lin_vel[:2]
+    # Predict from the centre line with the mean velocity: a swaying base (pace) is back on
+    # the centre line at every touchdown.
+    mean_vel = rot @ state.robot.base_lin_vel[:2] - state.sway_velocity
     yaw_td = state.yaw + command[2] * t_td
-    at_td = state.robot.base_pos[:2] + v_world * t_td[:, None] + np.einsum(
-        "kij,kj->ki", _rot(yaw_td), NOMINAL_FOOT_XY)
+    at_td = state.robot.base_pos[:2] - state.sway_offset + mean_vel * t_td[:, None] + np.einsum(
+        "kij,kj->ki", _rot(yaw_td), nominal_foot_xy(state.gait))
     return at_td, at_td + (rot @ command[:2]) * state.stance_duration_s
 
 
@@ -82,7 +95,10 @@ def nominal_footholds(state: FootstepState, command: np.ndarray,
     if feedback_gain is None:
         feedback_gain = math.sqrt(state.base_height_m / GRAVITY_MPS2)
     at_td, _ = neutral_points(state, command)
-    return at_td + v_cmd * state.stance_duration_s / 2 + feedback_gain * (v_world - v_cmd)
+    # The feedback acts on the deviation from the planned motion, which for the pace includes
+    # its lateral sway.
+    error = v_world - v_cmd - state.sway_velocity
+    return at_td + v_cmd * state.stance_duration_s / 2 + feedback_gain * error
 
 
 def travel_direction(yaw: float, command: np.ndarray) -> float:

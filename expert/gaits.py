@@ -29,6 +29,8 @@ class Gait:
     offsets: tuple[float, float, float, float]  # phase of each leg's touchdown, LEGS order
     base_height_m: float  # nominal base height above the terrain under the feet
     swing_height_m: float  # nominal apex of a swing above the higher of its two ends
+    foot_y_m: float = 0.30  # nominal |y| of the feet in the base frame (half stance width)
+    friction_coefficient: float = 0.5  # what the WBC may use of the ground's friction
 
     def __post_init__(self) -> None:
         if not 0 < self.duty_factor < 1:
@@ -67,7 +69,12 @@ TROT = Gait("trot", GAIT_LABELS["trot"], 0.5, (0.0, 0.5, 0.5, 0.0), 0.50, 0.085)
 # Crawl: after each front touchdown the four-leg phase is long (0.08 of the cycle), because the
 # COM has to cross a support diagonal there; after each hind touchdown it is short (0.02).
 CRAWL = Gait("crawl", GAIT_LABELS["crawl"], 0.8, (0.0, 0.78, 0.5, 0.28), 0.48, 0.06)
-PACE = Gait("pace", GAIT_LABELS["pace"], 0.5, (0.0, 0.0, 0.5, 0.5), 0.50, 0.07)
+# Pace: on a lateral pair the leg force must point from the feet through the COM, sideways by
+# (half stance width) / (COM height): 0.45 with the narrow stance, 0.67 on the first step from
+# the nominal one. The pace therefore needs ground friction of at least 0.75 (its data are on
+# flat ground with friction 1).
+PACE = Gait("pace", GAIT_LABELS["pace"], 0.5, (0.0, 0.0, 0.5, 0.5), 0.52, 0.05, foot_y_m=0.20,
+            friction_coefficient=0.75)
 GAITS = {g.name: g for g in (TROT, CRAWL, PACE)}
 
 

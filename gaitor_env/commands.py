@@ -18,9 +18,9 @@ import numpy as np
 
 from gaitor_env.constants import GAIT_LABELS
 
-GAIT_CADENCE_HZ: dict[str, float] = {"trot": 1 / 0.72, "crawl": 1 / 2.0, "pace": 1 / 0.6}
+GAIT_CADENCE_HZ: dict[str, float] = {"trot": 1 / 0.72, "crawl": 1 / 2.0, "pace": 1 / 0.4}
 """Default cadence per gait: trot swings 0.36 s at duty factor 0.5 (paper); the crawl's cycle
-of 2 s swings each leg for 0.4 s; pace swings 0.3 s."""
+of 2 s swings each leg for 0.4 s; the pace swings 0.2 s, which keeps its lateral sway small."""
 
 # Limits of the command entries, also the bounds of the observation's "command" Box.
 COMMAND_LOW = np.array([-1.0, -0.5, -1.0, -1.0, 0.2])  # vx, vy, yaw_rate, gait, cadence

@@ -45,7 +45,7 @@ class WBCConfig:
     orientation_weight: float = 10.0
     swing_kp: float = 1500.0
     swing_kd: float = 75.0
-    swing_weight: float = 10.0
+    swing_weight: float = 3.0  # below COM and orientation: carrying the body comes first
     posture_kp: float = 40.0
     posture_kd: float = 8.0
     posture_weight: float = 0.02
@@ -81,6 +81,7 @@ class WBCReference:
     max_normal_force: np.ndarray | None = None  # (4,) [N] per-foot cap (unloading)
     com_xy_stiff: bool = True  # track the horizontal COM position (static gaits) or only
     # damp its velocity error (dynamic gaits)
+    friction_coefficient: float | None = None  # of the friction pyramid; None: the config's
 
 
 @dataclasses.dataclass(frozen=True)
@@ -93,6 +94,11 @@ class WBCCommand:
     torques: np.ndarray  # (12,) [N·m] feed-forward
     joint_pos: np.ndarray  # (12,) [rad] commanded positions
     joint_vel: np.ndarray  # (12,) [rad/s] commanded velocities
+
+
+def _pyramid(mu: float) -> np.ndarray:
+    """(5, 3) rows on one contact force: four friction-pyramid faces (<= 0) and the normal."""
+    return np.array([[1, 0, -mu], [-1, 0, -mu], [0, 1, -mu], [0, -1, -mu], [0, 0, 1]], float)
 
 
 class WholeBodyController:
@@ -115,9 +121,7 @@ class WholeBodyController:
         self.force_task = ForceTask(c.force_weight)
         self.acceleration_task = AccelerationTask(c.acceleration_weight)
         self.solver = QPSolver(c.backend)
-        mu = c.friction_coefficient
-        self._cone = np.array([[1, 0, -mu], [-1, 0, -mu], [0, 1, -mu], [0, -1, -mu], [0, 0, 1]],
-                              dtype=float)
+        self._cone = _pyramid(c.friction_coefficient)
         self._knee_joints = np.array([3 * leg + 2 for leg in range(NUM_LEGS)])  # KFE indices
         self._knee_cols = 6 + self._knee_joints  # their columns in x
         self._knee_sign = np.where(LEG_IS_FRONT, -1.0, 1.0)  # front knees bend negative
@@ -147,7 +151,7 @@ class WholeBodyController:
             terms.append(CostTerm(eq_matrix[6:, :NV], eq_vector[6:],
                                   self.config.relaxed_contact_weight))
             eq_matrix, eq_vector = eq_matrix[:6], eq_vector[:6]
-        ineq = self._inequalities(dyn, stance, n, ref.max_normal_force)
+        ineq = self._inequalities(dyn, stance, n, ref.max_normal_force, ref.friction_coefficient)
         return WBCProblem.from_terms(n, terms, eq_matrix, eq_vector, *ineq)
 
     def _equalities(self, dyn: Dynamics, stance: np.ndarray, n: int):
@@ -160,10 +164,11 @@ class WholeBodyController:
         vector = np.concatenate([-dyn.nonlinear[:6], -dyn.foot_drift[stance].ravel()])
         return matrix, vector
 
-    def _inequalities(self, dyn: Dynamics, stance: np.ndarray, n: int, max_force):
+    def _inequalities(self, dyn: Dynamics, stance: np.ndarray, n: int, max_force,
+                      friction: float | None):
         c = self.config
         nc = len(stance)
-        cone = self._cone
+        cone = self._cone if friction is None else _pyramid(friction)
         rows = np.zeros((5 * nc + NUM_JOINTS + NUM_LEGS, n))
         lower = np.full(5 * nc + NUM_JOINTS + NUM_LEGS, -_INF)
         upper = np.zeros(5 * nc + NUM_JOINTS + NUM_LEGS)
