@@ -1,7 +1,9 @@
 """Base motion: where the centre of mass and the base orientation should be, tick by tick.
 
-- Velocity: the commanded base heading, ramped in at the start, integrated into a position
-  reference that never leads the robot by more than a few centimetres.
+- Velocity: the commanded base heading, ramped in at the start. The crawl integrates it into a
+  position reference that never leads the robot by more than a few centimetres; the dynamic
+  gaits (trot, pace) regulate velocity only, by foot placement, and their horizontal position
+  reference is the measured one.
 - Height: the gait's base height above the terrain under the footholds (stance feet where
   they stand, swing feet where they will land), filtered.
 - Pitch: the control pitch, front minus hind foothold heights over their distance, filtered;
@@ -23,13 +25,14 @@ import math
 import numpy as np
 
 from expert.gaits import Gait
+from expert.swing import quintic_to
 from gaitor_env.constants import LEG_IS_FRONT, LEG_IS_LEFT, NUM_LEGS
 
 
 @dataclasses.dataclass(frozen=True)
 class BaseMotionConfig:
     command_ramp_s: float = 0.6  # the commanded velocity ramps in over this time
-    max_lead_m: float = 0.05  # the position reference stays this close to the robot
+    max_lead_m: float = 0.03  # the crawl's position reference stays this close to the robot
     max_yaw_lead_rad: float = 0.1
     height_time_constant_s: float = 0.12
     pitch_time_constant_s: float = 0.15
@@ -56,22 +59,6 @@ def pace_sway(tau: float, swing_s: float, half_width_m: float, com_height_m: flo
     ch, sh = math.cosh(tau / tc), math.sinh(tau / tc)
     y = d * (1 - ch) + tc * v0 * sh
     return y, -d / tc * sh + v0 * ch, (y - d) / tc ** 2
-
-
-def quintic(s: float, end_pos: float, end_vel: float, duration_s: float):
-    """Position, velocity, acceleration of a quintic from rest at 0 to (end_pos, end_vel)
-    with zero end acceleration, at s in [0, 1] of ``duration_s``."""
-    s = min(max(s, 0.0), 1.0)
-    T = duration_s
-    # y(s) = a3 s^3 + a4 s^4 + a5 s^5 with y(1) = p, y'(1) = v T, y''(1) = 0.
-    p, v = end_pos, end_vel * T
-    a3 = 10 * p - 4 * v
-    a4 = -15 * p + 7 * v
-    a5 = 6 * p - 3 * v
-    y = a3 * s ** 3 + a4 * s ** 4 + a5 * s ** 5
-    dy = (3 * a3 * s ** 2 + 4 * a4 * s ** 3 + 5 * a5 * s ** 4) / T
-    ddy = (6 * a3 * s + 12 * a4 * s ** 2 + 20 * a5 * s ** 3) / T ** 2
-    return y, dy, ddy
 
 
 @dataclasses.dataclass(frozen=True)
@@ -142,8 +129,11 @@ class BaseMotionPlanner:
         yaw_rate = ramp * command[2]
         self.yaw = yaw + float(np.clip(self.yaw + yaw_rate * dt - yaw, -c.max_yaw_lead_rad,
                                        c.max_yaw_lead_rad))
-        self.pos[:2] = base_pos[:2] + np.clip(self.pos[:2] + vel[:2] * dt - base_pos[:2],
-                                              -c.max_lead_m, c.max_lead_m)
+        if gait.name == "crawl":
+            self.pos[:2] = base_pos[:2] + np.clip(self.pos[:2] + vel[:2] * dt - base_pos[:2],
+                                                  -c.max_lead_m, c.max_lead_m)
+        else:  # dynamic gaits regulate velocity, not position: the reference is where it is
+            self.pos[:2] = base_pos[:2]
         # Terrain under the robot: where stance feet stand and swing feet will land.
         support = np.where(stance[:, None], feet, footholds)
         terrain = support[:, 2].mean() - foot_radius_m
@@ -187,7 +177,8 @@ class BaseMotionPlanner:
             # pair (the pair touching down at phase 0) as the first swing starts.
             first_left = bool(np.asarray(gait.offsets)[LEG_IS_LEFT].min() == 0.0)
             _, v0, _ = pace_sway(0.0, swing, half_width, com_height, first_left)
-            return quintic(start_progress, 0.0, v0, self._start_delay)
+            return tuple(float(x) for x in quintic_to(
+                np.array(start_progress), 0.0, 0.0, v0, self._start_delay))
         leg_phase = gait.leg_phases(phase)
         left_support = bool(leg_phase[LEG_IS_LEFT].max() < gait.duty_factor)
         tau = float(leg_phase[LEG_IS_LEFT if left_support else ~LEG_IS_LEFT].max()) * period_s

@@ -40,6 +40,12 @@ class ExpertConfig:
     max_wait_s: float = 0.2  # the gait clock waits this long at most for a late foot
     unload_s: float = 0.06  # a foot hands its load to the others over this time before
     # lift-off (when at least two other feet are down to take it)
+    # Raibert stepping holds any speed about equally well, so friction and impacts leave a
+    # steady-state error: a leaky integral of the velocity error corrects the command the
+    # planners see.
+    velocity_integral_gain: float = 1.0  # [1/s]
+    velocity_integral_leak_s: float = 10.0
+    max_velocity_correction_mps: float = 0.2
     max_qp_failures: int = 40  # infeasible QPs in a row (0.1 s) before the controller gives up
     wbc: WBCConfig = WBCConfig()
     base: BaseMotionConfig = BaseMotionConfig()
@@ -116,6 +122,7 @@ class ExpertController:
         command = np.asarray(obs["command"], dtype=float)
         if not self._started:
             self._start(obs, robot, command)
+        command = self._corrected(command, robot)
         dyn = self.robot.dynamics(robot)
         gait, cfg = self.gait, self.config
         period = 1.0 / command[4]
@@ -190,11 +197,26 @@ class ExpertController:
         self.base_planner.reset(robot.base_pos, yaw, feet[:, 2].mean() - self.foot_radius)
         self.q_plan = robot.joint_pos.copy()
         self._sway = (np.zeros(2), np.zeros(2))  # planned COM sway offset and velocity
+        self._vel_integral = np.zeros(2)  # [m/s] base frame
         self.qp_failures = 0
         self._failures_in_row = 0
         self.gave_up = False
         self._last_command = (robot.joint_pos.copy(), np.zeros(NUM_JOINTS), np.zeros(NUM_JOINTS))
         self._started = True
+
+    def _corrected(self, command: np.ndarray, robot: RobotState) -> np.ndarray:
+        """The command with the integral velocity correction (base frame) while stepping."""
+        cfg = self.config
+        if self._elapsed < cfg.start_delay_s:
+            return command
+        error = command[:2] - robot.base_lin_vel[:2]
+        self._vel_integral += CONTROL_DT_S * (cfg.velocity_integral_gain * error
+                                              - self._vel_integral / cfg.velocity_integral_leak_s)
+        limit = cfg.max_velocity_correction_mps
+        self._vel_integral = np.clip(self._vel_integral, -limit, limit)
+        corrected = command.copy()
+        corrected[:2] += self._vel_integral
+        return corrected
 
     def _unloading(self, phase: float, period: float, standing: bool) -> np.ndarray | None:
         """(4,) [N] normal-force caps that ramp down before each scheduled lift-off."""

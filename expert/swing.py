@@ -28,7 +28,12 @@ class SwingConfig:
     travel_end: float = 0.85  # ... and ends here
     obstacle_clearance_m: float = 0.06  # foot centre above the highest terrain under the path
     path_samples: int = 12
-    late_descent_mps: float = 0.25  # keep lowering at this speed when touchdown is late
+    # The swing ends below the planned surface, still descending: the foot meets the ground
+    # slightly early with some speed, so the contact is certain (a foot that arrives at the
+    # surface at rest can hover on it with no force).
+    touchdown_depth_m: float = 0.02
+    touchdown_speed_mps: float = 0.3
+    late_descent_mps: float = 0.3  # keep lowering at this speed when touchdown is late
     max_late_descent_m: float = 0.08
 
 
@@ -78,18 +83,29 @@ def swing_reference(start: np.ndarray, target: np.ndarray, apex: np.ndarray,
     rising = s < c.fall_start
     t_seg = np.where(rising, c.rise_end, 1.0 - c.fall_start) * duration_s
     u = np.where(rising, s / c.rise_end, (s - c.fall_start) / (1.0 - c.fall_start))
+    bottom = target[:, 2] - c.touchdown_depth_m
     z_from = np.where(rising, start[:, 2], apex)
-    z_to = np.where(rising, apex, target[:, 2])
-    bz, dbz, ddbz = min_jerk(u)
-    pos[:, 2] = z_from + (z_to - z_from) * bz
-    vel[:, 2] = (z_to - z_from) * dbz / t_seg
-    acc[:, 2] = (z_to - z_from) * ddbz / t_seg ** 2
+    z_to = np.where(rising, apex, bottom)
+    end_vel = np.where(rising, 0.0, -c.touchdown_speed_mps)
+    pos[:, 2], vel[:, 2], acc[:, 2] = quintic_to(u, z_from, z_to, end_vel, t_seg)
 
     late = s > 1.0
     if late.any():
         depth = np.minimum((s - 1.0) * duration_s * c.late_descent_mps, c.max_late_descent_m)
-        pos[late, 2] = target[late, 2] - depth[late]
+        pos[late, 2] = bottom[late] - depth[late]
         still = depth < c.max_late_descent_m
         vel[late, 2] = np.where(still[late], -c.late_descent_mps, 0.0)
         acc[late, 2] = 0.0
+    return pos, vel, acc
+
+
+def quintic_to(u, p0, p1, v1, duration):
+    """Quintic from rest at ``p0`` to ``p1`` with velocity ``v1`` and no acceleration, at
+    fraction ``u`` (clipped to [0, 1]) of ``duration``; arrays broadcast."""
+    u = np.clip(u, 0.0, 1.0)
+    d, w = p1 - p0, v1 * duration
+    a3, a4, a5 = 10 * d - 4 * w, -15 * d + 7 * w, 6 * d - 3 * w
+    pos = p0 + u ** 3 * (a3 + u * (a4 + u * a5))
+    vel = u ** 2 * (3 * a3 + u * (4 * a4 + 5 * u * a5)) / duration
+    acc = u * (6 * a3 + u * (12 * a4 + 20 * u * a5)) / duration ** 2
     return pos, vel, acc

@@ -1,0 +1,132 @@
+"""Locomotion metrics of ../shared/DESIGN.md, computed from per-tick episode logs.
+
+Every function takes plain arrays (ticks first, at the 400 Hz control rate), so the expert's and
+Gaitor's evaluations, the benchmarks and the tests all compute the same numbers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
+
+RMSE_WINDOW_S = 5.0
+HEIGHT_BINS_CM = ((0.0, 5.0), (5.0, 10.0), (10.0, 12.5))
+MIN_SWING_S = 0.05  # shorter flights are bounces, not swings
+
+
+def tracking_rmse(planned: np.ndarray, commanded: np.ndarray, skip_s: float = 1.0,
+                  window_s: float = RMSE_WINDOW_S, dt_s: float = CONTROL_DT_S) -> float:
+    """[rad] joint-space RMSE between the planner's joints and the WBC's commanded joints.
+
+    Args:
+        planned, commanded: (T, 12) [rad] per tick.
+        skip_s: the start (standing, first steps) left out.
+        window_s: RMSE over consecutive windows of this length (the paper's 5 s), averaged;
+            a log shorter than one window counts as one window.
+    """
+    err = np.asarray(planned) - np.asarray(commanded)
+    err = err[int(round(skip_s / dt_s)):]
+    if len(err) == 0:
+        return float("nan")
+    n = max(1, len(err) // int(round(window_s / dt_s)))
+    windows = np.array_split(err, n)
+    return float(np.mean([math.sqrt(np.mean(w ** 2)) for w in windows]))
+
+
+def contact_events(contact: np.ndarray, min_swing_ticks: int) -> list[list[tuple[int, int]]]:
+    """Per leg, the (lift-off tick, touchdown tick) of each complete swing."""
+    contact = np.asarray(contact, dtype=bool)
+    events = []
+    for leg in range(contact.shape[1]):
+        c = contact[:, leg]
+        change = np.flatnonzero(np.diff(c.astype(int)))
+        lifts = [i + 1 for i in change if c[i] and not c[i + 1]]
+        lands = [i + 1 for i in change if not c[i] and c[i + 1]]
+        swings = []
+        for lift in lifts:
+            land = next((t for t in lands if t > lift), None)
+            if land is not None and land - lift >= min_swing_ticks:
+                swings.append((lift, land))
+        events.append(swings)
+    return events
+
+
+def swing_statistics(foot_world: np.ndarray, foot_base: np.ndarray, contact: np.ndarray,
+                     dt_s: float = CONTROL_DT_S) -> tuple[np.ndarray, np.ndarray]:
+    """Height and length [m] of every swing.
+
+    Height is the apex of the foot above its lift-off point (world z); length is the
+    horizontal travel of the foot in the base frame from lift-off to touchdown.
+
+    Args:
+        foot_world: (T, 4, 3) [m] foot centres, world frame.
+        foot_base: (T, 4, 3) [m] foot centres, base frame.
+        contact: (T, 4) contact flags.
+    """
+    heights, lengths = [], []
+    for leg, swings in enumerate(contact_events(contact, int(round(MIN_SWING_S / dt_s)))):
+        for lift, land in swings:
+            z = foot_world[lift:land + 1, leg, 2]
+            heights.append(z.max() - z[0])
+            lengths.append(np.linalg.norm(foot_base[land, leg, :2] - foot_base[lift, leg, :2]))
+    return np.array(heights), np.array(lengths)
+
+
+def duty_factors(contact: np.ndarray) -> np.ndarray:
+    """(4,) fraction of ticks each foot is in contact."""
+    return np.asarray(contact, dtype=float).mean(axis=0)
+
+
+def phase_lags(contact: np.ndarray, dt_s: float = CONTROL_DT_S) -> np.ndarray:
+    """(4,) phase lag of each leg's touchdowns behind LF's, in cycles [0, 1) (LF itself 0).
+
+    For every LF cycle (between consecutive LF touchdowns) the first touchdown of each leg in
+    that cycle gives a lag; lags are averaged on the circle. NaN where there is no cycle.
+    """
+    events = contact_events(contact, int(round(MIN_SWING_S / dt_s)))
+    lf = [land for _, land in events[0]]
+    lags = np.full(NUM_LEGS, np.nan)
+    if len(lf) < 2:
+        return lags
+    lags[0] = 0.0
+    for leg in range(1, NUM_LEGS):
+        lands = np.array([land for _, land in events[leg]])
+        samples = []
+        for a, b in zip(lf[:-1], lf[1:]):
+            inside = lands[(lands >= a) & (lands < b)]
+            if len(inside):
+                samples.append((inside[0] - a) / (b - a))
+        if samples:
+            angle = np.angle(np.mean(np.exp(2j * np.pi * np.array(samples))))
+            lags[leg] = (angle / (2 * np.pi)) % 1.0
+    return lags
+
+
+def touchdown_points(foot_world: np.ndarray, contact: np.ndarray,
+                     dt_s: float = CONTROL_DT_S) -> np.ndarray:
+    """(K, 2) [m] world positions where feet touched down after a swing."""
+    points = [foot_world[land, leg, :2]
+              for leg, swings in enumerate(contact_events(contact, int(round(MIN_SWING_S / dt_s))))
+              for _, land in swings]
+    return np.array(points).reshape(-1, 2)
+
+
+def mean_and_std(values) -> dict:
+    values = np.asarray(values, dtype=float)
+    if values.size == 0:
+        return {"mean": float("nan"), "std": float("nan"), "n": 0}
+    return {"mean": float(values.mean()), "std": float(values.std()), "n": int(values.size)}
+
+
+def height_bin(height_m: float) -> str:
+    """Label of the DESIGN.md height bin of a course's highest pallet ("flat" for none)."""
+    cm = 100 * height_m
+    if cm <= 0:
+        return "flat"
+    for low, high in HEIGHT_BINS_CM:
+        if low < cm <= high + 1e-9:
+            return f"{low:g}-{high:g} cm"
+    return f">{HEIGHT_BINS_CM[-1][1]:g} cm"
