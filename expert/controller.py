@@ -95,6 +95,7 @@ class ExpertController:
         self.foot_radius = urdf_facts().foot_radius_m
         self.last_tick: ExpertTick | None = None
         self._started = False
+        self._map, self._map_pose = None, None
 
     # --- stable-baselines3 protocol ---------------------------------------------------------
 
@@ -135,14 +136,14 @@ class ExpertController:
         contact = np.asarray(obs["foot_contact"], dtype=bool)
         lifted = self._update_legs(schedule, contact, dyn.foot_pos, period)
 
-        height_map = HeightMap.from_observation(obs, cfg.height_map)
+        height_map = self._height_map(obs)
         yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         self._ticks += 1
         if lifted.any() or self._ticks % cfg.replan_ticks == 0:
             fs = FootstepState(robot, yaw, dyn.foot_pos, gait, phase, period,
                                self.foot_radius, gait.base_height_m, self._sway[1],
                                self._sway[0])
-            plan = self.planner.plan(fs, command, height_map.height_at)
+            plan = self.planner.plan(fs, command, height_map)
             locked = self.swinging & (self.progress >= cfg.height_lock_progress) & (
                 np.abs(plan[:, 2] - self.footholds[:, 2]) > cfg.height_lock_tol_m)
             movable = (~self.swinging | (self.progress < cfg.freeze_progress)) & ~locked
@@ -179,6 +180,7 @@ class ExpertController:
 
     def _start(self, obs: dict, robot: RobotState, command: np.ndarray) -> None:
         self.gait: Gait = self.fixed_gait or nearest_gait(float(command[3]))
+        self._map = None
         self.wbc.solver.reset()  # no warm start carried over: episodes do not depend on history
         self.clock = GaitClock(0.0)
         self._elapsed = 0.0
@@ -266,6 +268,15 @@ class ExpertController:
             self.swinging &= ~landed
             self.stance_pos[landed] = feet[landed]
         return lifted
+
+    def _height_map(self, obs: dict) -> HeightMap:
+        """The observation's map; rebuilt only when a new scan arrives (its filtered grids
+        are computed once per scan)."""
+        pose = np.asarray(obs["height_map_pose"])
+        if self._map is None or not np.array_equal(pose, self._map_pose):
+            self._map = HeightMap.from_observation(obs, self.config.height_map)
+            self._map_pose = pose.copy()
+        return self._map
 
     def _set_apex(self, height_map: HeightMap, legs: np.ndarray) -> None:
         if legs.any():

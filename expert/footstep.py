@@ -22,6 +22,7 @@ from gaitor_env.constants import GRAVITY_MPS2, LEG_IS_FRONT, LEG_IS_LEFT, NUM_LE
 from gaitor_env.state import RobotState
 
 HeightFn = Callable[[np.ndarray], np.ndarray]
+"""World points (..., 2) -> terrain heights (...); a gaitor_env HeightMap is one."""
 
 NOMINAL_FOOT_X_M = 0.45
 """[m] nominal |x| of the feet in the yaw-aligned base frame (the URDF's nominal stance, see
@@ -150,6 +151,19 @@ class HeuristicFootstepPlanner:
                                self.reachable(state, command))
         return np.column_stack([xy, height_at(xy) + state.foot_radius_m])
 
+    def _heights(self, candidates: np.ndarray, height_at: HeightFn):
+        """Centre, lowest and highest terrain height over each candidate's disk (each (4, K)).
+
+        A :class:`~gaitor_env.height_map.HeightMap` answers from its min/max-filtered grids;
+        any other ``height_at`` callable is sampled on the disk.
+        """
+        span = getattr(height_at, "local_span_at", None)
+        if span is not None:
+            low, high = span(candidates, self.config.edge_margin_m)
+            return height_at(candidates), low, high
+        heights = height_at(candidates[:, :, None, :] + self._disk)  # (4, K, D)
+        return heights[:, :, 0], heights.min(axis=2), heights.max(axis=2)
+
     def reachable(self, state: FootstepState, command: np.ndarray):
         """Callable: (4, K, 2) world candidates -> (4, K) bool, within each leg's reach."""
         c = self.config
@@ -172,15 +186,14 @@ class HeuristicFootstepPlanner:
         :meth:`reachable`) only candidates within reach."""
         rot = _rot(np.array(direction))
         candidates = nominal[:, None, :] + self._offsets @ rot.T  # (4, K, 2)
-        samples = candidates[:, :, None, :] + self._disk  # (4, K, D, 2)
-        heights = height_at(samples)  # (4, K, D)
+        centre, low, high = self._heights(candidates, height_at)  # each (4, K)
         reach = (np.ones(candidates.shape[:2], dtype=bool) if reachable is None
                  else reachable(candidates))
-        spread = heights.max(axis=2) - heights.min(axis=2)  # (4, K)
+        spread = high - low
         flat = (spread <= self.config.flatness_tol_m) & reach
         # Where nothing is flat, take the flattest spot that is not the bottom of a crack
         # (a centre lower than the disk around it), preferring spots near the nominal one.
-        crack = heights[:, :, 0] < heights.max(axis=2) - 0.5 * spread - 1e-3
+        crack = centre < high - 0.5 * spread - 1e-3
         score = spread + 0.1 * self._cost + np.where(crack, 1.0, 0.0) + np.where(reach, 0, 10.0)
         # Offsets are sorted by cost: the first flat candidate is the cheapest one.
         best = np.where(flat.any(axis=1), flat.argmax(axis=1), score.argmin(axis=1))

@@ -128,6 +128,7 @@ class HeightMap:
         self.base_xy = np.asarray(base_xy, dtype=float)[:2]  # (2,) [m], world frame
         self.yaw = float(yaw)
         self.config = config
+        self._ranges: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
     @classmethod
     def from_observation(cls, obs: dict, config: HeightMapConfig = HeightMapConfig()):
@@ -140,6 +141,36 @@ class HeightMap:
 
         Points outside the map take the value of the nearest border cell.
         """
+        return self._interpolate(self.heights, xy)
+
+    __call__ = height_at  # a HeightMap is itself a height_at callable
+
+    def local_span_at(self, xy: np.ndarray, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """(lowest, highest) terrain height [m] over a disk of ``radius_m`` around world
+        points ``xy`` (..., 2); equal on flat ground, a step apart near an edge. The min/max
+        filtered grids are computed once per map and radius."""
+        grids = self._ranges.get(radius_m)
+        if grids is None:
+            grids = self._ranges[radius_m] = self._span_grids(radius_m)
+        return self._interpolate(grids[0], xy), self._interpolate(grids[1], xy)
+
+    def _span_grids(self, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+        r = radius_m / self.config.resolution_m
+        reach = int(np.ceil(r))
+        padded = np.pad(self.heights, reach, mode="edge")
+        nx, ny = self.heights.shape
+        high = np.full((nx, ny), -np.inf)
+        low = np.full((nx, ny), np.inf)
+        for di in range(-reach, reach + 1):
+            for dj in range(-reach, reach + 1):
+                if di * di + dj * dj > (r + 0.5) ** 2:
+                    continue
+                window = padded[reach + di:reach + di + nx, reach + dj:reach + dj + ny]
+                np.maximum(high, window, out=high)
+                np.minimum(low, window, out=low)
+        return low, high
+
+    def _interpolate(self, grid: np.ndarray, xy: np.ndarray) -> np.ndarray:
         xy = np.asarray(xy, dtype=float)
         c, s = np.cos(self.yaw), np.sin(self.yaw)
         dx, dy = xy[..., 0] - self.base_xy[0], xy[..., 1] - self.base_xy[1]
@@ -150,6 +181,6 @@ class HeightMap:
         v = np.clip((-s * dx + c * dy - y0) / res, 0, ny - 1)
         i, j = np.minimum(u.astype(int), nx - 2), np.minimum(v.astype(int), ny - 2)
         fu, fv = u - i, v - j
-        h = self.heights
+        h = grid
         return ((1 - fu) * (1 - fv) * h[i, j] + fu * (1 - fv) * h[i + 1, j]
                 + (1 - fu) * fv * h[i, j + 1] + fu * fv * h[i + 1, j + 1])

@@ -1,0 +1,69 @@
+"""Time of the expert's parts and the real-time factor of env + expert, on one core.
+
+    python benchmarks/expert_step.py [--ticks 2000] [--gait trot]
+
+One run, flat ground, the gait's evaluation speed: the whole-body QP solve (problem
+assembly + proxsuite), the expert's whole tick (planning, IK, QP), the env's step, and the
+real-time factor of the closed loop (goal: >= 10x).
+"""
+
+import argparse
+import time
+
+import gymnasium as gym
+
+import gaitor_env  # noqa: F401
+from expert import ExpertController
+from gaitor_env.constants import CONTROL_DT_S, GAIT_LABELS
+from gaitor_env.terrain import TerrainSpec
+
+SPEED = {"trot": 0.5, "crawl": 0.15, "pace": 0.3}
+
+
+class Stopwatch:
+    """Accumulates the time spent in a wrapped callable."""
+
+    def __init__(self, fn):
+        self.fn, self.seconds, self.calls = fn, 0.0, 0
+
+    def __call__(self, *args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return self.fn(*args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - start
+            self.calls += 1
+
+    def per_call_us(self) -> float:
+        return 1e6 * self.seconds / max(self.calls, 1)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--ticks", type=int, default=2000)
+    parser.add_argument("--gait", choices=sorted(SPEED), default="trot")
+    args = parser.parse_args()
+
+    env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(),
+                   command={"vx": SPEED[args.gait], "gait": GAIT_LABELS[args.gait]},
+                   max_episode_steps=args.ticks + 1).unwrapped
+    expert = ExpertController(gait=args.gait)
+    qp = expert.wbc.solve = Stopwatch(expert.wbc.solve)
+    act = Stopwatch(expert.act)
+    step = Stopwatch(env.step)
+    obs, _ = env.reset(seed=0)
+    start = time.perf_counter()
+    for _ in range(args.ticks):
+        obs, *_ = step(act(obs))
+    loop = (time.perf_counter() - start) / args.ticks
+
+    print(f"gait                      {args.gait} at {SPEED[args.gait]} m/s, flat ground")
+    print(f"WBC solve (QP + assembly) {qp.per_call_us():8.1f} us per tick")
+    print(f"expert tick (all of it)   {act.per_call_us():8.1f} us")
+    print(f"env step                  {step.per_call_us():8.1f} us")
+    print(f"closed loop               {1e6 * loop:8.1f} us per tick, "
+          f"{CONTROL_DT_S / loop:5.1f}x real time (goal >= 10x)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,47 @@
+import math
+
+import numpy as np
+import pytest
+
+from expert.base_motion import (BaseMotionPlanner, control_pitch, pace_sway,
+                                rotation_yaw_pitch)
+from expert.gaits import TROT
+
+
+def test_pace_sway_is_a_periodic_orbit():
+    swing, d, h = 0.2, 0.2, 0.44
+    y0, v0, _ = pace_sway(0.0, swing, d, h, left_support=True)
+    y1, v1, _ = pace_sway(swing, swing, d, h, left_support=True)
+    assert y0 == pytest.approx(0) and y1 == pytest.approx(0, abs=1e-12)
+    assert v1 == pytest.approx(-v0) and v0 > 0  # toward the left support, then back
+    ym, _, am = pace_sway(swing / 2, swing, d, h, left_support=True)
+    assert 0 < ym < d and am == pytest.approx((ym - d) / (h / 9.81))  # LIPM dynamics
+    yr, vr, _ = pace_sway(0.05, swing, d, h, left_support=False)
+    assert yr == pytest.approx(-pace_sway(0.05, swing, d, h, True)[0])
+
+
+def test_control_pitch_and_rotation_signs():
+    feet = np.array([[0.45, 0.3, 0.155], [-0.45, 0.3, 0.03], [0.45, -0.3, 0.155],
+                     [-0.45, -0.3, 0.03]])
+    pitch_c = control_pitch(feet, 0.03)
+    assert pitch_c == pytest.approx(math.atan2(0.125, 0.9))  # front higher: nose up
+    rot = rotation_yaw_pitch(0.0, -pitch_c)
+    assert (rot @ [1, 0, 0])[2] > 0  # the nose points up
+    np.testing.assert_allclose(rot @ rot.T, np.eye(3), atol=1e-12)
+
+
+def test_base_height_keeps_every_hip_within_reach():
+    planner = BaseMotionPlanner()
+    planner.reset(np.array([0, 0, 0.5]), 0.0, 0.125)
+    # Front feet down on the ground 12.5 cm below the hind ones on a pallet.
+    feet = np.array([[0.45, 0.3, 0.03], [-0.45, 0.3, 0.155], [0.45, -0.3, 0.03],
+                     [-0.45, -0.3, 0.155]])
+    for _ in range(400):
+        ref = planner.update(base_pos=np.array([0, 0, 0.55]), yaw=0.0,
+                             command=np.array([0, 0, 0, 1, 1.4]), gait=TROT, phase=0.0,
+                             period_s=0.72, feet=feet, footholds=feet, stance=np.ones(4, bool),
+                             com_offset=np.zeros(3), foot_radius_m=0.03)
+    cfg = planner.config
+    hips_z = ref.base_pos[2] - np.array([1, -1, 1, -1]) * cfg.hip_x_m * math.sin(planner.pitch)
+    assert (hips_z - feet[:, 2] <= cfg.max_hip_height_m + 1e-6).all()
+    assert (hips_z - feet[:, 2] >= cfg.min_hip_height_m - 1e-6).all()

@@ -1,0 +1,58 @@
+"""The expert walks in the closed loop of GaitorPallet-v0 (short, seeded episodes)."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3.common.evaluation import evaluate_policy
+
+import gaitor_env  # noqa: F401
+from expert import ExpertController
+from expert.evaluation import run_episode, summarize
+from gaitor_env.terrain import Pallet, TerrainSpec
+
+FLAT = TerrainSpec.flat()
+CLIMB = TerrainSpec(pallets=(Pallet((1.6, 0.0), (1.2, 1.6), 0.10),), goal_x=3.0)
+
+
+def flat_run(gait, vx, seconds):
+    env = gym.make("GaitorPallet-v0", terrain=FLAT).unwrapped
+    label = {"trot": 1.0, "crawl": 0.0, "pace": -1.0}[gait]
+    result, log = run_episode(env, ExpertController(gait=gait), 0,
+                              command={"vx": vx, "gait": label}, max_seconds=seconds)
+    return result, log
+
+
+def test_trots_three_seconds_on_flat_ground():
+    result, log = flat_run("trot", 0.5, 3.0)
+    assert not result.fell and result.seconds == pytest.approx(3.0)
+    assert result.distance_m > 0.8  # about 0.45 m/s after the start
+    assert 0.06 < np.mean(result.swing_heights_m) < 0.12
+    assert result.qp_failures == 0 and result.tracking_rmse_rad < 0.05
+    lags = result.phase_lags
+    assert lags[3] == pytest.approx(0.0, abs=0.08) or lags[3] == pytest.approx(1.0, abs=0.08)
+    assert lags[1] == pytest.approx(0.5, abs=0.08)
+
+
+@pytest.mark.parametrize("gait, vx", [("crawl", 0.15), ("pace", 0.3)])
+def test_crawls_and_paces_on_flat_ground(gait, vx):
+    result, _ = flat_run(gait, vx, 3.0)
+    assert not result.fell and result.distance_m > 0.25 * vx * 3.0
+
+
+def test_climbs_a_ten_centimetre_pallet():
+    env = gym.make("GaitorPallet-v0", terrain=CLIMB).unwrapped
+    result, log = run_episode(env, ExpertController(gait="trot"), 0,
+                              command={"vx": 0.5, "gait": 1.0})
+    assert result.success and not result.fell
+    feet_z = log.array("foot_world")[:, :, 2]
+    assert feet_z.max() > 0.10 + 0.03  # the feet really went up onto the pallet
+    summary = summarize([result])
+    assert summary["success_by_height"]["5-10 cm"]["success_rate"] == 1.0
+
+
+def test_stable_baselines3_evaluate_policy_runs_the_expert():
+    env = gym.make("GaitorPallet-v0", terrain=FLAT, command={"vx": 0.3, "gait": 1.0},
+                   max_episode_steps=400)
+    mean_reward, _ = evaluate_policy(ExpertController(gait="trot"), env, n_eval_episodes=1,
+                                     warn=False)
+    assert mean_reward > 0.5 * 400  # alive and roughly tracking for the whole second

@@ -1,0 +1,66 @@
+import numpy as np
+import pytest
+
+from expert.footstep import (FootstepState, HeuristicFootstepPlanner, nominal_footholds,
+                             travel_direction)
+from expert.gaits import TROT
+from gaitor_env import constants as C
+from gaitor_env.height_map import HeightMap, HeightMapSensor
+from gaitor_env.state import RobotState
+from gaitor_env.terrain import Pallet, TerrainSpec
+
+
+def state(vx=0.0, phase=0.25):
+    robot = RobotState(np.array([0.0, 0.0, 0.5]), np.array([1.0, 0, 0, 0]), np.array([vx, 0, 0]),
+                       np.zeros(3), C.NOMINAL_JOINT_POS.copy(), np.zeros(12))
+    feet = np.array([[0.45, 0.3, 0.03], [-0.45, 0.3, 0.03], [0.45, -0.3, 0.03], [-0.45, -0.3, 0.03]])
+    return FootstepState(robot, 0.0, feet, TROT, phase, 0.72, 0.03, 0.5)
+
+
+def sensed(terrain):
+    heights = HeightMapSensor().measure(terrain, np.zeros(2), 0.0)
+    return HeightMap(heights, np.zeros(2), 0.0)
+
+
+def test_standing_on_flat_ground_steps_under_the_hips():
+    planner = HeuristicFootstepPlanner()
+    footholds = planner.plan(state(), np.array([0, 0, 0, 1, 1 / 0.72]), sensed(TerrainSpec.flat()))
+    np.testing.assert_allclose(footholds[:, :2], [[0.45, 0.3], [-0.45, 0.3], [0.45, -0.3],
+                                                  [-0.45, -0.3]], atol=1e-9)
+    np.testing.assert_allclose(footholds[:, 2], 0.03)
+
+
+def test_raibert_feedback_direction():
+    command = np.array([0.5, 0, 0, 1, 1 / 0.72])
+    on_speed = nominal_footholds(state(vx=0.5), command)
+    too_slow = nominal_footholds(state(vx=0.2), command)
+    # Slower than commanded: feet land further back (relative to where the base will be).
+    t_td = TROT.time_to_touchdown(0.25, 0.72)
+    back = (too_slow[:, 0] - 0.2 * t_td) - (on_speed[:, 0] - 0.5 * t_td)
+    assert (back < 0).all()
+    assert travel_direction(0.3, np.array([0.0, 0.2, 0, 0, 1])) == pytest.approx(0.3 + np.pi / 2)
+
+
+def test_footholds_keep_a_margin_from_pallet_edges():
+    # A pallet edge at x = 0.46, right where the front feet would step.
+    terrain = TerrainSpec(pallets=(Pallet((1.06, 0.0), (1.2, 2.0), 0.1),), goal_x=3.0,
+                          start=(-1.0, 0.0, 0.0))  # the robot under test stands at x = 0
+    planner = HeuristicFootstepPlanner()
+    footholds = planner.plan(state(), np.array([0, 0, 0, 1, 1 / 0.72]), sensed(terrain))
+    front = footholds[C.LEG_IS_FRONT]
+    clearance = terrain.edge_distance(front[:, :2])
+    assert (clearance >= planner.config.edge_margin_m - 0.02).all()
+    # Each foothold's height is the sensed terrain under it plus the foot radius.
+    np.testing.assert_allclose(front[:, 2], terrain.height_at(front[:, :2]) + 0.03, atol=0.005)
+
+
+def test_plain_callable_and_height_map_agree_on_flat_spots():
+    terrain = TerrainSpec(pallets=(Pallet((1.06, 0.0), (1.2, 2.0), 0.1),), goal_x=3.0,
+                          start=(-1.0, 0.0, 0.0))  # the robot under test stands at x = 0
+    hmap = sensed(terrain)
+    planner = HeuristicFootstepPlanner()
+    command = np.array([0, 0, 0, 1, 1 / 0.72])
+    a = planner.plan(state(), command, hmap)
+    b = planner.plan(state(), command, lambda xy: hmap.height_at(xy))
+    assert terrain.edge_distance(b[:, :2]).min() >= planner.config.edge_margin_m - 0.02
+    np.testing.assert_allclose(a[~C.LEG_IS_FRONT], b[~C.LEG_IS_FRONT])
