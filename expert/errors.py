@@ -17,3 +17,7 @@ class WBCInfeasible(ExpertError):
 
 class ControllerGaveUp(ExpertError):
     """The whole-body QP failed too many ticks in a row; the controller stops commanding."""
+
+
+class DatasetError(ExpertError, ValueError):
+    """A dataset is missing, truncated, corrupt or does not follow the schema."""

@@ -66,7 +66,8 @@ class FootstepPlanner(Protocol):
         """(4, 3) [m] world foot-centre positions at each leg's next touchdown."""
 
 
-def _rot(yaw: np.ndarray) -> np.ndarray:
+def rot2d(yaw: np.ndarray) -> np.ndarray:
+    """(..., 2, 2) planar rotations by ``yaw`` (...) [rad]."""
     c, s = np.cos(yaw), np.sin(yaw)
     return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
 
@@ -76,13 +77,13 @@ def neutral_points(state: FootstepState, command: np.ndarray) -> tuple[np.ndarra
     under the base) at the next touchdown and at the lift-off that follows, predicted with
     the measured velocity and the commanded one."""
     t_td = state.time_to_touchdown()
-    rot = _rot(np.array(state.yaw))
+    rot = rot2d(np.array(state.yaw))
     # Predict from the centre line with the mean velocity: a swaying base (pace) is back on
     # the centre line at every touchdown.
     mean_vel = rot @ state.robot.base_lin_vel[:2] - state.sway_velocity
     yaw_td = state.yaw + command[2] * t_td
     at_td = state.robot.base_pos[:2] - state.sway_offset + mean_vel * t_td[:, None] + np.einsum(
-        "kij,kj->ki", _rot(yaw_td), nominal_foot_xy(state.gait))
+        "kij,kj->ki", rot2d(yaw_td), nominal_foot_xy(state.gait))
     return at_td, at_td + (rot @ command[:2]) * state.stance_duration_s
 
 
@@ -90,7 +91,7 @@ def nominal_footholds(state: FootstepState, command: np.ndarray,
                       feedback_gain: float | None = None) -> np.ndarray:
     """(4, 2) [m] Raibert footholds in the world: under the hip at mid-stance, plus
     capture-point feedback on the velocity error. ``command`` is the env's (5,) command."""
-    rot = _rot(np.array(state.yaw))
+    rot = rot2d(np.array(state.yaw))
     v_world = rot @ state.robot.base_lin_vel[:2]  # (2,) [m/s] (ignores the small tilt)
     v_cmd = rot @ command[:2]
     if feedback_gain is None:
@@ -168,7 +169,7 @@ class HeuristicFootstepPlanner:
         """Callable: (4, K, 2) world candidates -> (4, K) bool, within each leg's reach."""
         c = self.config
         neutral = neutral_points(state, command)
-        rot_t = _rot(np.array(state.yaw)).T  # world -> heading frame
+        rot_t = rot2d(np.array(state.yaw)).T  # world -> heading frame
 
         def mask(candidates: np.ndarray) -> np.ndarray:
             ok = np.ones(candidates.shape[:2], dtype=bool)
@@ -184,7 +185,7 @@ class HeuristicFootstepPlanner:
         """(4, 2) the cheapest flat candidates around the nominal footholds (4, 2), with
         "ahead" along the world angle ``direction`` [rad]; with ``reachable`` (see
         :meth:`reachable`) only candidates within reach."""
-        rot = _rot(np.array(direction))
+        rot = rot2d(np.array(direction))
         candidates = nominal[:, None, :] + self._offsets @ rot.T  # (4, K, 2)
         centre, low, high = self._heights(candidates, height_at)  # each (4, K)
         reach = (np.ones(candidates.shape[:2], dtype=bool) if reachable is None

@@ -17,6 +17,8 @@ from gaitor_env.robot import build_pinocchio_model
 from gaitor_env.state import RobotState
 
 _WORLD = pin.LOCAL_WORLD_ALIGNED
+KNEE_JOINTS = np.array([3 * leg + 2 for leg in range(C.NUM_LEGS)])  # KFE indices in the joints
+KNEE_BEND_SIGN = np.where(C.LEG_IS_FRONT, -1.0, 1.0)  # front knees bend with KFE < 0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -86,12 +88,15 @@ class RobotModel:
 
     def inverse_kinematics(self, base_pos: np.ndarray, base_rot: np.ndarray,
                            feet_world: np.ndarray, joint_guess: np.ndarray,
-                           iterations: int = 1, damping: float = 1e-4) -> np.ndarray:
+                           iterations: int = 1, damping: float = 1e-4,
+                           min_knee_bend_rad: float = 0.25) -> np.ndarray:
         """Joint angles (12,) that put the feet at ``feet_world`` (4, 3) for a base pose.
 
         Damped Gauss-Newton on each leg from ``joint_guess``. Called every tick with the last
         answer as the guess, one iteration follows a smoothly moving target to a few microns;
-        from a cold start use more.
+        from a cold start use more. Knees stay bent by at least ``min_knee_bend_rad`` on their
+        own side (front KFE < 0, hind KFE > 0): near a stretched leg the Newton step would
+        otherwise jump to the mirrored knee.
         """
         m, d = self.model, self._ik_data
         joints = np.array(joint_guess, dtype=float)
@@ -106,6 +111,8 @@ class RobotModel:
             jt = np.swapaxes(jac, 1, 2)
             step = jt @ np.linalg.solve(jac @ jt + damping * np.eye(3), err[..., None])
             joints += step.reshape(C.NUM_JOINTS)
+            bend = np.maximum(KNEE_BEND_SIGN * joints[KNEE_JOINTS], min_knee_bend_rad)
+            joints[KNEE_JOINTS] = KNEE_BEND_SIGN * bend
         return joints
 
 

@@ -59,11 +59,17 @@ class Pallet:
     yaw: float = 0.0  # [rad] about world z
 
     def corners(self) -> np.ndarray:
-        """(4, 2) [m] footprint corners in the world frame, counter-clockwise."""
+        """(4, 2) [m] footprint corners in the world frame, counter-clockwise (read-only)."""
+        return self._corners
+
+    @functools.cached_property
+    def _corners(self) -> np.ndarray:
         hx, hy = self.size[0] / 2, self.size[1] / 2
         local = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
         c, s = math.cos(self.yaw), math.sin(self.yaw)
-        return local @ np.array([[c, s], [-s, c]]) + np.asarray(self.center)
+        corners = local @ np.array([[c, s], [-s, c]]) + np.asarray(self.center)
+        corners.setflags(write=False)
+        return corners
 
     def x_extent(self) -> tuple[float, float]:
         """(min x, max x) [m] of the footprint."""

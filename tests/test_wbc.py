@@ -42,7 +42,7 @@ def check_physics(robot, dyn, cmd, mu):
     f = cmd.forces[stance]
     assert (f[:, 2] >= 10.0 - 1e-6).all()
     assert (np.abs(f[:, :2]) <= mu * f[:, 2:3] + 1e-6).all()  # inside the friction pyramid
-    assert np.abs(cmd.torques).max() <= 80.0 + 1e-6
+    assert np.abs(cmd.torques).max() <= 75.0 + 1e-6  # the QP keeps 5 N·m below the drive limit
     contact_acc = jac @ qdd + dyn.foot_drift[stance].ravel()
     assert np.abs(contact_acc).max() < 1e-5  # stance feet do not accelerate
 

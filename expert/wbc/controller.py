@@ -15,11 +15,11 @@ import dataclasses
 
 import numpy as np
 
-from expert.kinematics import Dynamics, RobotModel
+from expert.kinematics import KNEE_BEND_SIGN, KNEE_JOINTS, Dynamics, RobotModel
 from expert.wbc.qp import QPSolver, WBCProblem
 from expert.wbc.tasks import (NV, AccelerationTask, BaseOrientationTask, ComTask, CostTerm,
                               ForceTask, PostureTask, SwingFootTask)
-from gaitor_env.constants import CONTROL_DT_S, GRAVITY_MPS2, LEG_IS_FRONT, NUM_JOINTS, NUM_LEGS
+from gaitor_env.constants import CONTROL_DT_S, GRAVITY_MPS2, NUM_JOINTS, NUM_LEGS
 
 _INF = 1e20
 
@@ -31,7 +31,7 @@ class WBCConfig:
     friction_coefficient: float = 0.5  # of the pyramid; the env's floors have 0.5-1.2
     min_normal_force_n: float = 10.0
     max_normal_force_n: float = 800.0
-    torque_limit_nm: float = 80.0
+    torque_limit_nm: float = 75.0  # the drives clip at 80: headroom for their PD corrections
     com_kp: tuple[float, float, float] = (80.0, 80.0, 200.0)
     com_kd: tuple[float, float, float] = (18.0, 18.0, 28.0)
     com_weight: float = 10.0
@@ -122,9 +122,9 @@ class WholeBodyController:
         self.acceleration_task = AccelerationTask(c.acceleration_weight)
         self.solver = QPSolver(c.backend)
         self._cone = _pyramid(c.friction_coefficient)
-        self._knee_joints = np.array([3 * leg + 2 for leg in range(NUM_LEGS)])  # KFE indices
-        self._knee_cols = 6 + self._knee_joints  # their columns in x
-        self._knee_sign = np.where(LEG_IS_FRONT, -1.0, 1.0)  # front knees bend negative
+        self._knee_joints = KNEE_JOINTS
+        self._knee_cols = 6 + KNEE_JOINTS  # their columns in x
+        self._knee_sign = KNEE_BEND_SIGN
 
     def problem(self, dyn: Dynamics, ref: WBCReference, relaxed: bool = False) -> WBCProblem:
         """The QP of this tick (exposed for tests and for debugging a failure).

@@ -1,0 +1,300 @@
+"""Generating the paper's dataset: the expert over pallet courses (trot, crawl) and flat ground
+(pace), in parallel, crash-safe and resumable.
+
+Task ``i`` has seed ``config.seed + i``; its gait follows ``config.gait_mix`` cyclically and
+everything else (course, command schedule) is drawn from its seed, so a task means the same
+episode in every run. Workers write each kept episode to its own file atomically; the main
+process logs rejected tasks; ``resume`` skips every task already on disk.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.metadata
+import json
+import multiprocessing
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from expert.dataset.episode import EpisodeRecorder, write_episode_file
+from expert.dataset.schema import FORMAT
+from expert.dataset.storage import (EPISODES_DIR, assemble, episode_file_name,
+                                    finished_episode_files, parse_episode_file_name)
+from expert.errors import DatasetError
+from gaitor_env.constants import CONTROL_DT_S, GAIT_LABELS
+from gaitor_env.terrain import RandomCourseConfig, TerrainSpec
+
+REJECTED_LOG = "rejected.jsonl"
+CONFIG_FILE = "generation.json"
+
+
+@dataclasses.dataclass(frozen=True)
+class GenerationConfig:
+    """What the dataset contains (the paper: ~30 min of trot and crawl over pallets up to
+    12.5 cm, pace on flat ground)."""
+
+    minutes: float = 30.0
+    seed: int = 0
+    gait_mix: tuple[str, ...] = ("trot", "crawl", "trot", "crawl", "pace")
+    speeds: tuple[tuple[str, float, float], ...] = (
+        ("trot", 0.3, 0.6), ("crawl", 0.1, 0.2), ("pace", 0.1, 0.3))
+    segment_s: tuple[float, float] = (2.0, 4.0)  # command segments
+    lateral_probability: float = 0.2
+    lateral_mps: tuple[float, float] = (0.05, 0.12)
+    yaw_probability: float = 0.2  # a yaw segment is followed by the opposite one
+    yaw_rate: tuple[float, float] = (0.1, 0.25)
+    pace_seconds: float = 15.0
+    trot_course_length_m: float = 8.0
+    crawl_course_length_m: float = 4.5
+    time_margin: float = 1.5  # a course may take this times its nominal duration (+5 s)
+
+    def to_dict(self) -> dict:
+        return json.loads(json.dumps(dataclasses.asdict(self)))
+
+
+@dataclasses.dataclass(frozen=True)
+class EpisodeTask:
+    index: int
+    seed: int
+    gait: str
+    terrain: dict
+    commands: list  # schedule: dicts with "t"
+    seconds: float  # time budget
+
+
+def make_task(config: GenerationConfig, index: int) -> EpisodeTask:
+    """Task ``index`` of the stream (deterministic)."""
+    seed = config.seed + index
+    gait = config.gait_mix[index % len(config.gait_mix)]
+    rng = np.random.default_rng(seed)
+    low, high = next((lo, hi) for name, lo, hi in config.speeds if name == gait)
+    speed = float(rng.uniform(low, high))
+    if gait == "pace":
+        terrain, seconds = TerrainSpec.flat(goal_x=1000.0), config.pace_seconds
+    else:
+        length = config.trot_course_length_m if gait == "trot" else config.crawl_course_length_m
+        terrain = TerrainSpec.random(rng, max_course_length_m=length)
+        seconds = config.time_margin * terrain.goal_x / speed + 5.0
+    commands = _schedule(config, rng, gait, speed, seconds)
+    return EpisodeTask(index, seed, gait, terrain.to_dict(), commands, seconds)
+
+
+def _schedule(config: GenerationConfig, rng, gait: str, speed: float, seconds: float) -> list:
+    label = GAIT_LABELS[gait]
+    commands, t, pending_yaw = [], 0.0, None
+    while t < seconds:
+        entry = {"t": round(t, 4), "vx": speed, "vy": 0.0, "yaw_rate": 0.0, "gait": label}
+        duration = float(rng.uniform(*config.segment_s))
+        if pending_yaw is not None:
+            entry["yaw_rate"], duration = -pending_yaw[0], pending_yaw[1]
+            pending_yaw = None
+        elif t > 0 and rng.random() < config.yaw_probability:
+            entry["yaw_rate"] = float(rng.choice([-1, 1]) * rng.uniform(*config.yaw_rate))
+            pending_yaw = (entry["yaw_rate"], duration)
+        elif t > 0 and rng.random() < config.lateral_probability:
+            entry["vy"] = float(rng.choice([-1, 1]) * rng.uniform(*config.lateral_mps))
+        commands.append(entry)
+        t += duration
+    return commands
+
+
+# --- running tasks (worker processes) -----------------------------------------------------
+
+_WORKER: dict = {}
+
+
+def _worker_init() -> None:
+    import gymnasium as gym
+
+    import gaitor_env  # noqa: F401  (registration)
+    from expert.controller import ExpertController
+
+    env = gym.make("GaitorPallet-v0").unwrapped
+    _WORKER["env"] = env
+    _WORKER["experts"] = {g: ExpertController(gait=g) for g in ("trot", "crawl", "pace")}
+
+
+def run_task(task: EpisodeTask, episodes_dir: str) -> dict:
+    """Run one task; keep it (write its file) if the expert neither fell nor diverged and, on
+    a course, reached the goal. Returns a summary."""
+    if not _WORKER:
+        _worker_init()
+    env, expert = _WORKER["env"], _WORKER["experts"][task.gait]
+    started = time.perf_counter()
+    obs, _ = env.reset(seed=task.seed, options={"terrain": task.terrain, "command": task.commands})
+    ticks = int(round(task.seconds / CONTROL_DT_S))
+    recorder = EpisodeRecorder(env.observation_space, ticks)
+    recorder.start(obs)
+    expert.reset()
+    reason, info = "", {}
+    for _ in range(ticks):
+        action, _ = expert.predict(obs)
+        next_obs, reward, terminated, truncated, info = env.step(action)
+        recorder.record(obs, expert.last_tick, action, next_obs, reward, terminated, truncated,
+                        info)
+        obs = next_obs
+        if terminated:
+            break
+    course = bool(task.terrain["pallets"])
+    if info.get("termination_reason"):
+        reason = info["termination_reason"]
+    elif course and not info.get("success", False):
+        reason = "timeout"
+    seconds = recorder.steps * CONTROL_DT_S
+    summary = {"index": task.index, "seed": task.seed, "gait": task.gait, "seconds": seconds,
+               "kept": not reason, "reason": reason,
+               "wall_s": time.perf_counter() - started}
+    if not reason:
+        attrs = {"seed": task.seed, "task": task.index, "gait": task.gait,
+                 "total_steps": recorder.steps, "seconds": seconds, "terrain": task.terrain,
+                 "commands": task.commands, "qp_failures": expert.last_tick.qp_failures}
+        write_episode_file(Path(episodes_dir) / episode_file_name(task.index, task.seed),
+                           recorder.arrays(), attrs)
+    return summary
+
+
+# --- the whole run ------------------------------------------------------------------------
+
+
+def _versions() -> dict:
+    out = {}
+    for name in ("gaitor", "mujoco", "pin", "numpy", "gymnasium", "h5py", "torch",
+                 "stable_baselines3", "example-robot-data", "proxsuite"):
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def _prepare(out: Path, config: GenerationConfig, resume: bool) -> tuple[set, list]:
+    """Check the output folder; return the task indices already done and the rejected log."""
+    episodes = out / EPISODES_DIR
+    config_file = out / CONFIG_FILE
+    if config_file.exists() and not resume:
+        raise DatasetError(f"{out} already holds a dataset run; pass --resume to continue it "
+                           "or choose another --out")
+    if resume and config_file.exists():
+        saved = json.loads(config_file.read_text())
+        if saved != config.to_dict():
+            raise DatasetError(f"--resume with a different configuration than the run in {out} "
+                               f"(saved: {saved})")
+    episodes.mkdir(parents=True, exist_ok=True)
+    for stale in episodes.glob("*.tmp"):  # episodes in flight when the last run was killed
+        stale.unlink()
+    tmp = config_file.with_name(CONFIG_FILE + ".tmp")
+    tmp.write_text(json.dumps(config.to_dict(), indent=2))
+    os.replace(tmp, config_file)
+    done = {parse_episode_file_name(p.name)[0] for p in finished_episode_files(out)}
+    rejected = []
+    log = episodes / REJECTED_LOG
+    if log.exists():
+        for line in log.read_text().splitlines():
+            try:
+                rejected.append(json.loads(line))
+            except json.JSONDecodeError:
+                continue  # a line cut short by a kill
+    return done | {r["index"] for r in rejected}, rejected
+
+
+def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
+             resume: bool = False, progress: bool = True) -> dict:
+    """Generate (or continue) a dataset in ``out``; returns the run's summary."""
+    import gymnasium as gym
+    from tqdm import tqdm
+
+    import gaitor_env  # noqa: F401
+
+    out = Path(out)
+    done, rejected = _prepare(out, config, resume)
+    episodes_dir = str(out / EPISODES_DIR)
+    kept_s = {}
+    for path in finished_episode_files(out):
+        index, _ = parse_episode_file_name(path.name)
+        gait = make_task(config, index).gait
+        kept_s[gait] = kept_s.get(gait, 0.0) + _episode_seconds(path)
+    target_s = 60.0 * config.minutes
+    started, simulated, new_rejected, next_index = time.time(), 0.0, 0, 0
+    bar = tqdm(total=round(config.minutes, 2), unit="min", disable=not progress,
+               desc="dataset", bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} min [{elapsed}]")
+    bar.update(round(sum(kept_s.values()) / 60, 2))
+
+    def tasks():
+        nonlocal next_index
+        while True:
+            while next_index in done:
+                next_index += 1
+            yield make_task(config, next_index)
+            next_index += 1
+
+    log = open(Path(episodes_dir) / REJECTED_LOG, "a")
+    pool = multiprocessing.get_context("spawn").Pool(workers, initializer=_worker_init) \
+        if workers > 1 else None
+    try:
+        stream, in_flight = tasks(), []
+        while sum(kept_s.values()) < target_s or in_flight:
+            while sum(kept_s.values()) < target_s and len(in_flight) < max(workers, 1):
+                task = next(stream)
+                in_flight.append(pool.apply_async(run_task, (task, episodes_dir)) if pool
+                                 else _Done(run_task(task, episodes_dir)))
+            result = _wait_first(in_flight)
+            simulated += result["seconds"]
+            if result["kept"]:
+                kept_s[result["gait"]] = kept_s.get(result["gait"], 0.0) + result["seconds"]
+                bar.update(round(result["seconds"] / 60, 4))
+            else:
+                new_rejected += 1
+                log.write(json.dumps({k: result[k] for k in ("index", "seed", "gait", "reason",
+                                                             "seconds")}) + "\n")
+                log.flush()
+                os.fsync(log.fileno())
+    finally:
+        log.close()
+        bar.close()
+        if pool is not None:
+            pool.terminate()
+    wall = time.time() - started
+    env = gym.make("GaitorPallet-v0")
+    extra = {"format": FORMAT, "generation": config.to_dict(), "versions": _versions()}
+    assemble(out, observation_space=env.observation_space, action_space=env.action_space,
+             env_spec_json=env.spec.to_json(), extra=extra)
+    files = finished_episode_files(out)
+    return {
+        "dataset": str(out), "episodes_kept": len(files),
+        "episodes_rejected": len(rejected) + new_rejected,
+        "minutes_per_gait": {g: round(s / 60, 3) for g, s in sorted(kept_s.items())},
+        "minutes": round(sum(kept_s.values()) / 60, 3), "wall_s": round(wall, 1),
+        "simulated_s_this_run": round(simulated, 1),
+        "real_time_factor": round(simulated / wall, 2) if wall > 0 else None,
+    }
+
+
+class _Done:
+    """A finished result in the shape of multiprocessing's AsyncResult."""
+
+    def __init__(self, value):
+        self.value = value
+
+    def ready(self) -> bool:
+        return True
+
+    def get(self):
+        return self.value
+
+
+def _wait_first(in_flight: list):
+    while True:
+        for i, job in enumerate(in_flight):
+            if job.ready():
+                return in_flight.pop(i).get()
+        time.sleep(0.02)
+
+
+def _episode_seconds(path: Path) -> float:
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return float(f["episode"].attrs["seconds"])

@@ -1,0 +1,222 @@
+"""Assembling, reading and validating a dataset directory (layout: :mod:`expert.dataset.schema`).
+
+Generation writes each finished episode to ``<dir>/episodes/`` as its own file, atomically;
+:func:`assemble` then builds ``<dir>/data/main_data.hdf5`` and ``metadata.json`` from them, again
+through temporary files and renames. A run killed at any moment therefore never leaves a
+half-written file under a final name, and the episode files are the source of truth for
+``--resume``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from expert.dataset.schema import INFO_FIELDS, STEP_KEYS, gait_name, minari_metadata
+from expert.errors import DatasetError
+from gaitor_env.constants import CONTROL_DT_S
+
+EPISODES_DIR = "episodes"
+DATA_DIR = "data"
+MAIN_FILE = "main_data.hdf5"
+METADATA_FILE = "metadata.json"
+
+
+def episode_file_name(index: int, seed: int) -> str:
+    return f"task-{index:06d}-seed-{seed}.h5"
+
+
+def parse_episode_file_name(name: str) -> tuple[int, int]:
+    stem = name[: -len(".h5")]
+    _, index, _, seed = stem.split("-")
+    return int(index), int(seed)
+
+
+def finished_episode_files(root: str | Path) -> list[Path]:
+    """Complete episode files (no temporaries), in task order."""
+    folder = Path(root) / EPISODES_DIR
+    if not folder.is_dir():
+        return []
+    return sorted(p for p in folder.glob("task-*.h5"))
+
+
+def _fsync(path: Path) -> None:
+    with open(path, "rb") as handle:
+        os.fsync(handle.fileno())
+
+
+def assemble(root: str | Path, *, observation_space, action_space, env_spec_json: str,
+             extra: dict) -> Path:
+    """Build ``data/main_data.hdf5`` and ``data/metadata.json`` from the episode files."""
+    root = Path(root)
+    data = root / DATA_DIR
+    data.mkdir(parents=True, exist_ok=True)
+    main, tmp = data / MAIN_FILE, data / (MAIN_FILE + ".tmp")
+    total_steps, seeds = 0, []
+    with h5py.File(tmp, "w", track_order=True) as dst:
+        for i, path in enumerate(finished_episode_files(root)):
+            with h5py.File(path, "r") as src:
+                src.copy(src["episode"], dst, name=f"episode_{i}")
+            group = dst[f"episode_{i}"]
+            group.attrs["id"] = i
+            total_steps += int(group.attrs["total_steps"])
+            seeds.append(int(group.attrs["seed"]))
+        total_episodes = len(dst.keys())
+    _fsync(tmp)
+    os.replace(tmp, main)
+    meta = minari_metadata(observation_space=observation_space, action_space=action_space,
+                           env_spec_json=env_spec_json, total_episodes=total_episodes,
+                           total_steps=total_steps, extra={**extra, "episode_seeds": seeds})
+    meta_tmp = data / (METADATA_FILE + ".tmp")
+    meta_tmp.write_text(json.dumps(meta))
+    _fsync(meta_tmp)
+    os.replace(meta_tmp, data / METADATA_FILE)
+    return data
+
+
+def _data_dir(path: str | Path) -> Path:
+    """Accept the dataset directory, its data/ folder or the main file."""
+    path = Path(path)
+    if path.is_file():
+        path = path.parent
+    if (path / DATA_DIR / MAIN_FILE).exists() or (path / DATA_DIR / METADATA_FILE).exists():
+        path = path / DATA_DIR
+    if not (path / METADATA_FILE).is_file():
+        raise FileNotFoundError(f"no dataset at {path}: expected {DATA_DIR}/{METADATA_FILE} and "
+                                f"{DATA_DIR}/{MAIN_FILE} (run scripts/generate_dataset.py)")
+    return path
+
+
+def _read_group(group: h5py.Group) -> dict:
+    return {k: (_read_group(v) if isinstance(v, h5py.Group) else v[()]) for k, v in group.items()}
+
+
+class DatasetReader:
+    """The project's reader: each episode as a dict of numpy arrays.
+
+    ``episode(i)`` returns ``{"observations": {key: (T+1, ...)}, "actions": (T, 36),
+    "rewards"/"terminations"/"truncations": (T,), "infos": {field: (T+1, ...)},
+    "attrs": {...}}``.
+    """
+
+    def __init__(self, path: str | Path):
+        self.data_dir = _data_dir(path)
+        try:
+            self.metadata = json.loads((self.data_dir / METADATA_FILE).read_text())
+        except json.JSONDecodeError as err:
+            raise DatasetError(f"{self.data_dir / METADATA_FILE} is not valid JSON: {err}") from err
+        self.main_file = self.data_dir / MAIN_FILE
+        try:
+            with h5py.File(self.main_file, "r") as f:
+                self._names = sorted(f.keys(), key=lambda n: int(n.split("_")[1]))
+        except (OSError, ValueError) as err:
+            raise DatasetError(f"{self.main_file} is not a readable HDF5 file (truncated or "
+                               f"corrupt?): {err}") from err
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+    def episode(self, index: int) -> dict:
+        try:
+            with h5py.File(self.main_file, "r") as f:
+                group = f[self._names[index]]
+                out = _read_group(group)
+                out["attrs"] = {k: _decode_attr(v) for k, v in group.attrs.items()}
+        except (OSError, KeyError) as err:
+            raise DatasetError(f"episode {index} of {self.main_file} cannot be read (corrupt "
+                               f"data or failed checksum?): {err}") from err
+        return out
+
+    def __iter__(self):
+        for i in range(len(self)):
+            yield self.episode(i)
+
+
+def _decode_attr(value):
+    if isinstance(value, bytes):
+        value = value.decode()
+    if isinstance(value, str) and value[:1] in "[{":
+        try:
+            return json.loads(value)
+        except json.JSONDecodeError:
+            return value
+    return value.item() if isinstance(value, np.generic) else value
+
+
+@dataclasses.dataclass(frozen=True)
+class ValidationReport:
+    episodes: int
+    steps: int
+    minutes_per_gait: dict
+
+    @property
+    def minutes(self) -> float:
+        return float(sum(self.minutes_per_gait.values()))
+
+
+def validate(path: str | Path, observation_space) -> ValidationReport:
+    """Check a dataset: schema, lengths, no NaN, totals; minutes per gait.
+
+    Raises:
+        FileNotFoundError: if there is no dataset there.
+        DatasetError: naming the first problem found (a truncated or corrupt file included).
+    """
+    reader = DatasetReader(path)
+    meta = reader.metadata
+    for key in ("dataset_id", "minari_version", "observation_space", "action_space",
+                "total_episodes", "total_steps"):
+        if key not in meta:
+            raise DatasetError(f"metadata.json lacks {key!r}")
+    steps, minutes = 0, {}
+    for i in range(len(reader)):
+        ep = reader.episode(i)
+        t = _check_episode(i, ep, observation_space)
+        steps += t
+        gait = gait_name(float(ep["infos"]["gait_label"][0]))
+        minutes[gait] = minutes.get(gait, 0.0) + t * CONTROL_DT_S / 60
+    if len(reader) != meta["total_episodes"] or steps != meta["total_steps"]:
+        raise DatasetError(f"metadata says {meta['total_episodes']} episodes / "
+                           f"{meta['total_steps']} steps, the file holds {len(reader)} / {steps}")
+    return ValidationReport(len(reader), steps, minutes)
+
+
+def _check_episode(i: int, ep: dict, observation_space) -> int:
+    where = f"episode {i}"
+    missing = {"observations", "infos", *STEP_KEYS} - set(ep)
+    if missing:
+        raise DatasetError(f"{where} lacks {sorted(missing)}")
+    t = len(ep["actions"])
+    if t == 0 or ep["attrs"].get("total_steps") != t:
+        raise DatasetError(f"{where}: {t} actions but total_steps={ep['attrs'].get('total_steps')}")
+    for key in STEP_KEYS[1:]:
+        if ep[key].shape != (t,):
+            raise DatasetError(f"{where}: {key} has shape {ep[key].shape}, expected ({t},)")
+    if ep["actions"].shape != (t, 36):
+        raise DatasetError(f"{where}: actions have shape {ep['actions'].shape}, expected ({t}, 36)")
+    for key, space in observation_space.items():
+        _check_array(f"{where} observations/{key}", ep["observations"].get(key),
+                     (t + 1,) + space.shape)
+    for field in INFO_FIELDS:
+        _check_array(f"{where} infos/{field.name}", ep["infos"].get(field.name),
+                     (t + 1,) + field.shape)
+    _check_array(f"{where} actions", ep["actions"], (t, 36))
+    return t
+
+
+def _check_array(where: str, value, shape) -> None:
+    if value is None:
+        raise DatasetError(f"{where} is missing")
+    if value.shape != tuple(shape):
+        raise DatasetError(f"{where} has shape {value.shape}, expected {tuple(shape)}")
+    if np.issubdtype(value.dtype, np.floating) and not np.isfinite(value).all():
+        bad = int(np.argmax(~np.isfinite(value).reshape(len(value), -1).all(axis=1)))
+        raise DatasetError(f"{where} has a NaN or infinite value (row {bad})")
+
+
+__all__ = ["DatasetReader", "ValidationReport", "assemble", "episode_file_name",
+           "finished_episode_files", "parse_episode_file_name", "validate"]

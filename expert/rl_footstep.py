@@ -1,0 +1,181 @@
+"""The RL footstep planner (RLOC-style): PPO corrections of the nominal footholds.
+
+:func:`train` runs stable-baselines3's PPO on :class:`~expert.footstep_env.FootholdEnv` and
+exports the actor; :class:`RLFootstepPlanner` runs it (numpy, a few microseconds per call) behind
+the same ``plan(state, command, height_at)`` interface as the heuristic planner. The shipped
+weights (``expert/weights/footstep_planner.pt``) are a state_dict plus config, loaded with
+``torch.load(..., weights_only=True)``; the README records the command that produced them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from expert.footstep import (FootstepState, HeightFn, HeuristicFootstepPlanner,
+                             nominal_footholds)
+from expert.footstep_env import (FootholdEnv, FootholdEnvConfig, apply_correction,
+                                 foothold_observations)
+
+DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "footstep_planner.pt"
+CHECKPOINT_FORMAT = "gaitor.footstep_planner/1"
+
+
+class RLFootstepPlanner:
+    """Nominal (Raibert) footholds corrected by a trained policy.
+
+    Args:
+        layers: the actor's (weight (out, in), bias (out,)) pairs; tanh between them.
+        env_config: the observation and action layout the policy was trained with.
+    """
+
+    def __init__(self, layers: list[tuple[np.ndarray, np.ndarray]],
+                 env_config: FootholdEnvConfig = FootholdEnvConfig()):
+        self.layers = [(np.asarray(w, dtype=float), np.asarray(b, dtype=float)) for w, b in layers]
+        self.env_config = env_config
+        self._reach = HeuristicFootstepPlanner()
+
+    @staticmethod
+    def available(path: str | Path | None = None) -> bool:
+        return Path(path or DEFAULT_WEIGHTS).is_file()
+
+    @classmethod
+    def load(cls, path: str | Path | None = None) -> "RLFootstepPlanner":
+        """Load a checkpoint written by :func:`export_policy` (the shipped one by default).
+
+        Raises:
+            FileNotFoundError: if there is no such file.
+            ValueError: if it is not a footstep-planner checkpoint.
+        """
+        import torch
+
+        path = Path(path or DEFAULT_WEIGHTS)
+        if not path.is_file():
+            raise FileNotFoundError(f"no footstep-planner weights at {path}; train them with "
+                                    "scripts/train_footstep_planner.py")
+        data = torch.load(path, map_location="cpu", weights_only=True)
+        if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
+            raise ValueError(f"{path} is not a footstep-planner checkpoint "
+                             f"(expected format {CHECKPOINT_FORMAT!r})")
+        state = data["state_dict"]
+        layers = [(state[f"{i}.weight"].numpy(), state[f"{i}.bias"].numpy())
+                  for i in range(data["config"]["num_layers"])]
+        env_config = FootholdEnvConfig(**{k: (tuple(map(tuple, v)) if k == "speeds" else v)
+                                          for k, v in data["config"]["env"].items()})
+        return cls(layers, env_config)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """(L, 2) deterministic actions (the policy mean, clipped to [-1, 1]) for obs (L, D)."""
+        x = np.asarray(obs, dtype=float)
+        for i, (w, b) in enumerate(self.layers):
+            x = x @ w.T + b
+            if i < len(self.layers) - 1:
+                x = np.tanh(x)
+        return np.clip(x, -1.0, 1.0)
+
+    def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
+        nominal = nominal_footholds(state, command)  # (4, 2)
+        obs = foothold_observations(state, command, nominal, height_at, self.env_config)
+        xy = apply_correction(nominal, self.act(obs), state.yaw, self.env_config)
+        # A correction that would leave the leg's reach is not taken.
+        reachable = self._reach.reachable(state, command)(xy[:, None, :])[:, 0]
+        xy = np.where(reachable[:, None], xy, nominal)
+        return np.column_stack([xy, height_at(xy) + state.foot_radius_m])
+
+
+def default_planner():
+    """The RL planner when its weights are shipped, else the heuristic one."""
+    return RLFootstepPlanner.load() if RLFootstepPlanner.available() else HeuristicFootstepPlanner()
+
+
+# --- training ---------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainingConfig:
+    total_steps: int = 300_000
+    seed: int = 0
+    num_envs: int = 8
+    net_arch: tuple[int, ...] = (128, 128)
+    learning_rate: float = 3e-4
+    n_steps: int = 512  # per env and rollout
+    batch_size: int = 512
+    n_epochs: int = 8
+    ent_coef: float = 0.0
+    device: str = "cpu"
+
+
+def train(config: TrainingConfig = TrainingConfig(), env_config: FootholdEnvConfig | None = None,
+          progress: bool = True, on_rollout: Callable[[int, float], None] | None = None):
+    """PPO on the foothold env; returns the trained SB3 model and the (steps, mean reward)
+    learning curve."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.env_util import make_vec_env
+
+    torch.manual_seed(config.seed)
+    env_config = env_config or FootholdEnvConfig()
+    envs = make_vec_env(lambda: FootholdEnv(env_config), n_envs=config.num_envs,
+                        seed=config.seed)
+    curve: list[tuple[int, float]] = []
+
+    class Curve(BaseCallback):
+        def _on_step(self) -> bool:
+            return True
+
+        def _on_rollout_end(self) -> None:
+            rewards = self.model.rollout_buffer.rewards
+            curve.append((self.num_timesteps, float(np.mean(rewards))))
+            if on_rollout is not None:
+                on_rollout(*curve[-1])
+
+    model = PPO("MlpPolicy", envs, learning_rate=config.learning_rate, n_steps=config.n_steps,
+                batch_size=config.batch_size, n_epochs=config.n_epochs, gamma=0.0,
+                gae_lambda=0.0, ent_coef=config.ent_coef, seed=config.seed,
+                policy_kwargs={"net_arch": list(config.net_arch)}, device=config.device,
+                verbose=0)
+    model.learn(total_timesteps=config.total_steps, callback=Curve(), progress_bar=progress)
+    return model, curve
+
+
+def export_policy(model, path: str | Path, env_config: FootholdEnvConfig, training: dict) -> Path:
+    """Write the actor of an SB3 PPO model as a weights-only checkpoint (atomically)."""
+    import torch
+
+    linears = [m for m in model.policy.mlp_extractor.policy_net if isinstance(m, torch.nn.Linear)]
+    linears.append(model.policy.action_net)
+    state_dict = {}
+    for i, layer in enumerate(linears):
+        state_dict[f"{i}.weight"] = layer.weight.detach().cpu().clone()
+        state_dict[f"{i}.bias"] = layer.bias.detach().cpu().clone()
+    env = dataclasses.asdict(env_config)
+    env["speeds"] = [list(s) for s in env_config.speeds]
+    data = {"format": CHECKPOINT_FORMAT, "state_dict": state_dict,
+            "config": {"num_layers": len(linears), "activation": "tanh", "env": env},
+            "training": training}
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(data, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def mean_reward(planner_act: Callable[[np.ndarray], np.ndarray], episodes: int = 500,
+                seed: int = 10_000) -> float:
+    """Mean FootholdEnv reward of a deterministic policy over fresh seeded scenarios."""
+    env = FootholdEnv()
+    total = 0.0
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i)
+        total += env.step(planner_act(obs[None])[0])[1]
+    return total / episodes
+
+
+__all__ = ["DEFAULT_WEIGHTS", "RLFootstepPlanner", "TrainingConfig", "default_planner",
+           "export_policy", "mean_reward", "train"]

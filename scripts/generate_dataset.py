@@ -1,0 +1,41 @@
+"""Generate the expert dataset: trot and crawl over pallet courses, pace on flat ground.
+
+    python scripts/generate_dataset.py --minutes 30 --out outputs/datasets/gaitor/pallets-v0 \\
+        --workers 2 --seed 0 [--resume]
+
+The output folder follows Minari's layout: with MINARI_DATASETS_PATH=outputs/datasets,
+``minari.load_dataset("gaitor/pallets-v0")`` reads it; ``expert.dataset.DatasetReader(out)``
+gives numpy arrays per episode. Kill it at any time; ``--resume`` continues the run.
+"""
+
+import argparse
+import json
+import os
+import sys
+
+from expert.dataset import GenerationConfig, generate
+from expert.errors import DatasetError
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--minutes", type=float, default=30.0, help="minutes of kept data")
+    p.add_argument("--out", required=True, help="dataset folder")
+    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
+    p.add_argument("--no-progress", action="store_true")
+    args = p.parse_args()
+    if args.minutes <= 0 or args.workers < 1:
+        p.error("--minutes must be > 0 and --workers >= 1")
+    config = GenerationConfig(minutes=args.minutes, seed=args.seed)
+    try:
+        summary = generate(config, args.out, workers=args.workers, resume=args.resume,
+                           progress=not args.no_progress)
+    except DatasetError as err:
+        sys.exit(f"error: {err}")
+    print(json.dumps(summary, indent=2))
+
+
+if __name__ == "__main__":
+    main()
