@@ -14,7 +14,8 @@ import numpy as np
 
 from expert.base_motion import BaseMotionConfig, BaseMotionPlanner
 from expert.errors import WBCInfeasible
-from expert.footstep import FootstepPlanner, FootstepState, HeuristicFootstepPlanner
+from expert.footstep import FootstepPlanner, FootstepState
+from expert.rl_footstep import planner_by_name
 from expert.gaits import Gait, GaitClock, gait_by_name, nearest_gait
 from expert.kinematics import RobotModel
 from expert.swing import SwingConfig, swing_apex, swing_reference
@@ -80,14 +81,15 @@ class ExpertController:
     Args:
         gait: "trot", "crawl", "pace", or None to take the demonstrated gait nearest to the
             command's gait label at each episode start.
-        planner: a :class:`~expert.footstep.FootstepPlanner`; default the heuristic planner.
+        planner: a :class:`~expert.footstep.FootstepPlanner`, or a name ("auto", "rl",
+            "heuristic"); default "auto": the RL planner when its weights are shipped.
         config: timing rules and the configs of the parts.
     """
 
-    def __init__(self, gait: str | None = "trot", planner: FootstepPlanner | None = None,
+    def __init__(self, gait: str | None = "trot", planner: FootstepPlanner | str = "auto",
                  config: ExpertConfig = ExpertConfig()):
         self.fixed_gait = None if gait is None else gait_by_name(gait)
-        self.planner = planner or HeuristicFootstepPlanner()
+        self.planner = planner_by_name(planner) if isinstance(planner, str) else planner
         self.config = config
         self.robot = RobotModel()
         self.wbc = WholeBodyController(self.robot, config.wbc)

@@ -92,6 +92,20 @@ def default_planner():
     return RLFootstepPlanner.load() if RLFootstepPlanner.available() else HeuristicFootstepPlanner()
 
 
+PLANNER_NAMES = ("auto", "rl", "heuristic")
+
+
+def planner_by_name(name: str):
+    """"rl" (the shipped weights), "heuristic", or "auto" (rl when shipped)."""
+    if name == "auto":
+        return default_planner()
+    if name == "rl":
+        return RLFootstepPlanner.load()
+    if name == "heuristic":
+        return HeuristicFootstepPlanner()
+    raise ValueError(f"planner must be one of {PLANNER_NAMES}, got {name!r}")
+
+
 # --- training ---------------------------------------------------------------------------------
 
 
@@ -177,5 +191,5 @@ def mean_reward(planner_act: Callable[[np.ndarray], np.ndarray], episodes: int =
     return total / episodes
 
 
-__all__ = ["DEFAULT_WEIGHTS", "RLFootstepPlanner", "TrainingConfig", "default_planner",
-           "export_policy", "mean_reward", "train"]
+__all__ = ["DEFAULT_WEIGHTS", "PLANNER_NAMES", "RLFootstepPlanner", "TrainingConfig",
+           "default_planner", "export_policy", "mean_reward", "planner_by_name", "train"]

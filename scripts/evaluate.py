@@ -15,6 +15,7 @@ import os
 from pathlib import Path
 
 from expert.controller import ExpertController
+from expert.rl_footstep import PLANNER_NAMES, RLFootstepPlanner
 from expert.evaluation import evaluate, format_table, summarize
 from gaitor_env.terrain import TerrainSpec
 
@@ -26,6 +27,8 @@ def parse_args():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--controller", choices=["expert"], default="expert")
     p.add_argument("--gait", choices=sorted(DEFAULT_SPEED), default="trot")
+    p.add_argument("--planner", choices=PLANNER_NAMES, default="auto",
+                   help="footstep planner of the expert (auto: rl when its weights are shipped)")
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=0, help="first seed; episodes use seed .. seed+N-1")
     p.add_argument("--terrain", default=None, help="course JSON, 'flat', or omit for random")
@@ -60,15 +63,20 @@ def main() -> None:
         env_kwargs["random_course"] = RandomCourseConfig(friction=args.friction)
     elif args.friction is not None:
         terrain["friction"] = args.friction
-    make_policy = functools.partial(ExpertController, gait=args.gait)
+    planner = args.planner
+    if planner == "auto":
+        planner = "rl" if RLFootstepPlanner.available() else "heuristic"
+    make_policy = functools.partial(ExpertController, gait=args.gait, planner=planner)
     results = evaluate(make_policy, range(args.seed, args.seed + args.episodes),
                        env_kwargs=env_kwargs, terrain=terrain, command=command,
                        max_seconds=args.max_seconds, workers=args.workers)
     summary = summarize(results)
-    summary["config"] = {"controller": args.controller, "gait": args.gait, "command": command,
+    summary["config"] = {"controller": args.controller, "gait": args.gait, "planner": planner,
+                         "command": command,
                          "terrain": args.terrain or "random", "friction": args.friction,
                          "added_mass_kg": args.added_mass, "first_seed": args.seed}
-    print(format_table(summary, f"{args.controller} / {args.gait} / {args.episodes} episodes"))
+    print(format_table(summary, f"{args.controller} ({planner} footsteps) / {args.gait} / "
+                                f"{args.episodes} episodes"))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         tmp = args.json.with_name(args.json.name + ".tmp")
