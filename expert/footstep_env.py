@@ -119,12 +119,14 @@ class FootholdEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self._sensor = HeightMapSensor()
         self._reach = HeuristicFootstepPlanner()
+        self.terrain = None
         self._uses = 0
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         rng = self.np_random
-        if seed is not None or self._uses >= self.config.scenarios_per_course:
+        if seed is not None or self.terrain is None or \
+                self._uses >= self.config.scenarios_per_course:
             self.terrain, self._uses = self.course.sample(rng), 0
         self._uses += 1
         name, low, high = self.config.speeds[int(rng.integers(len(self.config.speeds)))]

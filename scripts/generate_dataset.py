@@ -25,10 +25,18 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--config", default=None,
+                   help='JSON overrides of GenerationConfig fields, e.g. \'{"pace_seconds": 10}\'')
     args = p.parse_args()
     if args.minutes <= 0 or args.workers < 1:
         p.error("--minutes must be > 0 and --workers >= 1")
-    config = GenerationConfig(minutes=args.minutes, seed=args.seed)
+    overrides = json.loads(args.config) if args.config else {}
+    try:
+        config = GenerationConfig(minutes=args.minutes, seed=args.seed, **{
+            k: tuple(tuple(x) if isinstance(x, list) else x for x in v) if isinstance(v, list)
+            else v for k, v in overrides.items()})
+    except TypeError as err:
+        p.error(f"--config: {err}")
     try:
         summary = generate(config, args.out, workers=args.workers, resume=args.resume,
                            progress=not args.no_progress)

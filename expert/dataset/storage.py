@@ -92,8 +92,8 @@ def _data_dir(path: str | Path) -> Path:
     return path
 
 
-def _read_group(group: h5py.Group) -> dict:
-    return {k: (_read_group(v) if isinstance(v, h5py.Group) else v[()]) for k, v in group.items()}
+def _read_keys(group: h5py.Group, keys) -> dict:
+    return {k: group[k][()] for k in (group.keys() if keys is None else keys)}
 
 
 class DatasetReader:
@@ -121,11 +121,14 @@ class DatasetReader:
     def __len__(self) -> int:
         return len(self._names)
 
-    def episode(self, index: int) -> dict:
+    def episode(self, index: int, observations=None, infos=None) -> dict:
+        """Episode ``index``; ``observations``/``infos``: the keys to read (default all)."""
         try:
             with h5py.File(self.main_file, "r") as f:
                 group = f[self._names[index]]
-                out = _read_group(group)
+                out = {k: group[k][()] for k in STEP_KEYS}
+                out["observations"] = _read_keys(group["observations"], observations)
+                out["infos"] = _read_keys(group["infos"], infos)
                 out["attrs"] = {k: _decode_attr(v) for k, v in group.attrs.items()}
         except (OSError, KeyError) as err:
             raise DatasetError(f"episode {index} of {self.main_file} cannot be read (corrupt "
@@ -135,6 +138,11 @@ class DatasetReader:
     def __iter__(self):
         for i in range(len(self)):
             yield self.episode(i)
+
+    def iter_episodes(self, observations=None, infos=None):
+        """Episodes with only the given observation and info keys read."""
+        for i in range(len(self)):
+            yield self.episode(i, observations, infos)
 
 
 def _decode_attr(value):

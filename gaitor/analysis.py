@@ -1,0 +1,220 @@
+"""Latent-space analysis of a trained Gaitor (paper, Sec. 4.1 and appendix).
+
+- :func:`encode_episodes`: the posterior means along expert episodes, with contacts and gait.
+- :func:`phase_monotonicity`: how steadily atan2(z0, z1) advances.
+- :func:`decode_orbit`: decode an elliptical latent trajectory (what the planner commands)
+  into a gait; :func:`swing_grid` measures decoded swing height and length over a grid of
+  ellipse amplitudes along z0 and z1, :func:`axis_correlations` their correlations.
+- ``plot_*``: the figures of ``scripts/plot_latent.py``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+
+from expert import metrics
+from gaitor.data import EpisodeArrays, build_windows, window_ends
+from gaitor.state import STATE_SLICES
+from gaitor.training import GaitorBundle
+from gaitor_env.commands import default_cadence
+from gaitor_env.constants import CONTROL_DT_S, GAIT_LABELS
+
+ANALYSIS_SPEED = {"trot": 0.4, "crawl": 0.15, "pace": 0.25}
+
+
+@torch.no_grad()
+def encode_episodes(bundle: GaitorBundle, data: EpisodeArrays, episodes, stride: int = 2) -> dict:
+    """Posterior means (K, latent), z_g (K, terrain latent), contacts (K, 4), gait labels and
+    episode ids of the windows of ``episodes`` (every ``stride`` ticks)."""
+    ends = window_ends(data, np.asarray(episodes), bundle.window, stride=stride)
+    means, zgs = [], []
+    for i in range(0, len(ends), 2048):
+        w = bundle.normalizer.apply(build_windows(data, ends[i:i + 2048], bundle.window))
+        mean, _ = bundle.vae.encode(torch.as_tensor(w["encoder"]))
+        means.append(mean.numpy())
+        zgs.append(bundle.vae.encode_terrain(torch.as_tensor(w["terrain"])).numpy())
+    return {"z": np.concatenate(means), "z_g": np.concatenate(zgs), "ends": ends,
+            "contact": data.contact[ends], "gait": data.gait[ends],
+            "episode": data.episode[ends]}
+
+
+def phase_monotonicity(z: np.ndarray, dims: tuple[int, int], episode: np.ndarray) -> float:
+    """Fraction of consecutive samples at which phi = atan2(z0, z1) moves in its episode's
+    dominant direction (the planner assumes it advances steadily)."""
+    good, total = 0, 0
+    for e in np.unique(episode):
+        zz = z[episode == e]
+        if len(zz) < 3:
+            continue
+        phi = np.arctan2(zz[:, dims[0]], zz[:, dims[1]])
+        step = np.angle(np.exp(1j * np.diff(phi)))
+        direction = np.sign(np.median(step)) or 1.0
+        good += int(np.sum(step * direction > 0))
+        total += len(step)
+    return good / total if total else float("nan")
+
+
+def gait_context(bundle: GaitorBundle, gait: str, encoded: dict | None = None) -> dict:
+    """Decoding context of a gait: command, label, flat-ground z_g and the mean of the other
+    latent dimensions over that gait's windows (zeros without data)."""
+    label = GAIT_LABELS[gait]
+    norm = bundle.normalizer
+    command = np.array([ANALYSIS_SPEED[gait], 0.0, 0.0], dtype=np.float32)
+    flat = np.zeros((1, bundle.window.terrain_history, 2), dtype=np.float32)
+    terrain = (flat - norm.stats["terrain"][0]) / norm.stats["terrain"][1]
+    with torch.no_grad():
+        z_g = bundle.vae.encode_terrain(torch.as_tensor(terrain, dtype=torch.float32))[0]
+    z_mean = np.zeros(bundle.vae.config.latent_dim, dtype=np.float32)
+    if encoded is not None and np.any(encoded["gait"] == label):
+        z_mean = encoded["z"][encoded["gait"] == label].mean(axis=0).astype(np.float32)
+    cmd = (command - norm.stats["command"][0]) / norm.stats["command"][1]
+    return {"label": label, "command": torch.as_tensor(cmd, dtype=torch.float32),
+            "z_g": z_g, "z_mean": z_mean, "cadence": default_cadence(label)}
+
+
+@torch.no_grad()
+def decode_orbit(bundle: GaitorBundle, context: dict, amplitude: tuple[float, float],
+                 cycles: float = 3.0, dims: tuple[int, int] | None = None) -> dict:
+    """Decode z0 = a sin(phi), z1 = b cos(phi), phi advancing at the gait's cadence; the
+    first decoded state of every tick strings together into a gait. ``dims`` replaces the
+    bundle's (z0, z1) dimensions. Returns the decoded states (T, 62) (physical units) and
+    contact probabilities (T, 4)."""
+    ticks = int(round(cycles / (context["cadence"] * CONTROL_DT_S)))
+    phi = 2 * math.pi * context["cadence"] * CONTROL_DT_S * np.arange(ticks)
+    z = np.tile(context["z_mean"], (ticks, 1))
+    d0, d1 = dims or bundle.latent_dims
+    z[:, d0] = amplitude[0] * np.sin(phi)
+    z[:, d1] = amplitude[1] * np.cos(phi)
+    z = torch.as_tensor(z, dtype=torch.float32)
+    z_g = context["z_g"].expand(ticks, -1)
+    cmd = context["command"].expand(ticks, -1)
+    gait = torch.full((ticks, 1), float(context["label"]))
+    states = bundle.vae.decode(z, z_g, cmd, gait)[:, 0].numpy()
+    contact = torch.sigmoid(bundle.vae.contact_logits(z, cmd, gait)[:, 0]).numpy()
+    return {"states": bundle.normalizer.denormalize("decoder", states), "contact": contact}
+
+
+def decoded_swings(orbit: dict) -> tuple[float, float]:
+    """Mean swing height and length [m] of a decoded gait (feet in the base frame)."""
+    feet = orbit["states"][:, STATE_SLICES["ee"]].reshape(-1, 4, 3)
+    heights, lengths = metrics.swing_statistics(feet, feet, orbit["contact"] > 0.5)
+    if heights.size == 0:
+        return float("nan"), float("nan")
+    return float(heights.mean()), float(lengths.mean())
+
+
+def swing_grid(bundle: GaitorBundle, context: dict, amplitudes: np.ndarray) -> dict:
+    """Decoded swing height and length [m] over the grid ``amplitudes`` x ``amplitudes``
+    of ellipse half-axes along z0 (rows) and z1 (columns)."""
+    n = len(amplitudes)
+    height, length = np.full((n, n), np.nan), np.full((n, n), np.nan)
+    for i, a in enumerate(amplitudes):
+        for j, b in enumerate(amplitudes):
+            height[i, j], length[i, j] = decoded_swings(decode_orbit(bundle, context, (a, b)))
+    return {"amplitudes": amplitudes, "height": height, "length": length}
+
+
+def axis_correlations(grid: dict) -> dict:
+    """Pearson correlations of decoded swing height/length with the z0 and z1 amplitudes."""
+    a, b = np.meshgrid(grid["amplitudes"], grid["amplitudes"], indexing="ij")
+    out = {}
+    for name in ("height", "length"):
+        value = grid[name]
+        ok = np.isfinite(value)
+        for axis, amp in (("z0", a), ("z1", b)):
+            if ok.sum() > 2 and np.std(value[ok]) > 0:
+                out[f"{name}_vs_{axis}"] = float(np.corrcoef(value[ok], amp[ok])[0, 1])
+            else:
+                out[f"{name}_vs_{axis}"] = float("nan")
+    return out
+
+
+# --- figures ----------------------------------------------------------------------------------
+
+CONTACT_COLOURS = {"LF+RH": "tab:green", "RF+LH": "tab:red", "all four": "tab:blue",
+                   "other": "0.75"}
+
+
+def contact_classes(contact: np.ndarray) -> np.ndarray:
+    """The paper's colour classes of contact states (LEGS order LF, LH, RF, RH)."""
+    c = np.asarray(contact) > 0.5
+    out = np.full(len(c), "other", dtype=object)
+    out[c[:, 0] & c[:, 3] & ~c[:, 1] & ~c[:, 2]] = "LF+RH"
+    out[c[:, 1] & c[:, 2] & ~c[:, 0] & ~c[:, 3]] = "RF+LH"
+    out[c.all(axis=1)] = "all four"
+    return out
+
+
+def _figure(w: float, h: float):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(w, h), dpi=110)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def plot_variance(bundle: GaitorBundle):
+    fig = _figure(6, 3)
+    ax = fig.add_subplot()
+    var = bundle.posterior_variance
+    colours = ["tab:orange" if i in bundle.latent_dims else "tab:gray" for i in range(len(var))]
+    ax.bar(range(len(var)), var, color=colours)
+    ax.set_xlabel("latent dimension")
+    ax.set_ylabel("mean posterior variance")
+    ax.set_title(f"z0, z1 = dims {bundle.latent_dims[0]}, {bundle.latent_dims[1]} (orange)")
+    return fig
+
+
+def plot_plane(encoded: dict, dims: tuple[int, int], gait: str):
+    fig = _figure(4.5, 4.5)
+    ax = fig.add_subplot()
+    sel = encoded["gait"] == GAIT_LABELS[gait]
+    classes = contact_classes(encoded["contact"][sel])
+    z = encoded["z"][sel]
+    for name, colour in CONTACT_COLOURS.items():
+        m = classes == name
+        if m.any():
+            ax.scatter(z[m, dims[0]], z[m, dims[1]], s=2, color=colour, label=name)
+    ax.set_xlabel("z0")
+    ax.set_ylabel("z1")
+    ax.set_aspect("equal")
+    ax.legend(markerscale=5, fontsize=7, loc="upper right")
+    ax.set_title(f"{gait}: latent plane by contact state")
+    return fig
+
+
+def plot_oscillations(bundle: GaitorBundle, context: dict, amplitude: float = 2.0):
+    """Each latent dimension oscillated alone, decoded: LF foot height and swing contact."""
+    n = bundle.vae.config.latent_dim
+    fig = _figure(12, 1.6 * ((n + 1) // 2))
+    for d in range(n):
+        ax = fig.add_subplot((n + 1) // 2, 2, d + 1)
+        dims = bundle.latent_dims
+        other = dims[1] if d != dims[1] else dims[0]  # held at 0 (amplitude 0)
+        orbit = decode_orbit(bundle, context, (amplitude, 0.0), cycles=2, dims=(d, other))
+        feet = orbit["states"][:, STATE_SLICES["ee"]].reshape(-1, 4, 3)
+        t = np.arange(len(feet)) * CONTROL_DT_S
+        ax.plot(t, feet[:, 0, 2], lw=1, label="LF foot z (base)")
+        ax.plot(t, feet[:, 3, 2], lw=1, label="RH foot z (base)")
+        ax.set_title(f"dim {d}" + (" (z0/z1)" if d in dims else ""), fontsize=8)
+        ax.tick_params(labelsize=6)
+    fig.tight_layout()
+    return fig
+
+
+def plot_isocontours(grid: dict, gait: str):
+    fig = _figure(9, 4)
+    a = grid["amplitudes"]
+    for k, name in enumerate(("height", "length")):
+        ax = fig.add_subplot(1, 2, k + 1)
+        cs = ax.contour(a, a, 100 * grid[name].T, levels=8)
+        ax.clabel(cs, fontsize=7, fmt="%.1f")
+        ax.set_xlabel("ellipse half-axis along z0")
+        ax.set_ylabel("ellipse half-axis along z1")
+        ax.set_title(f"{gait}: decoded swing {name} [cm]")
+    fig.tight_layout()
+    return fig

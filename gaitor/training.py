@@ -1,0 +1,264 @@
+"""Training Gaitor: the VAE with terrain autoencoder and performance predictor (GECO), then the
+latent planner by behavioural cloning. Checkpoints are state_dicts plus configs, loaded with
+``torch.load(..., weights_only=True)``."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from gaitor.data import (EpisodeArrays, Normalizer, WindowConfig, build_windows, load_dataset,
+                         split_episodes, window_ends)
+from gaitor.losses import GECO, LossConfig, contact_accuracy, planner_loss, vae_losses
+from gaitor.model import GaitorConfig, GaitorVAE, LatentPlanner, latent_phase_radius
+
+CHECKPOINT_FORMAT = "gaitor.model/1"
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    epochs: int = 8
+    batch_size: int = 512
+    learning_rate: float = 1e-3
+    weight_decay: float = 1e-6
+    seed: int = 0
+    device: str = "cpu"
+    threads: int = 2
+    validation_windows: int = 8000
+    planner_epochs: int = 15
+    planner_stride: int = 8  # every 8th tick of the training episodes feeds the planner
+    planner_batch_size: int = 1024
+    planner_learning_rate: float = 1e-3
+    log_every: int = 50  # steps
+
+
+@dataclasses.dataclass
+class GaitorBundle:
+    """A trained Gaitor: networks, normalisation and the latent layout."""
+
+    vae: GaitorVAE
+    planner: LatentPlanner
+    normalizer: Normalizer
+    latent_dims: tuple[int, int]  # (z0, z1): the two lowest-variance latent dimensions
+    window: WindowConfig
+    posterior_variance: np.ndarray
+    metrics: dict
+
+
+def _tensors(windows: dict, device: str) -> dict:
+    return {k: torch.as_tensor(v, device=device) for k, v in windows.items()}
+
+
+def _batches(ends: np.ndarray, size: int, rng: np.random.Generator):
+    order = rng.permutation(len(ends))
+    for i in range(0, len(order), size):
+        yield ends[order[i:i + size]]
+
+
+class CsvLog:
+    """Append rows to a CSV file, flushed after every row."""
+
+    FIELDS = ("phase", "epoch", "step", "total", "mse", "kl", "bce", "terrain", "beta",
+              "val_mse", "val_contact_accuracy", "planner_loss", "seconds")
+
+    def __init__(self, path: Path | None):
+        self._file = None
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = open(path, "w", newline="")
+            self._writer = csv.DictWriter(self._file, self.FIELDS)
+            self._writer.writeheader()
+
+    def row(self, **values) -> None:
+        if self._file is not None:
+            self._writer.writerow({k: values.get(k, "") for k in self.FIELDS})
+            self._file.flush()
+
+    def close(self) -> None:
+        if self._file is not None:
+            self._file.close()
+
+
+@torch.no_grad()
+def evaluate_vae(vae: GaitorVAE, data: EpisodeArrays, ends: np.ndarray, norm: Normalizer,
+                 window: WindowConfig, device: str = "cpu", batch: int = 1024) -> dict:
+    """Normalised reconstruction MSE (z = posterior mean), contact accuracy, mean posterior
+    variance per latent dimension, over the windows ending at ``ends``."""
+    vae.eval()
+    mse, acc, var, n = 0.0, 0.0, 0.0, 0
+    for i in range(0, len(ends), batch):
+        chunk = ends[i:i + batch]
+        b = _tensors(norm.apply(build_windows(data, chunk, window)), device)
+        out = vae(b, sample=False)
+        mse += float(torch.mean((out["recon"] - b["decoder"]) ** 2)) * len(chunk)
+        acc += float(contact_accuracy(out["contact_logits"], b["contact"])) * len(chunk)
+        var = var + out["logvar"].exp().sum(dim=0).cpu().numpy()
+        n += len(chunk)
+    vae.train()
+    return {"mse": mse / n, "contact_accuracy": acc / n, "posterior_variance": var / n}
+
+
+def train_gaitor(data: EpisodeArrays | str | Path, out: str | Path, *,
+                 config: TrainConfig = TrainConfig(), window: WindowConfig = WindowConfig(),
+                 model_config: GaitorConfig = GaitorConfig(), loss: LossConfig = LossConfig(),
+                 log_csv: str | Path | None = None, progress: bool = True,
+                 provenance: dict | None = None) -> dict:
+    """Train on a dataset (folder or loaded arrays) and write the checkpoint to ``out``."""
+    from tqdm import tqdm
+
+    torch.manual_seed(config.seed)
+    torch.set_num_threads(config.threads)
+    rng = np.random.default_rng(config.seed)
+    started = time.time()
+    if not isinstance(data, EpisodeArrays):
+        data = load_dataset(data)
+    train_eps, val_eps = split_episodes(len(data.starts), window)
+    train_ends = window_ends(data, train_eps, window)
+    val_ends = window_ends(data, val_eps if len(val_eps) else train_eps, window, stride=1)
+    val_ends = rng.choice(val_ends, size=min(config.validation_windows, len(val_ends)),
+                          replace=False)
+    if len(train_ends) == 0:
+        raise ValueError(f"the dataset has no complete training window (episodes need more "
+                         f"than {window.lookback + window.horizon} ticks)")
+    norm = Normalizer.fit(data, train_ends, window, seed=config.seed)
+    vae = GaitorVAE(model_config).to(config.device)
+    optim = torch.optim.AdamW(vae.parameters(), lr=config.learning_rate,
+                              weight_decay=config.weight_decay)
+    steps_per_epoch = int(np.ceil(len(train_ends) / config.batch_size))
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(optim, config.epochs * steps_per_epoch)
+    geco, log, step = GECO(loss), CsvLog(Path(log_csv) if log_csv else None), 0
+    bar = tqdm(total=config.epochs * steps_per_epoch, desc="VAE", disable=not progress)
+    for epoch in range(config.epochs):
+        for ends in _batches(train_ends, config.batch_size, rng):
+            b = _tensors(norm.apply(build_windows(data, ends, window)), config.device)
+            terms = vae_losses(vae(b), b, geco.beta, loss)
+            optim.zero_grad()
+            terms["total"].backward()
+            optim.step()
+            sched.step()
+            geco.update(terms["mse"].item())
+            step += 1
+            bar.update()
+            if step % config.log_every == 0:
+                bar.set_postfix(mse=f"{float(terms['mse']):.4f}", beta=f"{geco.beta:.1e}")
+                log.row(phase="vae", epoch=epoch, step=step, beta=geco.beta,
+                        seconds=round(time.time() - started, 1),
+                        **{k: v.item() for k, v in terms.items()})
+        val = evaluate_vae(vae, data, val_ends, norm, window, config.device)
+        log.row(phase="validation", epoch=epoch, step=step, val_mse=val["mse"],
+                val_contact_accuracy=val["contact_accuracy"],
+                seconds=round(time.time() - started, 1))
+    bar.close()
+    variance = val["posterior_variance"]
+    z0, z1 = (int(i) for i in np.argsort(variance)[:2])
+    planner, planner_metrics = train_planner(vae, data, train_eps, norm, window, (z0, z1),
+                                             model_config, config, log, rng, progress)
+    log.close()
+    metrics = {"validation_mse": val["mse"], "validation_contact_accuracy": val["contact_accuracy"],
+               "posterior_variance": variance.tolist(), "latent_dims": [z0, z1],
+               "beta": geco.beta, "training_minutes": (time.time() - started) / 60,
+               "train_windows": int(len(train_ends)), "train_episodes": int(len(train_eps)),
+               "validation_episodes": int(len(val_eps)), **planner_metrics}
+    save_checkpoint(out, vae, planner, norm, (z0, z1), window, model_config, loss, metrics,
+                    provenance or {})
+    return metrics
+
+
+def train_planner(vae: GaitorVAE, data: EpisodeArrays, episodes: np.ndarray, norm: Normalizer,
+                  window: WindowConfig, dims: tuple[int, int], model_config: GaitorConfig,
+                  config: TrainConfig, log: CsvLog, rng, progress: bool):
+    """Behavioural cloning of the expert's latent ellipse: encode its windows, (z0, z1) ->
+    (phi, R*), learn R from (phi, z_g)."""
+    from tqdm import tqdm
+
+    ends = window_ends(data, episodes, window, stride=config.planner_stride)
+    phases, radii, terrains = [], [], []
+    vae.eval()
+    with torch.no_grad():
+        for i in range(0, len(ends), 2048):
+            b = _tensors(norm.apply(build_windows(data, ends[i:i + 2048], window)), config.device)
+            mean, _ = vae.encode(b["encoder"])
+            phi, radius = latent_phase_radius(mean[:, dims[0]], mean[:, dims[1]])
+            phases.append(phi)
+            radii.append(radius)
+            terrains.append(vae.encode_terrain(b["terrain"]))
+    vae.train()
+    phase, radius, z_g = torch.cat(phases), torch.cat(radii), torch.cat(terrains)
+    max_radius = float(torch.quantile(radius, 0.995)) * 1.1
+    planner = LatentPlanner(model_config, max_radius).to(config.device)
+    optim = torch.optim.Adam(planner.parameters(), lr=config.planner_learning_rate)
+    n = len(radius)
+    bar = tqdm(total=config.planner_epochs, desc="planner", disable=not progress)
+    for epoch in range(config.planner_epochs):
+        order = torch.as_tensor(rng.permutation(n))
+        for i in range(0, n, config.planner_batch_size):
+            idx = order[i:i + config.planner_batch_size]
+            pred, logits = planner(phase[idx], z_g[idx])
+            value = planner_loss(pred, logits, radius[idx], planner.bin_of(radius[idx]))
+            optim.zero_grad()
+            value.backward()
+            optim.step()
+        log.row(phase="planner", epoch=epoch, planner_loss=value.item())
+        bar.update()
+    bar.close()
+    with torch.no_grad():
+        pred, _ = planner(phase, z_g)
+        rmse = float(torch.sqrt(torch.mean((pred - radius) ** 2)))
+    return planner, {"planner_radius_rmse": rmse, "planner_radius_mean": float(radius.mean()),
+                     "planner_max_radius": max_radius}
+
+
+def save_checkpoint(path, vae, planner, norm, dims, window, model_config, loss, metrics,
+                    provenance) -> Path:
+    """Write a weights-only checkpoint atomically."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = {
+        "format": CHECKPOINT_FORMAT, "vae": vae.state_dict(), "planner": planner.state_dict(),
+        "normalizer": norm.state_dict(), "latent_dims": list(dims),
+        "config": dataclasses.asdict(model_config), "window": dataclasses.asdict(window),
+        "loss": dataclasses.asdict(loss), "metrics": metrics, "provenance": provenance,
+    }
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(data, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def load_checkpoint(path: str | Path, device: str = "cpu") -> GaitorBundle:
+    """Load a checkpoint of :func:`save_checkpoint` (``weights_only=True``: no code runs).
+
+    Raises:
+        FileNotFoundError: if there is no such file.
+        ValueError: if it is not a Gaitor checkpoint, or holds anything but weights and plain
+            data (pickled objects are refused).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no Gaitor checkpoint at {path}")
+    try:
+        data = torch.load(path, map_location=device, weights_only=True)
+    except Exception as err:  # torch raises UnpicklingError (and others) on unsafe content
+        raise ValueError(f"{path} is not a safe weights-only checkpoint: {err}") from err
+    if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
+        raise ValueError(f"{path} is not a Gaitor checkpoint (expected format "
+                         f"{CHECKPOINT_FORMAT!r})")
+    model_config = GaitorConfig(**data["config"])
+    vae = GaitorVAE(model_config)
+    vae.load_state_dict(data["vae"])
+    planner = LatentPlanner(model_config, float(data["planner"]["bins"][-1]))
+    planner.load_state_dict(data["planner"])
+    vae.eval()
+    planner.eval()
+    return GaitorBundle(vae=vae, planner=planner,
+                        normalizer=Normalizer.from_state_dict(data["normalizer"]),
+                        latent_dims=tuple(data["latent_dims"]),
+                        window=WindowConfig(**data["window"]),
+                        posterior_variance=np.asarray(data["metrics"]["posterior_variance"]),
+                        metrics=data["metrics"])

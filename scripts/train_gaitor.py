@@ -1,0 +1,43 @@
+"""Train Gaitor on the expert dataset: VAE + terrain autoencoder + performance predictor (GECO),
+then the latent planner.
+
+    python scripts/train_gaitor.py --data outputs/datasets/gaitor/pallets-v0 \\
+        --out gaitor/weights/gaitor.pt [--device cpu|cuda] [--epochs 8] [--seed 0]
+"""
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import torch
+
+from gaitor.training import TrainConfig, train_gaitor
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--data", required=True, help="dataset folder (scripts/generate_dataset.py)")
+    p.add_argument("--out", type=Path, required=True, help="checkpoint to write")
+    p.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
+    p.add_argument("--epochs", type=int, default=TrainConfig.epochs)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--log", type=Path, default=None, help="loss CSV (default: next to --out)")
+    args = p.parse_args()
+    if args.device == "cuda" and not torch.cuda.is_available():
+        p.error("--device cuda: no CUDA device is available")
+    config = TrainConfig(epochs=args.epochs, seed=args.seed, device=args.device)
+    log = args.log or args.out.with_suffix(".csv")
+    command = (f"python scripts/train_gaitor.py --data {args.data} --out {args.out} "
+               f"--device {args.device} --epochs {args.epochs} --seed {args.seed}")
+    start = time.time()
+    metrics = train_gaitor(args.data, args.out, config=config, log_csv=log,
+                           provenance={"command": command, "dataset": str(args.data)})
+    metrics.pop("posterior_variance")
+    print(json.dumps({"checkpoint": str(args.out), "loss_log": str(log),
+                      "wall_minutes": round((time.time() - start) / 60, 2), **metrics},
+                     indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,134 @@
+"""The dataset: round trip through both readers, crash safety, validation."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import h5py
+import numpy as np
+import pytest
+
+import gaitor_env  # noqa: F401
+from expert.dataset import DatasetReader, GenerationConfig, make_task, validate
+from expert.dataset.storage import finished_episode_files, parse_episode_file_name
+from expert.errors import DatasetError
+
+ROOT = Path(__file__).resolve().parents[1]
+SPACE = gym.make("GaitorPallet-v0").observation_space
+
+
+def test_round_trip_through_our_reader(tiny_dataset):
+    path, summary = tiny_dataset
+    assert summary["episodes_kept"] == 2 and summary["minutes"] >= 10 / 60
+    reader = DatasetReader(path)
+    ep = reader.episode(0)
+    t = len(ep["actions"])
+    assert t == ep["attrs"]["total_steps"] and t == 2000  # 5 s at 400 Hz
+    assert ep["observations"]["height_map"].shape == (t + 1, 41, 26)
+    assert ep["infos"]["planned_joint_pos"].shape == (t + 1, 12)
+    assert ep["attrs"]["gait"] == "pace" and ep["attrs"]["seed"] == 0
+    assert np.all(ep["infos"]["gait_label"] == -1.0)
+    # Row k of the infos is the decision on observation k: its time matches.
+    np.testing.assert_allclose(ep["infos"]["time"], ep["observations"]["time"][:, 0])
+    # The action the expert took is the commanded joints it reported, encoded.
+    from gaitor_env.action import decode_action
+    q_des, _, tau = decode_action(ep["actions"][100])
+    np.testing.assert_allclose(q_des, ep["infos"]["commanded_joint_pos"][100], atol=1e-4)
+    report = validate(path, SPACE)
+    assert report.episodes == 2 and report.minutes_per_gait["pace"] == pytest.approx(1 / 6, abs=1e-3)
+    meta = reader.metadata
+    assert meta["gaitor"]["episode_seeds"] == [0, 1]
+    assert meta["gaitor"]["versions"]["mujoco"] is not None
+
+
+def test_round_trip_through_minari(tiny_dataset, monkeypatch):
+    import minari  # part of the test extras
+
+    path, _ = tiny_dataset
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(path.parents[1]))
+    dataset = minari.load_dataset("gaitor/pallets-v0")
+    assert dataset.total_episodes == 2 and dataset.total_steps == 4000
+    episode = next(dataset.iterate_episodes())
+    ours = DatasetReader(path).episode(0)
+    np.testing.assert_array_equal(episode.observations["joint_pos"],
+                                  ours["observations"]["joint_pos"])
+    np.testing.assert_array_equal(episode.actions, ours["actions"])
+    assert episode.infos["terrain_signal"].shape == (2001, 2)
+    assert dataset.observation_space == SPACE
+
+
+def test_tasks_are_deterministic_and_mixed():
+    config = GenerationConfig()
+    assert make_task(config, 7) == make_task(config, 7)
+    gaits = [make_task(config, i).gait for i in range(10)]
+    assert gaits.count("trot") == 4 and gaits.count("crawl") == 4 and gaits.count("pace") == 2
+    course = make_task(config, 0)
+    assert course.terrain["pallets"] and course.commands[0]["t"] == 0
+
+
+def run_generator(out, minutes, resume=False):
+    cmd = [sys.executable, str(ROOT / "scripts" / "generate_dataset.py"), "--minutes", str(minutes),
+           "--out", str(out), "--workers", "1", "--no-progress",
+           "--config", json.dumps({"gait_mix": ["pace"], "pace_seconds": 3.0})]
+    if resume:
+        cmd.append("--resume")
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT)
+
+
+def test_killed_generator_resumes_without_loss_or_duplicates(tmp_path):
+    out = tmp_path / "killed"
+    proc = run_generator(out, 0.15)
+    deadline = time.time() + 240
+    while not finished_episode_files(out) and time.time() < deadline:
+        time.sleep(0.2)
+    os.kill(proc.pid, signal.SIGKILL)  # mid-run: the next episode is in flight
+    proc.wait()
+    before = {p.name for p in finished_episode_files(out)}
+    assert before and not (out / "data" / "main_data.hdf5").exists()
+    for name in before:  # every file under a final name is complete
+        with h5py.File(out / "episodes" / name, "r") as f:
+            assert f["episode"].attrs["total_steps"] == 1200
+    done = run_generator(out, 0.15, resume=True)
+    stdout, stderr = done.communicate(timeout=300)
+    assert done.returncode == 0, stderr.decode()
+    after = {p.name for p in finished_episode_files(out)}
+    assert before <= after
+    seeds = [parse_episode_file_name(n)[1] for n in after]
+    assert len(seeds) == len(set(seeds)) == 3
+    report = validate(out, SPACE)
+    assert report.episodes == 3 and report.minutes >= 0.15
+
+
+def test_refuses_to_overwrite_a_run(tiny_dataset):
+    from expert.dataset import generate
+
+    path, _ = tiny_dataset
+    with pytest.raises(DatasetError, match="--resume"):
+        generate(GenerationConfig(minutes=0.01), path, progress=False)
+
+
+def test_validator_rejects_truncated_and_nan_files(tiny_dataset, tmp_path):
+    import shutil
+
+    path, _ = tiny_dataset
+    truncated = tmp_path / "truncated"
+    shutil.copytree(path / "data", truncated / "data")
+    main = truncated / "data" / "main_data.hdf5"
+    with open(main, "r+b") as f:
+        f.truncate(os.path.getsize(main) // 2)
+    with pytest.raises(DatasetError, match="truncated or corrupt"):
+        validate(truncated, SPACE)
+
+    nan = tmp_path / "nan"
+    shutil.copytree(path / "data", nan / "data")
+    with h5py.File(nan / "data" / "main_data.hdf5", "r+") as f:
+        f["episode_1/observations/joint_vel"][500, 3] = np.nan
+    with pytest.raises(DatasetError, match="NaN"):
+        validate(nan, SPACE)
+    with pytest.raises(FileNotFoundError, match="no dataset"):
+        validate(tmp_path / "nothing", SPACE)

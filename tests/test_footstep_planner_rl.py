@@ -1,0 +1,55 @@
+"""The RL footstep planner: its env, a short PPO run, and the shipped weights."""
+
+import warnings
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+from expert.footstep_env import FootholdEnv
+from expert.rl_footstep import (RLFootstepPlanner, TrainingConfig, export_policy, mean_reward,
+                                train)
+
+
+def test_foothold_env_passes_both_checkers():
+    env = FootholdEnv()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env)
+    others = {str(w.message) for w in caught
+              if "infinity" not in str(w.message) and "render modes" not in str(w.message)}
+    assert not others, others
+    sb3_check_env(FootholdEnv())
+
+
+def test_rewards_prefer_clear_footholds():
+    env = FootholdEnv()
+    clear, edge = [], []
+    for seed in range(200):
+        env.reset(seed=seed)
+        _, reward, terminated, _, info = env.step(np.zeros(2))
+        assert terminated
+        (edge if info["reward_clearance"] < 0.3 else clear).append(reward)
+    assert np.mean(clear) > np.mean(edge) + 0.3
+
+
+def test_a_few_hundred_ppo_steps_run_and_export(tmp_path):
+    config = TrainingConfig(total_steps=512, num_envs=2, n_steps=128, batch_size=128, n_epochs=2)
+    model, curve = train(config, progress=False)
+    assert curve and curve[-1][0] >= 256
+    path = export_policy(model, tmp_path / "fp.pt", FootholdEnv().config, {"test": True})
+    planner = RLFootstepPlanner.load(path)
+    obs = np.random.default_rng(0).normal(size=(3, FootholdEnv().layout.size)).astype(np.float32)
+    np.testing.assert_allclose(planner.act(obs), model.predict(obs, deterministic=True)[0],
+                               atol=1e-5)
+
+
+def test_bad_checkpoint_is_refused(tmp_path):
+    import torch
+
+    torch.save({"format": "something else"}, tmp_path / "x.pt")
+    with pytest.raises(ValueError, match="not a footstep-planner checkpoint"):
+        RLFootstepPlanner.load(tmp_path / "x.pt")
+    with pytest.raises(FileNotFoundError):
+        RLFootstepPlanner.load(tmp_path / "missing.pt")

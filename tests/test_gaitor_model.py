@@ -1,0 +1,92 @@
+"""Gaitor's windows, losses, GECO, training and checkpoints (tiny settings)."""
+
+import pickle
+
+import numpy as np
+import pytest
+import torch
+
+from gaitor.data import (Normalizer, WindowConfig, build_windows, load_dataset, split_episodes,
+                         window_ends)
+from gaitor.losses import GECO, LossConfig, vae_losses
+from gaitor.model import GaitorConfig, GaitorVAE, LatentPlanner, latent_phase_radius
+from gaitor.state import STATE_DIM, STATE_SLICES
+from gaitor.training import TrainConfig, load_checkpoint, train_gaitor
+
+
+@pytest.fixture(scope="module")
+def arrays(tiny_dataset):
+    return load_dataset(tiny_dataset[0])
+
+
+def test_window_shapes_and_frames(arrays):
+    window = WindowConfig()
+    ends = window_ends(arrays, np.arange(len(arrays.starts)), window)
+    assert ends.min() >= window.lookback
+    w = build_windows(arrays, ends[:5], window)
+    assert w["encoder"].shape == (5, 80, STATE_DIM) and w["decoder"].shape == (5, 20, STATE_DIM)
+    assert w["terrain"].shape == (5, 80, 2) and w["contact"].shape == (5, 20, 4)
+    pose = w["encoder"][..., STATE_SLICES["delta_c"]]
+    np.testing.assert_allclose(pose[:, 0], 0.0, atol=1e-6)  # relative to the earliest frame
+    # Over 1.58 s of pacing the base has moved forward in the first frame's axes.
+    assert (pose[:, -1, 0] > 0.05).all()
+    steps = w["decoder"][..., STATE_SLICES["delta_c"]]
+    assert np.abs(steps[..., :3]).max() < 0.01  # one tick of motion at 400 Hz
+
+
+def test_loss_falls_over_fifty_steps(arrays):
+    torch.manual_seed(0)
+    window = WindowConfig()
+    train, _ = split_episodes(len(arrays.starts), window)
+    ends = window_ends(arrays, train, window)
+    norm = Normalizer.fit(arrays, ends, window)
+    vae = GaitorVAE(GaitorConfig())
+    opt = torch.optim.Adam(vae.parameters(), lr=1e-3)
+    batch = {k: torch.as_tensor(v) for k, v in
+             norm.apply(build_windows(arrays, ends[::max(1, len(ends) // 256)], window)).items()}
+    losses = []
+    for _ in range(50):
+        terms = vae_losses(vae(batch), batch, beta=1e-3)
+        opt.zero_grad()
+        terms["total"].backward()
+        opt.step()
+        losses.append(terms["total"].item())
+    assert losses[-1] < 0.5 * losses[0]
+
+
+def test_geco_moves_beta_the_right_way():
+    config = LossConfig(reconstruction_target=0.05, beta_init=1e-2)
+    violated, met = GECO(config), GECO(config)
+    for _ in range(100):
+        violated.update(0.2)  # reconstruction worse than the target
+        met.update(0.01)  # better than the target
+    assert violated.beta < 1e-2 < met.beta
+
+
+def test_planner_polar_conventions():
+    phi, radius = latent_phase_radius(torch.tensor([1.0]), torch.tensor([0.0]))
+    assert float(phi) == pytest.approx(np.pi / 2) and float(radius) == pytest.approx(1.0)
+    planner = LatentPlanner(GaitorConfig(), max_radius=3.0)
+    r, logits = planner(torch.zeros(4), torch.zeros(4, 10))
+    assert r.shape == (4,) and logits.shape == (4, 32) and (0 <= r).all() and (r <= 3).all()
+
+
+def test_checkpoint_round_trip_and_malicious_pickle(arrays, tmp_path):
+    out = tmp_path / "g.pt"
+    metrics = train_gaitor(arrays, out, config=TrainConfig(epochs=1, planner_epochs=1,
+                                                           validation_windows=500),
+                           progress=False)
+    bundle = load_checkpoint(out)
+    assert len(bundle.latent_dims) == 2 and bundle.latent_dims[0] != bundle.latent_dims[1]
+    variance = bundle.posterior_variance
+    assert variance[list(bundle.latent_dims)].max() <= np.sort(variance)[1] + 1e-9
+    assert metrics["validation_contact_accuracy"] > 0.3
+
+    class Evil:
+        def __reduce__(self):
+            return (print, ("arbitrary code ran",))
+
+    with open(tmp_path / "evil.pt", "wb") as f:
+        pickle.dump({"format": "gaitor.model/1", "payload": Evil()}, f)
+    with pytest.raises(ValueError, match="weights-only"):
+        load_checkpoint(tmp_path / "evil.pt")
