@@ -1,6 +1,7 @@
 """`ExpertController`: footstep planner -> gait schedule, swing and base motion -> whole-body QP.
 
-It sees only the env's observation and follows the stable-baselines3 policy protocol, so
+It sees only the env's observation and follows the stable-baselines3 policy protocol
+(:class:`expert.policy.Policy`), so
 ``stable_baselines3.common.evaluation.evaluate_policy`` runs it. After every tick,
 :attr:`ExpertController.last_tick` says what it decided (planned joints, commanded joints,
 footholds, contact schedule, ...): the dataset and the metrics read it.
@@ -13,16 +14,17 @@ import dataclasses
 import numpy as np
 
 from expert.base_motion import BaseMotionConfig, BaseMotionPlanner
-from expert.errors import WBCInfeasible
 from expert.footstep import FootstepPlanner, FootstepState
 from expert.rl_footstep import planner_by_name
 from expert.gaits import Gait, GaitClock, gait_by_name, nearest_gait
 from expert.kinematics import RobotModel
 from expert.swing import SwingConfig, swing_apex, swing_reference
+from expert.policy import Policy
 from expert.wbc import WBCConfig, WBCReference, WholeBodyController
+from expert.wbc.guarded import GuardedWBC
 from gaitor_env.action import encode_action
-from gaitor_env.constants import CONTROL_DT_S, NUM_JOINTS, NUM_LEGS
-from gaitor_env.height_map import HeightMap, HeightMapConfig
+from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
+from gaitor_env.height_map import HeightMapCache, HeightMapConfig
 from gaitor_env.robot import urdf_facts
 from gaitor_env.rotations import roll_pitch_yaw
 from gaitor_env.state import RobotState
@@ -75,7 +77,7 @@ class ExpertTick:
     gave_up: bool
 
 
-class ExpertController:
+class ExpertController(Policy):
     """The expert of the paper's dataset: Dynamic-Gaits-style planning and whole-body control.
 
     Args:
@@ -96,27 +98,8 @@ class ExpertController:
         self.base_planner = BaseMotionPlanner(config.base, CONTROL_DT_S, config.start_delay_s)
         self.foot_radius = urdf_facts().foot_radius_m
         self.last_tick: ExpertTick | None = None
-        self._started = False
-        self._map, self._map_pose = None, None
-
-    # --- stable-baselines3 protocol ---------------------------------------------------------
-
-    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
-        """Action for ``observation`` (a single env's, or a batch of one from a VecEnv)."""
-        batched = np.asarray(observation["base_pos"]).ndim == 2
-        if batched:
-            if np.asarray(observation["base_pos"]).shape[0] != 1:
-                raise ValueError("one ExpertController drives one env; got a batch of "
-                                 f"{np.asarray(observation['base_pos']).shape[0]}")
-            observation = {k: np.asarray(v)[0] for k, v in observation.items()}
-        if episode_start is not None and np.asarray(episode_start).any():
-            self._started = False
-        action = self.act(observation)
-        return (action[None] if batched else action), state
-
-    def reset(self) -> None:
-        """Forget the episode: the next observation starts a new one."""
-        self._started = False
+        self._maps = HeightMapCache(config.height_map)
+        self._guard = GuardedWBC(self.wbc, config.max_qp_failures)
 
     # --- one tick ----------------------------------------------------------------------------
 
@@ -138,7 +121,7 @@ class ExpertController:
         contact = np.asarray(obs["foot_contact"], dtype=bool)
         lifted = self._update_legs(schedule, contact, dyn.foot_pos, period)
 
-        height_map = self._height_map(obs)
+        height_map = self._maps.get(obs)
         yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         self._ticks += 1
         if lifted.any() or self._ticks % cfg.replan_ticks == 0:
@@ -169,7 +152,7 @@ class ExpertController:
                            max_normal_force=self._unloading(phase, period, standing),
                            com_xy_stiff=gait.name == "crawl",
                            friction_coefficient=gait.friction_coefficient)
-        q_des, qd_des, tau, failed = self._whole_body(dyn, ref, robot)
+        q_des, qd_des, tau, failed = self._guard.command(dyn, ref, robot.joint_pos)
         self.last_tick = ExpertTick(
             phase=phase, gait_label=gait.label, contact_schedule=schedule,
             stance=~self.swinging, swing_progress=np.where(self.swinging, self.progress, 0.0),
@@ -177,13 +160,13 @@ class ExpertController:
             foothold_terrain=self.footholds[:, 2] - self.foot_radius,
             control_pitch=base.control_pitch, planned_joint_pos=self.q_plan.copy(),
             commanded_joint_pos=q_des, commanded_joint_vel=qd_des, torques=tau,
-            qp_failed=failed, qp_failures=self.qp_failures, gave_up=self.gave_up)
+            qp_failed=failed, qp_failures=self._guard.failures, gave_up=self._guard.gave_up)
         return encode_action(q_des, qd_des, tau)
 
     def _start(self, obs: dict, robot: RobotState, command: np.ndarray) -> None:
         self.gait: Gait = self.fixed_gait or nearest_gait(float(command[3]))
-        self._map = None
-        self.wbc.solver.reset()  # no warm start carried over: episodes do not depend on history
+        # Nothing carries over from the last episode (warm starts, failure counts).
+        self._guard.reset(robot.joint_pos)
         self.clock = GaitClock(0.0)
         self._elapsed = 0.0
         self._waited = 0.0
@@ -202,10 +185,6 @@ class ExpertController:
         self.q_plan = robot.joint_pos.copy()
         self._sway = (np.zeros(2), np.zeros(2))  # planned COM sway offset and velocity
         self._vel_integral = np.zeros(2)  # [m/s] base frame
-        self.qp_failures = 0
-        self._failures_in_row = 0
-        self.gave_up = False
-        self._last_command = (robot.joint_pos.copy(), np.zeros(NUM_JOINTS), np.zeros(NUM_JOINTS))
         self._started = True
 
     def _corrected(self, command: np.ndarray, robot: RobotState) -> np.ndarray:
@@ -271,16 +250,7 @@ class ExpertController:
             self.stance_pos[landed] = feet[landed]
         return lifted
 
-    def _height_map(self, obs: dict) -> HeightMap:
-        """The observation's map; rebuilt only when a new scan arrives (its filtered grids
-        are computed once per scan)."""
-        pose = np.asarray(obs["height_map_pose"])
-        if self._map is None or not np.array_equal(pose, self._map_pose):
-            self._map = HeightMap.from_observation(obs, self.config.height_map)
-            self._map_pose = pose.copy()
-        return self._map
-
-    def _set_apex(self, height_map: HeightMap, legs: np.ndarray) -> None:
+    def _set_apex(self, height_map, legs: np.ndarray) -> None:
         if legs.any():
             self.apex[legs] = swing_apex(self.swing_start[legs], self.footholds[legs],
                                          self.gait.swing_height_m, height_map.height_at,
@@ -297,36 +267,3 @@ class ExpertController:
                                       self.swing_duration[legs], self.config.swing)
             pos[legs], vel[legs], acc[legs] = p, v, a
         return pos, vel, acc
-
-    def _whole_body(self, dyn, ref: WBCReference, robot: RobotState):
-        """(q_des, qd_des, tau, failed): the WBC's joint command.
-
-        When the QP is infeasible (``failed``), the relaxed QP (contacts as a heavy cost)
-        commands the tick; if even that fails, the previous command with damping. After
-        ``max_qp_failures`` infeasible ticks in a row the controller gives up: it holds the
-        measured joints without feed-forward for the rest of the episode.
-        """
-        zeros = np.zeros(NUM_JOINTS)
-        if self.gave_up:
-            return robot.joint_pos.copy(), zeros, zeros.copy(), True
-        failed = False
-        try:
-            cmd = self.wbc.solve(dyn, ref)
-        except WBCInfeasible:
-            failed = True
-            self.qp_failures += 1
-            cmd = self._relaxed(dyn, ref)
-        self._failures_in_row = self._failures_in_row + 1 if failed else 0
-        if self._failures_in_row >= self.config.max_qp_failures:
-            self.gave_up = True
-        if cmd is None:
-            q_des, _, tau = self._last_command
-            return q_des.copy(), zeros, tau.copy(), True
-        self._last_command = (cmd.joint_pos, cmd.joint_vel, cmd.torques)
-        return cmd.joint_pos, cmd.joint_vel, cmd.torques, failed
-
-    def _relaxed(self, dyn, ref: WBCReference):
-        try:
-            return self.wbc.solve(dyn, ref, relaxed=True)
-        except WBCInfeasible:
-            return None

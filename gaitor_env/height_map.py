@@ -184,3 +184,19 @@ class HeightMap:
         h = grid
         return ((1 - fu) * (1 - fv) * h[i, j] + fu * (1 - fv) * h[i + 1, j]
                 + (1 - fu) * fv * h[i, j + 1] + fu * fv * h[i + 1, j + 1])
+
+
+class HeightMapCache:
+    """The latest scan of an observation stream as a :class:`HeightMap`, rebuilt only when a
+    new scan arrives (so its filtered grids are computed once per scan)."""
+
+    def __init__(self, config: HeightMapConfig = HeightMapConfig()):
+        self.config = config
+        self._map, self._pose = None, None
+
+    def get(self, obs: dict) -> HeightMap:
+        pose = np.asarray(obs["height_map_pose"])
+        if self._map is None or not np.array_equal(pose, self._pose):
+            self._map = HeightMap.from_observation(obs, self.config)
+            self._pose = pose.copy()
+        return self._map

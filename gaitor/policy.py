@@ -1,0 +1,238 @@
+"""``GaitorPolicy``: the trained Gaitor as a closed-loop controller (paper, Sec. 3.6).
+
+Every 400 Hz tick: the 50 Hz history of the robot state is encoded; the planner gives the
+radius for the current phase and terrain latent and overwrites z0, z1 with R sin(phi),
+R sin(phi + pi/2); the decoder, given the operator's base heading, the continuous gait label
+and z_g, predicts the next states and the performance predictor the contacts; the expert's
+whole-body controller tracks them and gives the env action. The phase advances by the
+cadence. The terrain input comes from the height map at the next predicted footholds through
+the dataset's filter; the base pitch follows the average control pitch.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+
+from expert.base_motion import control_pitch as pitch_angle
+from expert.base_motion import rotation_yaw_pitch
+from expert.footstep import FootstepState, nominal_footholds
+from expert.gaits import GaitClock, nearest_gait
+from expert.kinematics import RobotModel
+from expert.terrain_signal import TerrainFilter, TerrainFilterConfig, control_pitch
+from expert.policy import Policy
+from expert.wbc import WBCConfig, WBCReference, WholeBodyController
+from expert.wbc.guarded import GuardedWBC
+from gaitor.state import STATE_SLICES, instant_features, relative_pose
+from gaitor.training import GaitorBundle, load_checkpoint
+from gaitor_env.action import encode_action
+from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
+from gaitor_env.height_map import HeightMapCache
+from gaitor_env.robot import urdf_facts
+from gaitor_env.rotations import quat_to_matrix, roll_pitch_yaw, so3_exp
+from gaitor_env.state import RobotState
+
+DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "gaitor.pt"
+_ELU = lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0)))  # noqa: E731
+
+
+class NumpyMLP:
+    """A torch ``mlp`` (Linear/ELU stack) evaluated with numpy: fast for single samples."""
+
+    def __init__(self, module):
+        import torch
+
+        self.layers = [(m.weight.detach().numpy().astype(np.float32).T.copy(),
+                        m.bias.detach().numpy().astype(np.float32))
+                       for m in module if isinstance(m, torch.nn.Linear)]
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        for i, (w, b) in enumerate(self.layers):
+            x = x @ w + b
+            if i < len(self.layers) - 1:
+                x = _ELU(x)
+        return x
+
+
+@dataclasses.dataclass(frozen=True)
+class GaitorPolicyConfig:
+    stance_threshold: float = 0.5  # contact probability above which a foot carries load
+    wbc: WBCConfig = WBCConfig(dynamic_com_kd_xy=12.0)
+    terrain_filter: TerrainFilterConfig = TerrainFilterConfig()
+    max_qp_failures: int = 40
+
+
+@dataclasses.dataclass(frozen=True)
+class GaitorTick:
+    """What Gaitor decided at one tick (the same fields the evaluation reads of the expert)."""
+
+    phase: float  # latent phase phi [rad]
+    radius: float  # planner radius R
+    latent: np.ndarray  # (10,) z_r after the planner's overwrite
+    contact_probability: np.ndarray  # (4,) for the next tick
+    stance: np.ndarray  # (4,) bool
+    footholds: np.ndarray  # (4, 3) predicted next footholds (terrain input)
+    terrain_signal: np.ndarray  # (2,) X_g
+    planned_joint_pos: np.ndarray  # (12,) decoded joints of the next tick
+    commanded_joint_pos: np.ndarray  # (12,) the WBC's joint command
+    qp_failed: bool
+    qp_failures: int
+    gave_up: bool
+
+
+class GaitorPolicy(Policy):
+    """Gaitor in the loop of GaitorPallet-v0 (stable-baselines3 ``predict`` protocol)."""
+
+    def __init__(self, bundle: GaitorBundle, config: GaitorPolicyConfig = GaitorPolicyConfig()):
+        self.bundle = bundle
+        self.config = config
+        self.window = bundle.window
+        vae = bundle.vae
+        self.encoder = NumpyMLP(vae.encoder)
+        self.terrain_encoder = NumpyMLP(vae.terrain_encoder)
+        self.decoder = NumpyMLP(vae.decoder)
+        self.predictor = NumpyMLP(vae.performance_predictor)
+        self.planner = NumpyMLP(bundle.planner.net)
+        self.bins = bundle.planner.bins.numpy().astype(np.float32)
+        self.stats = {k: (m.astype(np.float32), s.astype(np.float32))
+                      for k, (m, s) in bundle.normalizer.stats.items()}
+        self.dims = bundle.latent_dims
+        self.robot = RobotModel()
+        self._guard = GuardedWBC(WholeBodyController(self.robot, config.wbc),
+                                 config.max_qp_failures)
+        self._maps = HeightMapCache()
+        self.foot_radius = urdf_facts().foot_radius_m
+        self.last_tick: GaitorTick | None = None
+
+    @classmethod
+    def load(cls, path: str | Path | None = None, config: GaitorPolicyConfig = GaitorPolicyConfig()):
+        """The policy from a checkpoint (default: the weights shipped in the package)."""
+        return cls(load_checkpoint(path or DEFAULT_WEIGHTS), config)
+
+    # --- one tick ----------------------------------------------------------------------------
+
+    def act(self, obs: dict) -> np.ndarray:
+        robot = RobotState.from_observation(obs)
+        command = np.asarray(obs["command"], dtype=np.float32)
+        rot = quat_to_matrix(robot.base_quat)
+        instant = instant_features(obs).astype(np.float32)
+        if not self._started:
+            self._start(instant, robot, rot, command)
+        self._push(instant, robot.base_pos, rot)
+        footholds, pitch_c = self._footholds(obs, robot, command)
+        xg = self.terrain_filter.step(control_pitch(footholds[:, 2] - self.foot_radius))
+        self._terrain = np.roll(self._terrain, -1, axis=0)
+        self._terrain[-1] = xg
+        z, z_g = self._latents()
+        gait = np.float32(np.clip(command[3], -1.0, 1.0))
+        cmd = self._norm("command", command[:3])
+        states, contact = self._decode(z, z_g, cmd, gait)
+        q_des, qd_des, tau, failed, stance = self._whole_body(obs, robot, rot, states, contact,
+                                                              pitch_c, gait)
+        self.clock.advance(float(command[4]), CONTROL_DT_S)
+        self.phi += 2 * math.pi * float(command[4]) * CONTROL_DT_S
+        self.last_tick = GaitorTick(
+            phase=float(self.phi % (2 * math.pi)), radius=float(self._radius), latent=z.copy(),
+            contact_probability=contact, stance=stance, footholds=footholds, terrain_signal=xg,
+            planned_joint_pos=states[0, STATE_SLICES["q"]].astype(float),
+            commanded_joint_pos=q_des, qp_failed=failed, qp_failures=self._guard.failures,
+            gave_up=self._guard.gave_up)
+        return encode_action(q_des, qd_des, tau)
+
+    def _start(self, instant, robot: RobotState, rot, command) -> None:
+        w = self.window
+        length = w.lookback + 1
+        self._instant = np.tile(instant, (length, 1))
+        self._pos = np.tile(robot.base_pos, (length, 1))
+        self._rot = np.tile(rot, (length, 1, 1))
+        self._terrain = np.zeros((w.terrain_history, 2), dtype=np.float32)
+        self.terrain_filter = TerrainFilter(self.config.terrain_filter)
+        self.clock = GaitClock(0.0)
+        self.phi = None
+        self._radius = 0.0
+        self._guard.reset(robot.joint_pos)
+        self._started = True
+
+    def _push(self, instant, pos, rot) -> None:
+        self._instant = np.roll(self._instant, -1, axis=0)
+        self._pos = np.roll(self._pos, -1, axis=0)
+        self._rot = np.roll(self._rot, -1, axis=0)
+        self._instant[-1], self._pos[-1], self._rot[-1] = instant, pos, rot
+
+    def _norm(self, key: str, value: np.ndarray) -> np.ndarray:
+        mean, std = self.stats[key]
+        return ((value - mean) / std).astype(np.float32)
+
+    def _footholds(self, obs, robot: RobotState, command):
+        """Next footholds by the expert's nominal rule, at their sensed heights."""
+        gait = nearest_gait(float(command[3]))
+        yaw = float(roll_pitch_yaw(robot.base_quat)[2])
+        fs = FootstepState(robot, yaw, np.zeros((NUM_LEGS, 3)), gait, self.clock.phi,
+                           1.0 / float(command[4]), self.foot_radius, gait.base_height_m)
+        xy = nominal_footholds(fs, command.astype(float))
+        heights = self._maps.get(obs).height_at(xy)
+        footholds = np.column_stack([xy, heights + self.foot_radius])
+        return footholds, pitch_angle(footholds, self.foot_radius)
+
+    def _latents(self):
+        w = self.window
+        rows = np.arange(0, w.lookback + 1, w.history_stride)  # the 50 Hz samples
+        pose = relative_pose(self._pos[rows], self._rot[rows], self._pos[0], self._rot[0])
+        history = np.concatenate([self._instant[rows], pose.astype(np.float32)], axis=-1)
+        out = self.encoder(self._norm("encoder", history).reshape(1, -1))[0]
+        mean = out[: len(out) // 2]
+        z_g = self.terrain_encoder(self._norm("terrain", self._terrain).reshape(1, -1))[0]
+        d0, d1 = self.dims
+        if self.phi is None:  # start the phase where the encoding is
+            self.phi = math.atan2(float(mean[d0]), float(mean[d1]))
+        logits = self.planner(np.concatenate([[math.sin(self.phi), math.cos(self.phi)],
+                                              z_g]).astype(np.float32)[None])[0]
+        p = np.exp(logits - logits.max())
+        self._radius = float((p / p.sum()) @ self.bins)
+        z = mean.copy()
+        z[d0] = self._radius * math.sin(self.phi)
+        z[d1] = self._radius * math.sin(self.phi + math.pi / 2)
+        return z.astype(np.float32), z_g.astype(np.float32)
+
+    def _decode(self, z, z_g, cmd, gait):
+        c = self.bundle.vae.config
+        context = np.concatenate([cmd, [gait]]).astype(np.float32)
+        states = self.decoder(np.concatenate([z, z_g, context])[None])[0]
+        states = states.reshape(c.horizon, c.state_dim)
+        mean, std = self.stats["decoder"]
+        logits = self.predictor(np.concatenate([z, context])[None])[0].reshape(c.horizon, 4)
+        return states * std + mean, 1.0 / (1.0 + np.exp(-logits[0]))
+
+    def _whole_body(self, obs, robot: RobotState, rot, states, contact, pitch_c, gait):
+        """Track the decoded motion with the expert's WBC."""
+        dyn = self.robot.dynamics(robot)
+        stance = contact > self.config.stance_threshold
+        s = STATE_SLICES
+        ee = states[:3, s["ee"]].reshape(3, NUM_LEGS, 3).astype(float)  # base frame
+        roll = float(states[0, s["roll_pitch"]][0])
+        yaw = float(roll_pitch_yaw(robot.base_quat)[2])
+        # The paper's phase lead: the base pitch follows the (average) control pitch.
+        base_rot = rotation_yaw_pitch(yaw, -pitch_c) @ so3_exp(np.array([roll, 0.0, 0.0]))
+        base_pos = robot.base_pos.copy()
+        if stance.any():  # the height that puts the loaded feet where the decoder has them
+            offsets = (base_rot @ ee[0][stance].T).T
+            base_pos[2] = float(np.mean(dyn.foot_pos[stance, 2] - offsets[:, 2]))
+        lin = rot @ states[0, s["c_dot"]][:3].astype(float)
+        feet = base_pos + np.einsum("ij,ktj->kti", base_rot, ee) + \
+            lin * CONTROL_DT_S * np.arange(3)[:, None, None]  # (3, 4, 3) world
+        foot_vel = (feet[1] - feet[0]) / CONTROL_DT_S
+        foot_acc = (feet[2] - 2 * feet[1] + feet[0]) / CONTROL_DT_S ** 2
+        com_offset = dyn.com - robot.base_pos
+        ref = WBCReference(
+            stance=stance, com_pos=base_pos + com_offset, com_vel=lin, com_acc=np.zeros(3),
+            base_rot=base_rot, base_ang_vel=rot @ states[0, s["c_dot"]][3:].astype(float),
+            base_ang_acc=np.zeros(3), foot_pos=feet[0], foot_vel=foot_vel, foot_acc=foot_acc,
+            joint_pos=states[0, s["q"]].astype(float), com_xy_stiff=False,
+            friction_coefficient=0.5 + 0.25 * max(0.0, -float(gait)))
+        return (*self._guard.command(dyn, ref, robot.joint_pos), stance)
+
+
+__all__ = ["DEFAULT_WEIGHTS", "GaitorPolicy", "GaitorPolicyConfig", "GaitorTick"]
