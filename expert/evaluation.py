@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import multiprocessing
+import time
 from typing import Any, Callable
 
 import gymnasium as gym
@@ -45,6 +46,7 @@ class EpisodeResult:
     edge_clearances_m: list  # touchdowns within 0.3 m of a pallet edge
     duty_factors: list
     phase_lags: list
+    policy_ms_per_tick: float  # wall time of the policy's predict
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -88,19 +90,24 @@ def run_episode(env: gym.Env, policy, seed: int, *, terrain=None, command=None,
     cmd0 = obs["command"].copy()
     budget = max_seconds if max_seconds is not None else episode_budget_s(course, cmd0)
     log, clipped, info, start = EpisodeLog(), 0, {}, True
-    terminated = False
+    terminated, policy_s = False, 0.0
     for _ in range(int(round(budget / CONTROL_DT_S))):
+        tic = time.perf_counter()
         action, _ = policy.predict(obs, episode_start=np.array([start]))
+        policy_s += time.perf_counter() - tic
         start = False
         obs, _, terminated, _, info = env.step(action)
         log.add(obs, getattr(policy, "last_tick", None))
         clipped += info["torque_clipped"]
         if terminated:
             break
-    return _result(seed, course, cmd0, log, info, terminated, clipped, policy), log
+    result = _result(seed, course, cmd0, log, info, terminated, clipped, policy,
+                     1e3 * policy_s / max(len(log.rows["base_pos"]), 1))
+    return result, log
 
 
-def _result(seed, course, cmd0, log, info, terminated, clipped, policy) -> EpisodeResult:
+def _result(seed, course, cmd0, log, info, terminated, clipped, policy,
+            policy_ms: float) -> EpisodeResult:
     reason = info.get("termination_reason", "") or ("" if terminated else "timeout")
     fell = bool(terminated and reason not in ("",))
     flat = not course.pallets
@@ -127,7 +134,8 @@ def _result(seed, course, cmd0, log, info, terminated, clipped, policy) -> Episo
         torque_clipped=int(clipped), qp_failures=int(getattr(tick, "qp_failures", 0)),
         edge_clearances_m=edges[edges < 0.3].tolist(),
         duty_factors=metrics.duty_factors(contact).tolist() if len(contact) else [],
-        phase_lags=metrics.phase_lags(contact).tolist() if len(contact) else [])
+        phase_lags=metrics.phase_lags(contact).tolist() if len(contact) else [],
+        policy_ms_per_tick=policy_ms)
 
 
 def _worker(args) -> list[EpisodeResult]:
@@ -183,6 +191,8 @@ def summarize(results: list[EpisodeResult]) -> dict:
         "touchdowns_within_4cm_of_edge": int(np.sum(np.asarray(edges) < 0.04)),
         "duty_factors": np.nanmean([r.duty_factors for r in results], axis=0).tolist()
         if n else [],
+        "policy_ms_per_tick": float(np.mean([r.policy_ms_per_tick for r in results]))
+        if n else float("nan"),
         "episodes": [
             {"seed": r.seed, "success": r.success, "fell": r.fell,
              "termination_reason": r.termination_reason, "distance_m": round(r.distance_m, 3),
@@ -211,10 +221,34 @@ def format_table(summary: dict, title: str = "") -> str:
              ("swing length", _pm(summary["swing_length_cm"], "cm")),
              ("edge clearance", _pm(summary["edge_clearance_cm"], "cm")),
              ("torque-limit hits", f"{summary['torque_limit_hits']} joint-ticks"),
-             ("QP failures", summary["qp_failures"])]
+             ("QP failures", summary["qp_failures"]),
+             ("policy time", f"{summary['policy_ms_per_tick']:.3f} ms per tick")]
     width = max(len(k) for k, _ in rows)
     lines = [title] if title else []
     lines += [f"{k:<{width}}  {v}" for k, v in rows]
+    return "\n".join(lines)
+
+
+def side_by_side(summaries: dict[str, dict]) -> str:
+    """A Markdown table comparing the summaries of several controllers."""
+    names = list(summaries)
+    rows = [("success rate", lambda s: f"{100 * s['success_rate']:.1f} %"),
+            ("fall rate", lambda s: f"{100 * s['fall_rate']:.1f} %")]
+    bins = sorted({b for s in summaries.values() for b in s["success_by_height"]})
+    for b in bins:
+        rows.append((f"success {b}", lambda s, b=b: (
+            f"{100 * s['success_by_height'][b]['success_rate']:.1f} %"
+            if b in s["success_by_height"] else "-")))
+    rows += [("mean speed [m/s]", lambda s: f"{s['mean_speed_mps']:.3f}"),
+             ("tracking RMSE [rad]", lambda s: f"{s['tracking_rmse_rad']:.4f}"),
+             ("swing height [cm]", lambda s: _pm(s["swing_height_cm"], "")),
+             ("swing length [cm]", lambda s: _pm(s["swing_length_cm"], "")),
+             ("torque-limit hits [joint-ticks]", lambda s: str(s["torque_limit_hits"])),
+             ("QP failures", lambda s: str(s["qp_failures"])),
+             ("policy time [ms/tick]", lambda s: f"{s['policy_ms_per_tick']:.3f}")]
+    lines = ["| metric | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
+    lines += ["| " + label + " | " + " | ".join(fn(summaries[n]) for n in names) + " |"
+              for label, fn in rows]
     return "\n".join(lines)
 
 

@@ -1,11 +1,15 @@
-"""Evaluate a controller in GaitorPallet-v0 over seeded episodes.
+"""Evaluate controllers in GaitorPallet-v0 over seeded episodes.
 
     python scripts/evaluate.py --controller expert --gait trot --episodes 100 --seed 0 \\
         --json outputs/expert_trot.json
+    python scripts/evaluate.py --controller expert gaitor --gait trot --episodes 100 \\
+        --json outputs/compare.json --markdown outputs/compare.md
+    python scripts/evaluate.py --controller gaitor --experiment transition --episodes 10
 
 Courses are drawn from the seeds (``--terrain FILE.json`` for a fixed one, ``--terrain flat``
 for flat ground); the command defaults to the gait's evaluation speed (trot 0.5, crawl 0.15,
-pace 0.3 m/s). Prints a table and writes the full report as JSON.
+pace 0.3 m/s). Several controllers run on the same seeds; the report (JSON, and Markdown with
+``--markdown``) puts them side by side.
 """
 
 import argparse
@@ -15,9 +19,9 @@ import os
 from pathlib import Path
 
 from expert.controller import ExpertController
+from expert.evaluation import evaluate, format_table, side_by_side, summarize
 from expert.rl_footstep import PLANNER_NAMES, RLFootstepPlanner
-from expert.evaluation import evaluate, format_table, summarize
-from gaitor_env.terrain import TerrainSpec
+from gaitor_env.terrain import RandomCourseConfig, TerrainSpec
 
 DEFAULT_SPEED = {"trot": 0.5, "crawl": 0.15, "pace": 0.3}
 GAIT_LABEL = {"trot": 1.0, "crawl": 0.0, "pace": -1.0}
@@ -25,10 +29,12 @@ GAIT_LABEL = {"trot": 1.0, "crawl": 0.0, "pace": -1.0}
 
 def parse_args():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--controller", choices=["expert"], default="expert")
+    p.add_argument("--controller", nargs="+", choices=["expert", "gaitor"], default=["expert"])
+    p.add_argument("--experiment", choices=["courses", "transition"], default="courses")
     p.add_argument("--gait", choices=sorted(DEFAULT_SPEED), default="trot")
     p.add_argument("--planner", choices=PLANNER_NAMES, default="auto",
                    help="footstep planner of the expert (auto: rl when its weights are shipped)")
+    p.add_argument("--checkpoint", default=None, help="Gaitor weights (default: shipped)")
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=0, help="first seed; episodes use seed .. seed+N-1")
     p.add_argument("--terrain", default=None, help="course JSON, 'flat', or omit for random")
@@ -39,50 +45,93 @@ def parse_args():
     p.add_argument("--added-mass", type=float, default=0.0, help="payload on the base [kg]")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
     p.add_argument("--json", type=Path, default=None, help="write the report here")
+    p.add_argument("--markdown", type=Path, default=None, help="write a Markdown table here")
+    p.add_argument("--figures", type=Path, default=Path("outputs/transition"),
+                   help="transition experiment: where the figures go")
     return p.parse_args()
+
+
+def policy_factory(name: str, args):
+    if name == "gaitor":
+        from gaitor.policy import GaitorPolicy
+
+        return functools.partial(GaitorPolicy.load, args.checkpoint), "gaitor"
+    planner = args.planner
+    if planner == "auto":
+        planner = "rl" if RLFootstepPlanner.available() else "heuristic"
+    return (functools.partial(ExpertController, gait=args.gait, planner=planner),
+            f"expert ({planner} footsteps)")
 
 
 def course_override(args):
     if args.terrain is None:
         return None
-    if args.terrain == "flat":
-        return TerrainSpec.flat(friction=args.friction or 1.0).to_dict()
-    spec = TerrainSpec.from_json(args.terrain)
-    return spec.to_dict()
+    spec = TerrainSpec.flat() if args.terrain == "flat" else TerrainSpec.from_json(args.terrain)
+    data = spec.to_dict()
+    if args.friction is not None:
+        data["friction"] = args.friction
+    return data
 
 
-def main() -> None:
-    args = parse_args()
+def write(path: Path | None, text: str) -> None:
+    if path is None:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+    print(f"written: {path}")
+
+
+def courses(args) -> None:
     command = (json.loads(args.command) if args.command
                else {"vx": DEFAULT_SPEED[args.gait], "gait": GAIT_LABEL[args.gait]})
     terrain = course_override(args)
     env_kwargs = {"added_base_mass_kg": args.added_mass}
     if args.friction is not None and terrain is None:
-        from gaitor_env.terrain import RandomCourseConfig
-
         env_kwargs["random_course"] = RandomCourseConfig(friction=args.friction)
-    elif args.friction is not None:
-        terrain["friction"] = args.friction
-    planner = args.planner
-    if planner == "auto":
-        planner = "rl" if RLFootstepPlanner.available() else "heuristic"
-    make_policy = functools.partial(ExpertController, gait=args.gait, planner=planner)
-    results = evaluate(make_policy, range(args.seed, args.seed + args.episodes),
-                       env_kwargs=env_kwargs, terrain=terrain, command=command,
-                       max_seconds=args.max_seconds, workers=args.workers)
-    summary = summarize(results)
-    summary["config"] = {"controller": args.controller, "gait": args.gait, "planner": planner,
-                         "command": command,
-                         "terrain": args.terrain or "random", "friction": args.friction,
-                         "added_mass_kg": args.added_mass, "first_seed": args.seed}
-    print(format_table(summary, f"{args.controller} ({planner} footsteps) / {args.gait} / "
-                                f"{args.episodes} episodes"))
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        tmp = args.json.with_name(args.json.name + ".tmp")
-        tmp.write_text(json.dumps(summary, indent=2))
-        os.replace(tmp, args.json)
-        print(f"report written to {args.json}")
+    report = {}
+    for name in args.controller:
+        make_policy, label = policy_factory(name, args)
+        results = evaluate(make_policy, range(args.seed, args.seed + args.episodes),
+                           env_kwargs=env_kwargs, terrain=terrain, command=command,
+                           max_seconds=args.max_seconds, workers=args.workers)
+        summary = summarize(results)
+        summary["config"] = {"controller": label, "gait": args.gait, "command": command,
+                             "terrain": args.terrain or "random", "friction": args.friction,
+                             "added_mass_kg": args.added_mass, "first_seed": args.seed}
+        print(format_table(summary, f"{label} / {args.gait} / {args.episodes} episodes"))
+        report[label] = summary
+    if len(report) > 1:
+        print(side_by_side(report))
+        write(args.markdown, side_by_side(report) + "\n")
+    write(args.json, json.dumps(report if len(report) > 1 else next(iter(report.values())),
+                                indent=2))
+
+
+def transition(args) -> None:
+    from gaitor.transition import by_gait_label, lag_monotone, plot_transition, run_transition
+    from gaitor_env.plotting import save_figure
+
+    make_policy, label = policy_factory(args.controller[0], args)
+    policy = make_policy()
+    runs = [run_transition(policy, seed) for seed in range(args.seed, args.seed + args.episodes)]
+    tables = [by_gait_label(r) for r in runs]
+    report = {"controller": label, "episodes": len(runs),
+              "falls": int(sum(r.fell for r in runs)),
+              "runs": [{"seed": r.seed, "fell": r.fell, "seconds": round(r.seconds, 2),
+                        "lag_monotone": lag_monotone(t), **t} for r, t in zip(runs, tables)]}
+    save_figure(plot_transition(runs[0]), args.figures / "transition_seed{}.png".format(runs[0].seed))
+    print(json.dumps({k: report[k] for k in ("controller", "episodes", "falls")}, indent=2))
+    for run in report["runs"][:1]:
+        for g, lag, duty in zip(run["gait_label"], run["lf_lh_lag"], run["duty_factors"]):
+            print(f"g={g:+.2f}  LF-LH lag {lag:.3f}  duty {[round(d, 2) for d in duty]}")
+    write(args.json, json.dumps(report, indent=2))
+
+
+def main() -> None:
+    args = parse_args()
+    (transition if args.experiment == "transition" else courses)(args)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,126 @@
+"""The gait-transition experiment (paper, Sec. 4.1, Fig. 1 and Fig. 6).
+
+While walking on flat ground the gait label is ramped trot (1) -> crawl (0) -> pace (-1) and
+back, slowing down before the pace as in the paper. Measured: falls, and, as functions of the
+gait label, the per-leg duty factors and the phase lag of LH behind LF (trot about half a
+cycle, pace about none, the crawl in between): the intermediate gaits the paper reports.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+
+from expert import metrics
+from gaitor_env.commands import Command, CommandSchedule
+from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.terrain import TerrainSpec
+
+# (time [s], vx [m/s], gait label): keyframes of the linear schedule.
+TRANSITION_KEYFRAMES = ((0.0, 0.35, 1.0), (3.0, 0.35, 1.0), (9.0, 0.15, 0.0), (12.0, 0.15, 0.0),
+                        (17.0, 0.1, -1.0), (20.0, 0.1, -1.0), (25.0, 0.15, 0.0),
+                        (28.0, 0.15, 0.0), (34.0, 0.35, 1.0), (36.0, 0.35, 1.0))
+
+
+def transition_schedule(keyframes=TRANSITION_KEYFRAMES) -> CommandSchedule:
+    return CommandSchedule(times=tuple(k[0] for k in keyframes),
+                           commands=tuple(Command(vx=k[1], gait=k[2]) for k in keyframes),
+                           interpolation="linear")
+
+
+@dataclasses.dataclass(frozen=True)
+class TransitionRun:
+    seed: int
+    fell: bool
+    seconds: float
+    time: np.ndarray  # (T,) [s]
+    gait_label: np.ndarray  # (T,) commanded
+    contact: np.ndarray  # (T, 4)
+    latent: np.ndarray  # (T, 2) (z0, z1) after the planner's overwrite, if the policy has one
+
+
+def run_transition(policy, seed: int, keyframes=TRANSITION_KEYFRAMES) -> TransitionRun:
+    """One transition episode of ``policy`` on flat ground."""
+    import gaitor_env  # noqa: F401
+
+    schedule = transition_schedule(keyframes)
+    seconds = keyframes[-1][0]
+    env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(), command=schedule,
+                   max_episode_steps=int(seconds / CONTROL_DT_S) + 10).unwrapped
+    obs, _ = env.reset(seed=seed)
+    rows, fell, start = [], False, True
+    for _ in range(int(round(seconds / CONTROL_DT_S))):
+        action, _ = policy.predict(obs, episode_start=np.array([start]))
+        start = False
+        obs, _, terminated, _, info = env.step(action)
+        tick = getattr(policy, "last_tick", None)
+        latent = getattr(tick, "latent", None)
+        dims = getattr(getattr(policy, "bundle", None), "latent_dims", (0, 1))
+        rows.append((obs["time"][0], obs["command"][3], obs["foot_contact"].copy(),
+                     np.asarray(latent)[list(dims)] if latent is not None else np.zeros(2)))
+        if terminated:
+            fell = info.get("termination_reason", "") != ""
+            break
+    t, g, c, z = (np.array(v) for v in zip(*rows))
+    return TransitionRun(seed, fell, len(t) * CONTROL_DT_S, t, g, c, z)
+
+
+def by_gait_label(run: TransitionRun, bins: np.ndarray = np.linspace(-1, 1, 9)) -> dict:
+    """Duty factors and LF-LH lag per gait-label bin (centres of ``bins``, +-half a step)."""
+    half = (bins[1] - bins[0]) / 2
+    out = {"gait_label": [], "duty_factors": [], "lf_lh_lag": [], "ticks": []}
+    for centre in bins:
+        sel = np.abs(run.gait_label - centre) <= half + 1e-9
+        if sel.sum() < int(1.0 / CONTROL_DT_S):  # under a second of data
+            continue
+        contact = run.contact[sel]
+        lags = metrics.phase_lags(contact)
+        out["gait_label"].append(float(centre))
+        out["duty_factors"].append(metrics.duty_factors(contact).tolist())
+        out["lf_lh_lag"].append(float(lags[1]))
+        out["ticks"].append(int(sel.sum()))
+    return out
+
+
+def lag_monotone(table: dict) -> bool:
+    """Whether the LF-LH lag moves monotonically from trot to pace, unwrapped from 0.5."""
+    order = np.argsort(table["gait_label"])[::-1]  # trot (1) first
+    lags = np.array(table["lf_lh_lag"])[order]
+    lags = lags[np.isfinite(lags)]
+    if len(lags) < 3:
+        return False
+    unwrapped = np.unwrap(2 * np.pi * lags) / (2 * np.pi)
+    steps = np.diff(unwrapped)
+    return bool(np.all(steps >= -0.03) or np.all(steps <= 0.03))
+
+
+def plot_transition(run: TransitionRun):
+    """Contact schedule over time with the gait label (paper, Fig. 1 bottom rows), and the
+    z0-z1 trajectory coloured by the gait label."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(12, 5), dpi=110)
+    FigureCanvasAgg(fig)
+    grid = fig.add_gridspec(2, 3)
+    ax = fig.add_subplot(grid[0, :2])
+    for leg, name in enumerate(("LF", "LH", "RF", "RH")):
+        on = run.contact[:, leg] > 0
+        ax.fill_between(run.time, leg - 0.4, leg + 0.4, where=on, step="mid", color="k", lw=0)
+    ax.set_yticks(range(4), ["LF", "LH", "RF", "RH"])
+    ax.set_title("contact schedule (black: foot down)")
+    label = fig.add_subplot(grid[1, :2], sharex=ax)
+    label.plot(run.time, run.gait_label)
+    label.set_ylabel("gait label g")
+    label.set_xlabel("time [s]")
+    plane = fig.add_subplot(grid[:, 2])
+    sc = plane.scatter(run.latent[:, 0], run.latent[:, 1], c=run.gait_label, s=1, cmap="coolwarm")
+    fig.colorbar(sc, ax=plane, label="g")
+    plane.set_xlabel("z0")
+    plane.set_ylabel("z1")
+    plane.set_aspect("equal")
+    plane.set_title("latent trajectory")
+    fig.tight_layout()
+    return fig
