@@ -7,9 +7,11 @@ RMSE and QP failures are measured too. The expert and Gaitor are evaluated by th
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import multiprocessing
+import os
 import time
 from typing import Any, Callable
 
@@ -159,9 +161,26 @@ def evaluate(make_policy: Callable[[], Any], seeds, *, env_kwargs: dict | None =
     if workers == 1:
         results = _worker(jobs[0])
     else:
-        with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        with single_threaded_children(), multiprocessing.get_context("spawn").Pool(workers) as pool:
             results = [r for part in pool.map(_worker, jobs) for r in part]
     return sorted(results, key=lambda r: r.seed)
+
+
+@contextlib.contextmanager
+def single_threaded_children():
+    """Worker processes started inside get one BLAS/OpenMP thread each: with as many workers
+    as cores, more threads only fight over them (a single-row matrix product slows 4x)."""
+    names = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    saved = {n: os.environ.get(n) for n in names}
+    os.environ.update({n: "1" for n in names})
+    try:
+        yield
+    finally:
+        for n, v in saved.items():
+            if v is None:
+                os.environ.pop(n, None)
+            else:
+                os.environ[n] = v
 
 
 def summarize(results: list[EpisodeResult]) -> dict:

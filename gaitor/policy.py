@@ -36,18 +36,26 @@ from gaitor_env.rotations import quat_to_matrix, roll_pitch_yaw, so3_exp
 from gaitor_env.state import RobotState
 
 DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "gaitor.pt"
+DECODED_STEPS = 3  # decoded states the WBC reference needs: position, velocity, acceleration
 _ELU = lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0)))  # noqa: E731
 
 
 class NumpyMLP:
-    """A torch ``mlp`` (Linear/ELU stack) evaluated with numpy: fast for single samples."""
+    """A torch ``mlp`` (Linear/ELU stack) evaluated with numpy: fast for single samples.
 
-    def __init__(self, module):
+    ``outputs`` keeps only those outputs of the last layer (the policy needs the first few
+    decoded states, not all twenty).
+    """
+
+    def __init__(self, module, outputs: slice | None = None):
         import torch
 
         self.layers = [(m.weight.detach().numpy().astype(np.float32).T.copy(),
                         m.bias.detach().numpy().astype(np.float32))
                        for m in module if isinstance(m, torch.nn.Linear)]
+        if outputs is not None:
+            w, b = self.layers[-1]
+            self.layers[-1] = (np.ascontiguousarray(w[:, outputs]), b[outputs].copy())
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         for i, (w, b) in enumerate(self.layers):
@@ -93,8 +101,9 @@ class GaitorPolicy(Policy):
         vae = bundle.vae
         self.encoder = NumpyMLP(vae.encoder)
         self.terrain_encoder = NumpyMLP(vae.terrain_encoder)
-        self.decoder = NumpyMLP(vae.decoder)
-        self.predictor = NumpyMLP(vae.performance_predictor)
+        c = vae.config
+        self.decoder = NumpyMLP(vae.decoder, slice(0, DECODED_STEPS * c.state_dim))
+        self.predictor = NumpyMLP(vae.performance_predictor, slice(0, c.contacts))
         self.planner = NumpyMLP(bundle.planner.net)
         self.bins = bundle.planner.bins.numpy().astype(np.float32)
         self.stats = {k: (m.astype(np.float32), s.astype(np.float32))
@@ -198,13 +207,15 @@ class GaitorPolicy(Policy):
         return z.astype(np.float32), z_g.astype(np.float32)
 
     def _decode(self, z, z_g, cmd, gait):
+        """The first DECODED_STEPS decoded states (physical units) and the next tick's
+        contact probabilities (4,)."""
         c = self.bundle.vae.config
         context = np.concatenate([cmd, [gait]]).astype(np.float32)
         states = self.decoder(np.concatenate([z, z_g, context])[None])[0]
-        states = states.reshape(c.horizon, c.state_dim)
+        states = states.reshape(DECODED_STEPS, c.state_dim)
         mean, std = self.stats["decoder"]
-        logits = self.predictor(np.concatenate([z, context])[None])[0].reshape(c.horizon, 4)
-        return states * std + mean, 1.0 / (1.0 + np.exp(-logits[0]))
+        logits = self.predictor(np.concatenate([z, context])[None])[0]
+        return states * std + mean, 1.0 / (1.0 + np.exp(-logits))
 
     def _whole_body(self, obs, robot: RobotState, rot, states, contact, pitch_c, gait):
         """Track the decoded motion with the expert's WBC."""

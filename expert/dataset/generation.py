@@ -24,6 +24,7 @@ from expert.dataset.schema import FORMAT
 from expert.dataset.storage import (EPISODES_DIR, assemble, episode_file_name,
                                     finished_episode_files, parse_episode_file_name)
 from expert.errors import DatasetError
+from expert.evaluation import single_threaded_children
 from gaitor_env.constants import CONTROL_DT_S, GAIT_LABELS
 from gaitor_env.terrain import RandomCourseConfig, TerrainSpec
 
@@ -231,8 +232,10 @@ def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
             next_index += 1
 
     log = open(Path(episodes_dir) / REJECTED_LOG, "a")
-    pool = multiprocessing.get_context("spawn").Pool(workers, initializer=_worker_init) \
-        if workers > 1 else None
+    pool = None
+    if workers > 1:
+        with single_threaded_children():
+            pool = multiprocessing.get_context("spawn").Pool(workers, initializer=_worker_init)
     try:
         stream, in_flight = tasks(), []
         while sum(kept_s.values()) < target_s or in_flight:

@@ -1,0 +1,78 @@
+"""Time per tick of Gaitor's learned part, of the whole Gaitor loop (with the WBC), and of the
+expert, side by side in one run on one core.
+
+    python benchmarks/policy_step.py [--ticks 2000] [--checkpoint gaitor/weights/gaitor.pt]
+
+The learned part is the encoder, terrain encoder, planner, decoder and performance predictor
+(numpy, one BLAS thread; goal <= 0.25 ms per tick; the paper's budget is 2.5 ms at 400 Hz, in
+C++). Flat-ground trot at 0.4 m/s.
+"""
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core, before numpy loads
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import time  # noqa: E402
+
+import gymnasium as gym  # noqa: E402
+
+import gaitor_env  # noqa: E402,F401
+from expert import ExpertController  # noqa: E402
+from gaitor.policy import GaitorPolicy  # noqa: E402
+from gaitor_env.constants import CONTROL_DT_S  # noqa: E402
+from gaitor_env.terrain import TerrainSpec  # noqa: E402
+
+
+class Stopwatch:
+    def __init__(self, fn):
+        self.fn, self.seconds, self.calls = fn, 0.0, 0
+
+    def __call__(self, *args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return self.fn(*args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - start
+            self.calls += 1
+
+    @property
+    def us(self) -> float:
+        return 1e6 * self.seconds / max(self.calls, 1)
+
+
+def loop(policy, ticks: int):
+    env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(),
+                   command={"vx": 0.4, "gait": 1.0}, max_episode_steps=ticks + 1).unwrapped
+    act, step = Stopwatch(policy.act), Stopwatch(env.step)
+    obs, _ = env.reset(seed=0)
+    start = time.perf_counter()
+    for _ in range(ticks):
+        obs, *_ = step(act(obs))
+    return act, step, (time.perf_counter() - start) / ticks
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--ticks", type=int, default=2000)
+    p.add_argument("--checkpoint", default=None)
+    args = p.parse_args()
+    gaitor = GaitorPolicy.load(args.checkpoint)
+    latents, decode = Stopwatch(gaitor._latents), Stopwatch(gaitor._decode)
+    gaitor._latents, gaitor._decode = latents, decode
+    g_act, g_step, g_loop = loop(gaitor, args.ticks)
+    e_act, e_step, e_loop = loop(ExpertController(gait="trot"), args.ticks)
+    learned = latents.us + decode.us
+    print(f"Gaitor learned part       {learned:8.1f} us per tick (goal <= 250)")
+    print(f"  encoders + planner      {latents.us:8.1f} us")
+    print(f"  decoder + predictor     {decode.us:8.1f} us")
+    print(f"Gaitor whole tick (+WBC)  {g_act.us:8.1f} us   env step {g_step.us:7.1f} us   "
+          f"closed loop {CONTROL_DT_S / g_loop:5.2f}x real time")
+    print(f"expert whole tick         {e_act.us:8.1f} us   env step {e_step.us:7.1f} us   "
+          f"closed loop {CONTROL_DT_S / e_loop:5.2f}x real time")
+    print(f"ratio Gaitor / expert     {g_act.us / e_act.us:8.2f}")
+
+
+if __name__ == "__main__":
+    main()
