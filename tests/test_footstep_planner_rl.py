@@ -53,3 +53,23 @@ def test_bad_checkpoint_is_refused(tmp_path):
         RLFootstepPlanner.load(tmp_path / "x.pt")
     with pytest.raises(FileNotFoundError):
         RLFootstepPlanner.load(tmp_path / "missing.pt")
+
+
+def test_shipped_weights_drive_a_short_course():
+    import gymnasium as gym
+
+    import gaitor_env  # noqa: F401
+    from expert import ExpertController
+    from expert.evaluation import run_episode
+    from expert.rl_footstep import DEFAULT_WEIGHTS
+    from gaitor_env.terrain import Pallet, TerrainSpec
+
+    import torch
+
+    assert torch.load(DEFAULT_WEIGHTS, weights_only=True)["format"] == "gaitor.footstep_planner/1"
+    planner = RLFootstepPlanner.load()
+    course = TerrainSpec(pallets=(Pallet((1.6, 0.0), (1.2, 1.6), 0.08),), goal_x=3.0)
+    env = gym.make("GaitorPallet-v0", terrain=course).unwrapped
+    result, _ = run_episode(env, ExpertController(gait="trot", planner=planner), 0,
+                            command={"vx": 0.5, "gait": 1.0})
+    assert result.success
