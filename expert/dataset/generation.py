@@ -221,7 +221,11 @@ def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
     started, simulated, new_rejected, next_index = time.time(), 0.0, 0, 0
     bar = tqdm(total=round(config.minutes, 2), unit="min", disable=not progress,
                desc="dataset", bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} min [{elapsed}]")
-    bar.update(round(sum(kept_s.values()) / 60, 2))
+
+    def advance(seconds: float) -> None:  # tqdm drops a total that is overshot: stop at it
+        bar.update(max(0.0, min(round(seconds / 60, 4), bar.total - bar.n)))
+
+    advance(sum(kept_s.values()))
 
     def tasks():
         nonlocal next_index
@@ -247,7 +251,7 @@ def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
             simulated += result["seconds"]
             if result["kept"]:
                 kept_s[result["gait"]] = kept_s.get(result["gait"], 0.0) + result["seconds"]
-                bar.update(round(result["seconds"] / 60, 4))
+                advance(result["seconds"])
             else:
                 new_rejected += 1
                 log.write(json.dumps({k: result[k] for k in ("index", "seed", "gait", "reason",
