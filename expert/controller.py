@@ -77,6 +77,19 @@ class ExpertTick:
     gave_up: bool
 
 
+def unloading_caps(stance: np.ndarray, to_liftoff_s: np.ndarray, unload_s: float,
+                   wbc: WBCConfig) -> np.ndarray | None:
+    """(4,) [N] normal-force caps of the WBC that ramp a stance foot's load down over the last
+    ``unload_s`` before its lift-off, so the others take it over smoothly; None when no foot
+    is unloading or fewer than two would keep their full load."""
+    unloading = stance & (to_liftoff_s < unload_s)
+    if not unloading.any() or (stance & ~unloading).sum() < 2:
+        return None
+    ramp = np.clip(to_liftoff_s / unload_s, 0.0, 1.0)
+    caps = wbc.min_normal_force_n + (wbc.max_normal_force_n - wbc.min_normal_force_n) * ramp
+    return np.where(unloading, caps, wbc.max_normal_force_n)
+
+
 class ExpertController(Policy):
     """The expert of the paper's dataset: Dynamic-Gaits-style planning and whole-body control.
 
@@ -208,12 +221,7 @@ class ExpertController(Policy):
         if standing:  # the legs that lift first do so when the start delay ends
             first = ~self.gait.in_stance(phase)
             to_liftoff = np.where(first, cfg.start_delay_s - self._elapsed, to_liftoff + 1.0)
-        unloading = ~self.swinging & (to_liftoff < cfg.unload_s)
-        if not unloading.any() or (~self.swinging & ~unloading).sum() < 2:
-            return None
-        ramp = np.clip(to_liftoff / cfg.unload_s, 0.0, 1.0)
-        caps = wbc.min_normal_force_n + (wbc.max_normal_force_n - wbc.min_normal_force_n) * ramp
-        return np.where(unloading, caps, wbc.max_normal_force_n)
+        return unloading_caps(~self.swinging, to_liftoff, cfg.unload_s, wbc)
 
     def _advance_clock(self, cadence_hz: float) -> None:
         """Advance the gait phase, except into a lift-off while a foot that should be down by

@@ -6,6 +6,8 @@ A window ends at tick ``k`` of an episode:
   relative to the earliest one;
 - terrain input: the last ``N`` values of ``X_g`` at the control rate (ticks ``k-N+1 .. k``);
 - command ``(vx, vy, yaw_rate)`` and gait label at ``k``;
+- windows that reach back before the episode's first tick repeat that tick (the policy starts
+  its history the same way: the first observation, tiled);
 - decoder targets: the ``M`` states of ticks ``k+1 .. k+M`` (400 Hz), the base pose of each
   relative to the previous tick, and the contact states (feet the expert's WBC loaded) of
   those ticks.
@@ -111,7 +113,7 @@ def window_ends(data: EpisodeArrays, episodes: np.ndarray, config: WindowConfig,
     stride = config.window_stride if stride is None else stride
     ends = []
     for e in episodes:
-        first = data.starts[e] + max(config.lookback, config.terrain_history - 1)
+        first = data.starts[e]  # earlier history repeats the first tick
         last = data.starts[e] + data.lengths[e] - 1 - config.horizon
         if last >= first:
             ends.append(np.arange(first, last + 1, stride))
@@ -121,13 +123,15 @@ def window_ends(data: EpisodeArrays, episodes: np.ndarray, config: WindowConfig,
 def build_windows(data: EpisodeArrays, ends: np.ndarray, config: WindowConfig) -> dict:
     """Raw (unnormalised) float32 arrays of the windows ending at rows ``ends`` (B,)."""
     ends = np.asarray(ends)
-    hist = ends[:, None] - config.history_stride * np.arange(config.history - 1, -1, -1)  # (B, N)
+    first = data.starts[data.episode[ends]][:, None]  # (B, 1) the episode's first row
+    hist = np.maximum(ends[:, None] - config.history_stride * np.arange(config.history - 1, -1, -1),
+                      first)  # (B, N)
     enc_pose = relative_pose(data.pos[hist], data.rot[hist], data.pos[hist[:, :1]],
                              data.rot[hist[:, :1]])
     encoder = np.concatenate([data.instant[hist], enc_pose.astype(np.float32)], axis=-1)
     future = ends[:, None] + np.arange(1, config.horizon + 1)  # (B, M)
     decoder = np.concatenate([data.instant[future], data.step_delta[future]], axis=-1)
-    terr = ends[:, None] - np.arange(config.terrain_history - 1, -1, -1)
+    terr = np.maximum(ends[:, None] - np.arange(config.terrain_history - 1, -1, -1), first)
     return {
         "encoder": encoder.astype(np.float32),  # (B, N, 62)
         "terrain": data.terrain[terr],  # (B, N_t, 2)

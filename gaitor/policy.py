@@ -19,6 +19,7 @@ import numpy as np
 
 from expert.base_motion import control_pitch as pitch_angle
 from expert.base_motion import rotation_yaw_pitch
+from expert.controller import unloading_caps
 from expert.footstep import FootstepState, nominal_footholds
 from expert.gaits import GaitClock, nearest_gait
 from expert.kinematics import RobotModel
@@ -36,7 +37,7 @@ from gaitor_env.rotations import quat_to_matrix, roll_pitch_yaw, so3_exp
 from gaitor_env.state import RobotState
 
 DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "gaitor.pt"
-DECODED_STEPS = 3  # decoded states the WBC reference needs: position, velocity, acceleration
+DECODED_STEPS = 8  # decoded states (20 ms) fitted by a parabola: position, velocity, acceleration
 _ELU = lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0)))  # noqa: E731
 
 
@@ -65,9 +66,21 @@ class NumpyMLP:
         return x
 
 
+def parabola_fit(steps: int) -> np.ndarray:
+    """(3, steps) least-squares map from samples at ticks 1..steps ahead to the value, the
+    velocity and the acceleration at tick 1 of the parabola through them: smooth derivatives
+    of decoded trajectories (finite differences of single ticks amplify the decoder's noise)."""
+    t = np.arange(1, steps + 1, dtype=float)
+    coef = np.linalg.pinv(np.stack([np.ones_like(t), t, t ** 2], axis=1))  # (3, steps): a, b, c
+    dt = CONTROL_DT_S
+    at_one = np.array([[1.0, 1.0, 1.0], [0.0, 1.0 / dt, 2.0 / dt], [0.0, 0.0, 2.0 / dt ** 2]])
+    return (at_one @ coef).astype(np.float32)
+
+
 @dataclasses.dataclass(frozen=True)
 class GaitorPolicyConfig:
     stance_threshold: float = 0.5  # contact probability above which a foot carries load
+    unload_s: float = 0.04  # a stance foot predicted to lift within this hands its load over
     wbc: WBCConfig = WBCConfig(dynamic_com_kd_xy=12.0)
     terrain_filter: TerrainFilterConfig = TerrainFilterConfig()
     max_qp_failures: int = 40
@@ -103,7 +116,8 @@ class GaitorPolicy(Policy):
         self.terrain_encoder = NumpyMLP(vae.terrain_encoder)
         c = vae.config
         self.decoder = NumpyMLP(vae.decoder, slice(0, DECODED_STEPS * c.state_dim))
-        self.predictor = NumpyMLP(vae.performance_predictor, slice(0, c.contacts))
+        self.predictor = NumpyMLP(vae.performance_predictor)
+        self._fit = parabola_fit(DECODED_STEPS)
         self.planner = NumpyMLP(bundle.planner.net)
         self.bins = bundle.planner.bins.numpy().astype(np.float32)
         self.stats = {k: (m.astype(np.float32), s.astype(np.float32))
@@ -133,13 +147,16 @@ class GaitorPolicy(Policy):
         self._push(instant, robot.base_pos, rot)
         footholds, pitch_c = self._footholds(obs, robot, command)
         xg = self.terrain_filter.step(control_pitch(footholds[:, 2] - self.foot_radius))
+        if self._terrain is None:  # the history before the first tick repeats it (as in training)
+            self._terrain = np.tile(xg.astype(np.float32), (self.window.terrain_history, 1))
         self._terrain = np.roll(self._terrain, -1, axis=0)
         self._terrain[-1] = xg
         z, z_g = self._latents()
         gait = np.float32(np.clip(command[3], -1.0, 1.0))
         cmd = self._norm("command", command[:3])
-        states, contact = self._decode(z, z_g, cmd, gait)
-        q_des, qd_des, tau, failed, stance = self._whole_body(obs, robot, rot, states, contact,
+        states, contacts = self._decode(z, z_g, cmd, gait)
+        contact = contacts[0]
+        q_des, qd_des, tau, failed, stance = self._whole_body(obs, robot, rot, states, contacts,
                                                               pitch_c, gait)
         self.clock.advance(float(command[4]), CONTROL_DT_S)
         self.phi += 2 * math.pi * float(command[4]) * CONTROL_DT_S
@@ -157,7 +174,7 @@ class GaitorPolicy(Policy):
         self._instant = np.tile(instant, (length, 1))
         self._pos = np.tile(robot.base_pos, (length, 1))
         self._rot = np.tile(rot, (length, 1, 1))
-        self._terrain = np.zeros((w.terrain_history, 2), dtype=np.float32)
+        self._terrain = None
         self.terrain_filter = TerrainFilter(self.config.terrain_filter)
         self.clock = GaitClock(0.0)
         self.phi = None
@@ -207,22 +224,27 @@ class GaitorPolicy(Policy):
         return z.astype(np.float32), z_g.astype(np.float32)
 
     def _decode(self, z, z_g, cmd, gait):
-        """The first DECODED_STEPS decoded states (physical units) and the next tick's
-        contact probabilities (4,)."""
+        """The first DECODED_STEPS decoded states (physical units) and the contact
+        probabilities (M, 4) of the next M ticks."""
         c = self.bundle.vae.config
         context = np.concatenate([cmd, [gait]]).astype(np.float32)
         states = self.decoder(np.concatenate([z, z_g, context])[None])[0]
         states = states.reshape(DECODED_STEPS, c.state_dim)
         mean, std = self.stats["decoder"]
         logits = self.predictor(np.concatenate([z, context])[None])[0]
-        return states * std + mean, 1.0 / (1.0 + np.exp(-logits))
+        return states * std + mean, 1.0 / (1.0 + np.exp(-logits.reshape(c.horizon, c.contacts)))
 
-    def _whole_body(self, obs, robot: RobotState, rot, states, contact, pitch_c, gait):
+    def _whole_body(self, obs, robot: RobotState, rot, states, contacts, pitch_c, gait):
         """Track the decoded motion with the expert's WBC."""
+        cfg, s = self.config, STATE_SLICES
         dyn = self.robot.dynamics(robot)
-        stance = contact > self.config.stance_threshold
-        s = STATE_SLICES
-        ee = states[:3, s["ee"]].reshape(3, NUM_LEGS, 3).astype(float)  # base frame
+        loaded = contacts > cfg.stance_threshold  # (M, 4)
+        stance = loaded[0]
+        # Ticks until each stance foot is predicted to lift (M when not within the horizon).
+        lift = np.where((~loaded).any(axis=0), np.argmax(~loaded, axis=0), len(loaded))
+        caps = unloading_caps(stance, lift * CONTROL_DT_S, cfg.unload_s, cfg.wbc)
+        fit = self._fit  # (3, K): value, velocity, acceleration at the next tick
+        ee = states[:, s["ee"]].reshape(-1, NUM_LEGS, 3).astype(float)  # (K, 4, 3) base frame
         roll = float(states[0, s["roll_pitch"]][0])
         yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         # The paper's phase lead: the base pitch follows the (average) control pitch.
@@ -232,17 +254,16 @@ class GaitorPolicy(Policy):
             offsets = (base_rot @ ee[0][stance].T).T
             base_pos[2] = float(np.mean(dyn.foot_pos[stance, 2] - offsets[:, 2]))
         lin = rot @ states[0, s["c_dot"]][:3].astype(float)
-        feet = base_pos + np.einsum("ij,ktj->kti", base_rot, ee) + \
-            lin * CONTROL_DT_S * np.arange(3)[:, None, None]  # (3, 4, 3) world
-        foot_vel = (feet[1] - feet[0]) / CONTROL_DT_S
-        foot_acc = (feet[2] - 2 * feet[1] + feet[0]) / CONTROL_DT_S ** 2
+        ticks = np.arange(1, len(ee) + 1)[:, None, None] - 1
+        feet = base_pos + np.einsum("ij,ktj->kti", base_rot, ee) + lin * CONTROL_DT_S * ticks
+        foot_pos, foot_vel, foot_acc = np.einsum("dk,kfi->dfi", fit, feet)
         com_offset = dyn.com - robot.base_pos
         ref = WBCReference(
             stance=stance, com_pos=base_pos + com_offset, com_vel=lin, com_acc=np.zeros(3),
             base_rot=base_rot, base_ang_vel=rot @ states[0, s["c_dot"]][3:].astype(float),
-            base_ang_acc=np.zeros(3), foot_pos=feet[0], foot_vel=foot_vel, foot_acc=foot_acc,
-            joint_pos=states[0, s["q"]].astype(float), com_xy_stiff=False,
-            friction_coefficient=0.5 + 0.25 * max(0.0, -float(gait)))
+            base_ang_acc=np.zeros(3), foot_pos=foot_pos, foot_vel=foot_vel, foot_acc=foot_acc,
+            joint_pos=states[0, s["q"]].astype(float), max_normal_force=caps,
+            com_xy_stiff=False, friction_coefficient=0.5 + 0.25 * max(0.0, -float(gait)))
         return (*self._guard.command(dyn, ref, robot.joint_pos), stance)
 
 

@@ -125,7 +125,7 @@ def train_gaitor(data: EpisodeArrays | str | Path, out: str | Path, *,
                           replace=False)
     if len(train_ends) == 0:
         raise ValueError(f"the dataset has no complete training window (episodes need more "
-                         f"than {window.lookback + window.horizon} ticks)")
+                         f"than {window.horizon} ticks)")
     norm = Normalizer.fit(data, train_ends, window, seed=config.seed)
     vae = GaitorVAE(model_config).to(config.device)
     optim = torch.optim.AdamW(vae.parameters(), lr=config.learning_rate,

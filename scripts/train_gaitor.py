@@ -12,6 +12,7 @@ from pathlib import Path
 
 import torch
 
+from gaitor.losses import LossConfig
 from gaitor.training import TrainConfig, train_gaitor
 
 
@@ -22,16 +23,21 @@ def main() -> None:
     p.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
     p.add_argument("--epochs", type=int, default=TrainConfig.epochs)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--reconstruction-target", type=float,
+                   default=LossConfig.reconstruction_target,
+                   help="GECO's tolerance on the normalised reconstruction MSE")
     p.add_argument("--log", type=Path, default=None, help="loss CSV (default: next to --out)")
     args = p.parse_args()
     if args.device == "cuda" and not torch.cuda.is_available():
         p.error("--device cuda: no CUDA device is available")
     config = TrainConfig(epochs=args.epochs, seed=args.seed, device=args.device)
+    loss = LossConfig(reconstruction_target=args.reconstruction_target)
     log = args.log or args.out.with_suffix(".csv")
     command = (f"python scripts/train_gaitor.py --data {args.data} --out {args.out} "
-               f"--device {args.device} --epochs {args.epochs} --seed {args.seed}")
+               f"--device {args.device} --epochs {args.epochs} --seed {args.seed} "
+               f"--reconstruction-target {args.reconstruction_target}")
     start = time.time()
-    metrics = train_gaitor(args.data, args.out, config=config, log_csv=log,
+    metrics = train_gaitor(args.data, args.out, config=config, loss=loss, log_csv=log,
                            provenance={"command": command, "dataset": str(args.data)})
     metrics.pop("posterior_variance")
     print(json.dumps({"checkpoint": str(args.out), "loss_log": str(log),

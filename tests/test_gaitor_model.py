@@ -22,7 +22,10 @@ def arrays(tiny_dataset):
 def test_window_shapes_and_frames(arrays):
     window = WindowConfig()
     ends = window_ends(arrays, np.arange(len(arrays.starts)), window)
-    assert ends.min() >= window.lookback
+    assert ends.min() == 0  # windows start at the first tick, their history padded with it
+    start = build_windows(arrays, ends[:1], window)["encoder"][0]
+    np.testing.assert_array_equal(start, np.broadcast_to(start[-1], start.shape))
+    ends = ends[ends >= window.lookback]
     w = build_windows(arrays, ends[:5], window)
     assert w["encoder"].shape == (5, 80, STATE_DIM) and w["decoder"].shape == (5, 20, STATE_DIM)
     assert w["terrain"].shape == (5, 80, 2) and w["contact"].shape == (5, 20, 4)
