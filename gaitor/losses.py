@@ -12,7 +12,7 @@ import torch.nn.functional as F
 @dataclasses.dataclass(frozen=True)
 class LossConfig:
     contact_weight: float = 1.0  # gamma of the BCE term
-    reconstruction_target: float = 0.05  # GECO's tolerance on the normalised MSE
+    reconstruction_target: float = 0.1  # GECO's tolerance on the normalised MSE
     beta_init: float = 1e-3
     beta_min: float = 1e-6
     beta_max: float = 1.0

@@ -81,6 +81,10 @@ def parabola_fit(steps: int) -> np.ndarray:
 class GaitorPolicyConfig:
     stance_threshold: float = 0.5  # contact probability above which a foot carries load
     unload_s: float = 0.04  # a stance foot predicted to lift within this hands its load over
+    velocity_mode: str = "command"  # the WBC's horizontal base velocity: "command" (the
+    # operator's), "corrected" (decoded + command - the robot's mean over velocity_window_s)
+    # or "decoded" (which echoes the robot's own drift)
+    velocity_window_s: float = 0.5
     wbc: WBCConfig = WBCConfig(dynamic_com_kd_xy=12.0)
     terrain_filter: TerrainFilterConfig = TerrainFilterConfig()
     max_qp_failures: int = 40
@@ -157,7 +161,7 @@ class GaitorPolicy(Policy):
         states, contacts = self._decode(z, z_g, cmd, gait)
         contact = contacts[0]
         q_des, qd_des, tau, failed, stance = self._whole_body(obs, robot, rot, states, contacts,
-                                                              pitch_c, gait)
+                                                              pitch_c, gait, command.astype(float))
         self.clock.advance(float(command[4]), CONTROL_DT_S)
         self.phi += 2 * math.pi * float(command[4]) * CONTROL_DT_S
         self.last_tick = GaitorTick(
@@ -179,6 +183,7 @@ class GaitorPolicy(Policy):
         self.clock = GaitClock(0.0)
         self.phi = None
         self._radius = 0.0
+        self._mean_vel = (rot @ robot.base_lin_vel)[:2]  # [m/s] world
         self._guard.reset(robot.joint_pos)
         self._started = True
 
@@ -234,7 +239,7 @@ class GaitorPolicy(Policy):
         logits = self.predictor(np.concatenate([z, context])[None])[0]
         return states * std + mean, 1.0 / (1.0 + np.exp(-logits.reshape(c.horizon, c.contacts)))
 
-    def _whole_body(self, obs, robot: RobotState, rot, states, contacts, pitch_c, gait):
+    def _whole_body(self, obs, robot: RobotState, rot, states, contacts, pitch_c, gait, command):
         """Track the decoded motion with the expert's WBC."""
         cfg, s = self.config, STATE_SLICES
         dyn = self.robot.dynamics(robot)
@@ -254,6 +259,13 @@ class GaitorPolicy(Policy):
             offsets = (base_rot @ ee[0][stance].T).T
             base_pos[2] = float(np.mean(dyn.foot_pos[stance, 2] - offsets[:, 2]))
         lin = rot @ states[0, s["c_dot"]][:3].astype(float)
+        heading = rotation_yaw_pitch(yaw, 0.0)[:2, :2] @ command[:2]
+        if cfg.velocity_mode == "command":  # the horizontal velocity the operator asked for
+            lin[:2] = heading
+        elif cfg.velocity_mode == "corrected":  # decoded, plus command minus the mean velocity
+            a = CONTROL_DT_S / cfg.velocity_window_s
+            self._mean_vel = (1 - a) * self._mean_vel + a * (rot @ robot.base_lin_vel)[:2]
+            lin[:2] += heading - self._mean_vel
         ticks = np.arange(1, len(ee) + 1)[:, None, None] - 1
         feet = base_pos + np.einsum("ij,ktj->kti", base_rot, ee) + lin * CONTROL_DT_S * ticks
         foot_pos, foot_vel, foot_acc = np.einsum("dk,kfi->dfi", fit, feet)

@@ -23,7 +23,7 @@ CHECKPOINT_FORMAT = "gaitor.model/1"
 
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
-    epochs: int = 8
+    epochs: int = 10
     batch_size: int = 512
     learning_rate: float = 1e-3
     weight_decay: float = 1e-6

@@ -177,6 +177,7 @@ class GaitorPalletEnv(gym.Env):
         self.schedule = self._command_arg or CommandSchedule.constant(random_command(
             np.random.default_rng(0)))
         self._ticks = 0  # control ticks since reset (MuJoCo's clock restarts after divergence)
+        self._push_ticks, self._push_force = 0, np.zeros(3)  # an external push in progress
         self._renderer = None
         self._viewer = None
 
@@ -234,6 +235,8 @@ class GaitorPalletEnv(gym.Env):
         self.scene.place(start)
         self.scene.hold(start.joint_pos, self.config.start_settle_seconds)
         self._ticks = 0
+        self._push_ticks = 0
+        self.scene.set_base_force(np.zeros(3))
         obs = self._observation()
         info = {"terrain": terrain.to_dict(), "command": self.schedule.to_list(),
                 "success": False, "termination_reason": "", "diverged": False}
@@ -253,11 +256,29 @@ class GaitorPalletEnv(gym.Env):
             base_lin_vel=np.zeros(3), base_ang_vel=np.zeros(3), joint_vel=np.zeros(C.NUM_JOINTS),
         )
 
+    def push(self, force_n, seconds: float) -> None:
+        """Push the base with a constant force ``force_n`` [N] ((2,) horizontal or (3,)), world
+        frame, for the next ``seconds`` of steps: a disturbance for robustness tests and for
+        recovery data."""
+        force = np.asarray(force_n, dtype=float).reshape(-1)
+        if force.shape not in ((2,), (3,)) or not np.isfinite(force).all():
+            raise ValueError(f"push force must be 2 or 3 finite numbers [N], got {force_n!r}")
+        if not np.isfinite(seconds) or seconds <= 0:
+            raise ValueError(f"push seconds must be > 0, got {seconds!r}")
+        self._push_force = np.pad(force, (0, 3 - len(force)))
+        self._push_ticks = max(1, int(round(seconds / self.config.control_dt_s)))
+
     def step(self, action):
         q_des, qd_des, tau_ff = decode_action(self._check_action(action))
         cfg = self.config
         scene = self.scene
+        pushing = self._push_ticks > 0
+        if pushing:
+            scene.set_base_force(self._push_force)
+            self._push_ticks -= 1
         clipped = scene.apply(q_des, qd_des, tau_ff)
+        if pushing and self._push_ticks == 0:
+            scene.set_base_force(np.zeros(3))
         self._ticks += 1
         diverged = scene.diverged()
         obs = self._observation()

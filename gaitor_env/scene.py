@@ -172,6 +172,11 @@ class Scene:
             np.maximum(peak, np.abs(force), out=peak)
         return int(np.count_nonzero(peak >= self._saturation))
 
+    def set_base_force(self, force_world: np.ndarray) -> None:
+        """Apply a constant external force [N] (3,), world frame, at the base's origin."""
+        self.data.xfrc_applied[self.layout.base_body, :3] = force_world
+        self.data.xfrc_applied[self.layout.base_body, 3:] = 0.0
+
     def diverged(self) -> bool:
         """True after a NaN state or a new MuJoCo warning (MuJoCo then resets the data itself)."""
         warnings = int(self.data.warning.number.sum())

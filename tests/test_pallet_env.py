@@ -167,6 +167,25 @@ def test_divergence_is_flagged_not_raised():
     assert all(np.isfinite(np.asarray(v)).all() for v in obs.values())
 
 
+def test_a_push_moves_the_base_for_its_duration_only():
+    env = make(terrain=TerrainSpec.flat(), max_episode_steps=10_000).unwrapped
+    env.reset(seed=0)
+    env.push([0.0, 150.0], 0.2)  # 30 N·s sideways on 52 kg, standing on stiff legs
+    peak = max(env.step(STAND)[0]["base_lin_vel"][1] for _ in range(80))
+    assert peak > 0.05  # base frame: left
+    for _ in range(800):
+        obs, _, terminated, _, _ = env.step(STAND)
+    assert not terminated and abs(obs["base_lin_vel"][1]) < 0.02  # the push has ended
+    env.reset(seed=0)  # and a reset forgets a push in progress
+    env.push([0.0, 150.0], 10.0)
+    env.reset(seed=0)
+    assert max(abs(env.step(STAND)[0]["base_lin_vel"][1]) for _ in range(80)) < 0.02
+    with pytest.raises(ValueError, match="push force"):
+        env.push([1.0, np.nan], 0.1)
+    with pytest.raises(ValueError, match="push seconds"):
+        env.push([1.0, 0.0], 0.0)
+
+
 @pytest.mark.parametrize("action, match", [
     (np.zeros(35), "shape"), (np.full(36, np.nan), "non-finite"), (np.full(36, 2.0), "outside"),
 ])

@@ -51,6 +51,11 @@ class GenerationConfig:
     trot_course_length_m: float = 8.0
     crawl_course_length_m: float = 4.5
     time_margin: float = 1.5  # a course may take this times its nominal duration (+5 s)
+    # Random horizontal pushes on the base, so that the data hold the expert's recoveries
+    # from states off its nominal motion (Gaitor, run in closed loop, leaves them too).
+    push_interval_s: tuple[float, float] = (2.0, 5.0)  # between pushes; 0, 0: no pushes
+    push_force_n: tuple[float, float] = (20.0, 50.0)
+    push_seconds: tuple[float, float] = (0.1, 0.2)
 
     def to_dict(self) -> dict:
         return json.loads(json.dumps(dataclasses.asdict(self)))
@@ -64,6 +69,7 @@ class EpisodeTask:
     terrain: dict
     commands: list  # schedule: dicts with "t"
     seconds: float  # time budget
+    pushes: list = dataclasses.field(default_factory=list)  # dicts "t", "force" [N], "seconds"
 
 
 def make_task(config: GenerationConfig, index: int) -> EpisodeTask:
@@ -80,7 +86,23 @@ def make_task(config: GenerationConfig, index: int) -> EpisodeTask:
         terrain = TerrainSpec.random(rng, max_course_length_m=length)
         seconds = config.time_margin * terrain.goal_x / speed + 5.0
     commands = _schedule(config, rng, gait, speed, seconds)
-    return EpisodeTask(index, seed, gait, terrain.to_dict(), commands, seconds)
+    pushes = _pushes(config, rng, seconds)
+    return EpisodeTask(index, seed, gait, terrain.to_dict(), commands, seconds, pushes)
+
+
+def _pushes(config: GenerationConfig, rng, seconds: float) -> list:
+    pushes, (low, high) = [], config.push_interval_s
+    if high <= 0:
+        return pushes
+    t = float(rng.uniform(low, high))
+    while t < seconds - 1.0:
+        angle = float(rng.uniform(-np.pi, np.pi))
+        force = float(rng.uniform(*config.push_force_n))
+        pushes.append({"t": round(t, 4), "force": [round(force * np.cos(angle), 2),
+                                                   round(force * np.sin(angle), 2)],
+                       "seconds": round(float(rng.uniform(*config.push_seconds)), 3)})
+        t += float(rng.uniform(low, high))
+    return pushes
 
 
 def _schedule(config: GenerationConfig, rng, gait: str, speed: float, seconds: float) -> list:
@@ -131,7 +153,11 @@ def run_task(task: EpisodeTask, episodes_dir: str) -> dict:
     recorder.start(obs)
     expert.reset()
     reason, info = "", {}
-    for _ in range(ticks):
+    pushes = list(task.pushes)
+    for tick in range(ticks):
+        if pushes and tick * CONTROL_DT_S >= pushes[0]["t"]:
+            push = pushes.pop(0)
+            env.push(push["force"], push["seconds"])
         action, _ = expert.predict(obs)
         next_obs, reward, terminated, truncated, info = env.step(action)
         recorder.record(obs, expert.last_tick, action, next_obs, reward, terminated, truncated,
@@ -151,7 +177,8 @@ def run_task(task: EpisodeTask, episodes_dir: str) -> dict:
     if not reason:
         attrs = {"seed": task.seed, "task": task.index, "gait": task.gait,
                  "total_steps": recorder.steps, "seconds": seconds, "terrain": task.terrain,
-                 "commands": task.commands, "qp_failures": expert.last_tick.qp_failures}
+                 "commands": task.commands, "pushes": task.pushes,
+                 "qp_failures": expert.last_tick.qp_failures}
         write_episode_file(Path(episodes_dir) / episode_file_name(task.index, task.seed),
                            recorder.arrays(), attrs)
     return summary

@@ -1,0 +1,65 @@
+"""The shipped Gaitor weights drive ANYmal C in GaitorPallet-v0."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+import gaitor_env  # noqa: F401
+from expert import metrics
+from gaitor.policy import DEFAULT_WEIGHTS, GaitorPolicy
+from gaitor_env.terrain import TerrainSpec
+
+
+@pytest.fixture(scope="module")
+def policy():
+    return GaitorPolicy.load()
+
+
+def run(policy, command, seconds, seed=0):
+    env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(), command=command,
+                   max_episode_steps=int(seconds * 400) + 1)
+    obs, _ = env.reset(seed=seed)
+    contacts, fell = [], False
+    for tick in range(int(seconds * 400)):
+        action, _ = policy.predict(obs, episode_start=np.array([tick == 0]))
+        obs, _, terminated, _, info = env.step(action)
+        contacts.append(obs["foot_contact"].copy())
+        if terminated:
+            fell = True
+            break
+    return np.array(contacts), fell, obs
+
+
+def test_shipped_weights_load_weights_only():
+    data = torch.load(DEFAULT_WEIGHTS, weights_only=True)  # raises on anything but weights
+    assert data["format"] == "gaitor.model/1" and len(data["latent_dims"]) == 2
+
+
+def test_walks_three_seconds_of_flat_trot(policy):
+    contacts, fell, obs = run(policy, {"vx": 0.4, "gait": 1.0}, 3.0)
+    assert not fell
+    assert obs["base_pos"][0] > 0.5  # it walked forward
+    lags = metrics.phase_lags(contacts)
+    assert lags[1] == pytest.approx(0.5, abs=0.15)  # LH half a cycle behind LF: a trot
+    assert policy.last_tick.qp_failures < 20
+
+
+def test_gait_label_changes_the_contact_schedule(policy):
+    trot, fell_t, _ = run(policy, {"vx": 0.3, "gait": 1.0}, 3.0)
+    crawl, fell_c, _ = run(policy, {"vx": 0.15, "gait": 0.0}, 3.0)
+    assert not fell_t and not fell_c
+    # A trot carries the robot on two feet, a crawl on three or four.
+    assert metrics.duty_factors(crawl).mean() > metrics.duty_factors(trot).mean() + 0.1
+
+
+def test_parabola_fit_is_exact_on_a_parabola():
+    from gaitor.policy import parabola_fit
+    from gaitor_env.constants import CONTROL_DT_S as dt
+
+    t = np.arange(1, 9) * dt
+    samples = 0.3 + 1.5 * t - 4.0 * t ** 2  # position [m] at ticks 1..8 ahead
+    pos, vel, acc = parabola_fit(8).astype(float) @ samples
+    assert pos == pytest.approx(0.3 + 1.5 * dt - 4.0 * dt ** 2, abs=1e-6)
+    assert vel == pytest.approx(1.5 - 8.0 * dt, abs=1e-3)
+    assert acc == pytest.approx(-8.0, rel=1e-2)
