@@ -7,6 +7,13 @@ and z_g, predicts the next states and the performance predictor the contacts; th
 whole-body controller tracks them and gives the env action. The phase advances by the
 cadence. The terrain input comes from the height map at the next predicted footholds through
 the dataset's filter; the base pitch follows the average control pitch.
+
+What the WBC gets: from the decoder the joint posture, the feet (the first 8 decoded ticks,
+fitted by a parabola for velocity and acceleration), the base roll and angular velocity;
+from the performance predictor which feet carry load, with the load handed over before a
+predicted lift-off. Two references come from outside the decoder, because the decoded ones
+drift in closed loop (measured; see the README): the horizontal base velocity is the
+operator's command, and the base height is the gait's nominal height over the loaded feet.
 """
 
 from __future__ import annotations
@@ -81,10 +88,6 @@ def parabola_fit(steps: int) -> np.ndarray:
 class GaitorPolicyConfig:
     stance_threshold: float = 0.5  # contact probability above which a foot carries load
     unload_s: float = 0.04  # a stance foot predicted to lift within this hands its load over
-    velocity_mode: str = "command"  # the WBC's horizontal base velocity: "command" (the
-    # operator's), "corrected" (decoded + command - the robot's mean over velocity_window_s)
-    # or "decoded" (which echoes the robot's own drift)
-    velocity_window_s: float = 0.5
     wbc: WBCConfig = WBCConfig(dynamic_com_kd_xy=12.0)
     terrain_filter: TerrainFilterConfig = TerrainFilterConfig()
     max_qp_failures: int = 40
@@ -183,7 +186,6 @@ class GaitorPolicy(Policy):
         self.clock = GaitClock(0.0)
         self.phi = None
         self._radius = 0.0
-        self._mean_vel = (rot @ robot.base_lin_vel)[:2]  # [m/s] world
         self._guard.reset(robot.joint_pos)
         self._started = True
 
@@ -255,17 +257,14 @@ class GaitorPolicy(Policy):
         # The paper's phase lead: the base pitch follows the (average) control pitch.
         base_rot = rotation_yaw_pitch(yaw, -pitch_c) @ so3_exp(np.array([roll, 0.0, 0.0]))
         base_pos = robot.base_pos.copy()
-        if stance.any():  # the height that puts the loaded feet where the decoder has them
-            offsets = (base_rot @ ee[0][stance].T).T
-            base_pos[2] = float(np.mean(dyn.foot_pos[stance, 2] - offsets[:, 2]))
+        if stance.any():  # the gait's nominal height over the loaded feet (the height that
+            # puts them where the decoder has them drifts: measured worse)
+            base_pos[2] = float(np.mean(dyn.foot_pos[stance, 2]) - self.foot_radius
+                                + nearest_gait(float(gait)).base_height_m)
         lin = rot @ states[0, s["c_dot"]][:3].astype(float)
-        heading = rotation_yaw_pitch(yaw, 0.0)[:2, :2] @ command[:2]
-        if cfg.velocity_mode == "command":  # the horizontal velocity the operator asked for
-            lin[:2] = heading
-        elif cfg.velocity_mode == "corrected":  # decoded, plus command minus the mean velocity
-            a = CONTROL_DT_S / cfg.velocity_window_s
-            self._mean_vel = (1 - a) * self._mean_vel + a * (rot @ robot.base_lin_vel)[:2]
-            lin[:2] += heading - self._mean_vel
+        # The horizontal base velocity the operator asked for (the decoded one echoes the
+        # robot's own drift: measured worse).
+        lin[:2] = rotation_yaw_pitch(yaw, 0.0)[:2, :2] @ command[:2]
         ticks = np.arange(1, len(ee) + 1)[:, None, None] - 1
         feet = base_pos + np.einsum("ij,ktj->kti", base_rot, ee) + lin * CONTROL_DT_S * ticks
         foot_pos, foot_vel, foot_acc = np.einsum("dk,kfi->dfi", fit, feet)

@@ -146,7 +146,7 @@ def train_gaitor(data: EpisodeArrays | str | Path, out: str | Path, *,
             step += 1
             bar.update()
             if step % config.log_every == 0:
-                bar.set_postfix(mse=f"{float(terms['mse']):.4f}", beta=f"{geco.beta:.1e}")
+                bar.set_postfix(mse=f"{terms['mse'].item():.4f}", beta=f"{geco.beta:.1e}")
                 log.row(phase="vae", epoch=epoch, step=step, beta=geco.beta,
                         seconds=round(time.time() - started, 1),
                         **{k: v.item() for k, v in terms.items()})

@@ -70,12 +70,12 @@ def test_tasks_are_deterministic_and_mixed():
     assert gaits.count("trot") == 4 and gaits.count("crawl") == 4 and gaits.count("pace") == 2
     course = make_task(config, 0)
     assert course.terrain["pallets"] and course.commands[0]["t"] == 0
-    times = [p["t"] for p in course.pushes]
-    assert times and times == sorted(times) and times[-1] < course.seconds
-    assert all(20.0 <= np.hypot(*p["force"]) <= 50.0 for p in course.pushes)
-    calm = make_task(dataclasses.replace(config, push_interval_s=(0.0, 0.0)), 0)
-    assert calm.pushes == [] and calm.commands == course.commands  # same course otherwise
-    assert calm.terrain == course.terrain
+    assert course.pushes == []  # no pushes by default
+    pushed = make_task(dataclasses.replace(config, push_interval_s=(2.0, 5.0)), 0)
+    times = [p["t"] for p in pushed.pushes]
+    assert times and times == sorted(times) and times[-1] < pushed.seconds
+    assert all(20.0 <= np.hypot(*p["force"]) <= 50.0 for p in pushed.pushes)
+    assert pushed.commands == course.commands and pushed.terrain == course.terrain
 
 
 def run_generator(out, minutes, resume=False):

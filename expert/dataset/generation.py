@@ -51,9 +51,10 @@ class GenerationConfig:
     trot_course_length_m: float = 8.0
     crawl_course_length_m: float = 4.5
     time_margin: float = 1.5  # a course may take this times its nominal duration (+5 s)
-    # Random horizontal pushes on the base, so that the data hold the expert's recoveries
-    # from states off its nominal motion (Gaitor, run in closed loop, leaves them too).
-    push_interval_s: tuple[float, float] = (2.0, 5.0)  # between pushes; 0, 0: no pushes
+    # Random horizontal pushes on the base put the expert's recoveries from states off its
+    # nominal motion into the data. Off by default: the shipped Gaitor is trained without
+    # them (a model trained on pushed data walked worse in our closed-loop checks).
+    push_interval_s: tuple[float, float] = (0.0, 0.0)  # between pushes; (0, 0): none
     push_force_n: tuple[float, float] = (20.0, 50.0)
     push_seconds: tuple[float, float] = (0.1, 0.2)
 
@@ -206,7 +207,8 @@ def _prepare(out: Path, config: GenerationConfig, resume: bool) -> tuple[set, li
         raise DatasetError(f"{out} already holds a dataset run; pass --resume to continue it "
                            "or choose another --out")
     if resume and config_file.exists():
-        saved = json.loads(config_file.read_text())
+        # Fields added after that run was made count as their defaults.
+        saved = {**GenerationConfig().to_dict(), **json.loads(config_file.read_text())}
         if saved != config.to_dict():
             raise DatasetError(f"--resume with a different configuration than the run in {out} "
                                f"(saved: {saved})")
