@@ -202,6 +202,12 @@ def plot_oscillations(bundle: GaitorBundle, context: dict, amplitude: float = 2.
         ax.plot(t, feet[:, 3, 2], lw=1, label="RH foot z (base)")
         ax.set_title(f"dim {d}" + (" (z0/z1)" if d in dims else ""), fontsize=8)
         ax.tick_params(labelsize=6)
+        if d == 0:
+            ax.legend(fontsize=6, loc="upper right")
+        if d >= n - 2:
+            ax.set_xlabel("time [s]", fontsize=7)
+    fig.suptitle(f"each latent dimension oscillated alone (amplitude {amplitude}), decoded: "
+                 "foot height in the base frame [m]", fontsize=9)
     fig.tight_layout()
     return fig
 

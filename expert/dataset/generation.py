@@ -39,6 +39,7 @@ class GenerationConfig:
 
     minutes: float = 30.0
     seed: int = 0
+    planner: str = "rl"  # the expert's footstep planner (the paper's data: an RL planner)
     gait_mix: tuple[str, ...] = ("trot", "crawl", "trot", "crawl", "pace")
     speeds: tuple[tuple[str, float, float], ...] = (
         ("trot", 0.3, 0.6), ("crawl", 0.1, 0.2), ("pace", 0.1, 0.3))
@@ -71,6 +72,7 @@ class EpisodeTask:
     commands: list  # schedule: dicts with "t"
     seconds: float  # time budget
     pushes: list = dataclasses.field(default_factory=list)  # dicts "t", "force" [N], "seconds"
+    planner: str = "rl"
 
 
 def make_task(config: GenerationConfig, index: int) -> EpisodeTask:
@@ -88,7 +90,8 @@ def make_task(config: GenerationConfig, index: int) -> EpisodeTask:
         seconds = config.time_margin * terrain.goal_x / speed + 5.0
     commands = _schedule(config, rng, gait, speed, seconds)
     pushes = _pushes(config, rng, seconds)
-    return EpisodeTask(index, seed, gait, terrain.to_dict(), commands, seconds, pushes)
+    return EpisodeTask(index, seed, gait, terrain.to_dict(), commands, seconds, pushes,
+                       config.planner)
 
 
 def _pushes(config: GenerationConfig, rng, seconds: float) -> list:
@@ -138,7 +141,8 @@ def _worker_init() -> None:
 
     env = gym.make("GaitorPallet-v0").unwrapped
     _WORKER["env"] = env
-    _WORKER["experts"] = {g: ExpertController(gait=g) for g in ("trot", "crawl", "pace")}
+    _WORKER["experts"] = {}
+    _WORKER["make_expert"] = ExpertController
 
 
 def run_task(task: EpisodeTask, episodes_dir: str) -> dict:
@@ -146,7 +150,10 @@ def run_task(task: EpisodeTask, episodes_dir: str) -> dict:
     a course, reached the goal. Returns a summary."""
     if not _WORKER:
         _worker_init()
-    env, expert = _WORKER["env"], _WORKER["experts"][task.gait]
+    env, key = _WORKER["env"], (task.gait, task.planner)
+    if key not in _WORKER["experts"]:
+        _WORKER["experts"][key] = _WORKER["make_expert"](gait=task.gait, planner=task.planner)
+    expert = _WORKER["experts"][key]
     started = time.perf_counter()
     obs, _ = env.reset(seed=task.seed, options={"terrain": task.terrain, "command": task.commands})
     ticks = int(round(task.seconds / CONTROL_DT_S))
@@ -178,7 +185,7 @@ def run_task(task: EpisodeTask, episodes_dir: str) -> dict:
     if not reason:
         attrs = {"seed": task.seed, "task": task.index, "gait": task.gait,
                  "total_steps": recorder.steps, "seconds": seconds, "terrain": task.terrain,
-                 "commands": task.commands, "pushes": task.pushes,
+                 "commands": task.commands, "pushes": task.pushes, "planner": task.planner,
                  "qp_failures": expert.last_tick.qp_failures}
         write_episode_file(Path(episodes_dir) / episode_file_name(task.index, task.seed),
                            recorder.arrays(), attrs)
