@@ -166,6 +166,7 @@ class GaitorPolicy(Policy):
         q_des, qd_des, tau, failed, stance = self._whole_body(obs, robot, rot, states, contacts,
                                                               pitch_c, gait, command.astype(float))
         self.clock.advance(float(command[4]), CONTROL_DT_S)
+        self._yaw += float(command[2]) * CONTROL_DT_S
         self.phi += 2 * math.pi * float(command[4]) * CONTROL_DT_S
         self.last_tick = GaitorTick(
             phase=float(self.phi % (2 * math.pi)), radius=float(self._radius), latent=z.copy(),
@@ -186,6 +187,7 @@ class GaitorPolicy(Policy):
         self.clock = GaitClock(0.0)
         self.phi = None
         self._radius = 0.0
+        self._yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         self._guard.reset(robot.joint_pos)
         self._started = True
 
@@ -253,7 +255,7 @@ class GaitorPolicy(Policy):
         fit = self._fit  # (3, K): value, velocity, acceleration at the next tick
         ee = states[:, s["ee"]].reshape(-1, NUM_LEGS, 3).astype(float)  # (K, 4, 3) base frame
         roll = float(states[0, s["roll_pitch"]][0])
-        yaw = float(roll_pitch_yaw(robot.base_quat)[2])
+        yaw = self._yaw  # the heading the command's yaw rate integrates to
         # The paper's phase lead: the base pitch follows the (average) control pitch.
         base_rot = rotation_yaw_pitch(yaw, -pitch_c) @ so3_exp(np.array([roll, 0.0, 0.0]))
         base_pos = robot.base_pos.copy()

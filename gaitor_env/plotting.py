@@ -46,7 +46,10 @@ def plot_course(terrain: TerrainSpec, path: str | Path, trajectory: np.ndarray |
         ax.plot(footholds[:, 0], footholds[:, 1], ".", color="tab:blue", ms=3, label="footholds")
     xmax = max(terrain.goal_x, max((p.x_extent()[1] for p in terrain.pallets), default=0)) + 0.5
     ax.set_xlim(min(x, 0.0) - 0.8, xmax)
-    ax.set_ylim(-1.5, 1.5)
+    half = 1.5  # at least +-1.5 m, and wide enough for the whole path
+    if trajectory is not None and len(trajectory):
+        half = max(half, float(np.abs(trajectory[:, 1] - y).max()) + 0.3)
+    ax.set_ylim(y - half, y + half)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
