@@ -11,9 +11,10 @@ the dataset's filter; the base pitch follows the average control pitch.
 What the WBC gets: from the decoder the joint posture, the feet (the first 8 decoded ticks,
 fitted by a parabola for velocity and acceleration), the base roll and angular velocity;
 from the performance predictor which feet carry load, with the load handed over before a
-predicted lift-off. Two references come from outside the decoder, because the decoded ones
+predicted lift-off. Three references come from outside the decoder, because the decoded ones
 drift in closed loop (measured; see the README): the horizontal base velocity is the
-operator's command, and the base height is the gait's nominal height over the loaded feet.
+operator's command, the base yaw is the heading its yaw rate integrates to, and the base
+height is the gait's nominal height over the loaded feet.
 """
 
 from __future__ import annotations
