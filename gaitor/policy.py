@@ -268,7 +268,7 @@ class GaitorPolicy(Policy):
         # The horizontal base velocity the operator asked for (the decoded one echoes the
         # robot's own drift: measured worse).
         lin[:2] = rotation_yaw_pitch(yaw, 0.0)[:2, :2] @ command[:2]
-        ticks = np.arange(1, len(ee) + 1)[:, None, None] - 1
+        ticks = np.arange(len(ee))[:, None, None]  # the base moves on with the command
         feet = base_pos + np.einsum("ij,ktj->kti", base_rot, ee) + lin * CONTROL_DT_S * ticks
         foot_pos, foot_vel, foot_acc = np.einsum("dk,kfi->dfi", fit, feet)
         com_offset = dyn.com - robot.base_pos
