@@ -137,12 +137,10 @@ def _worker_init() -> None:
     import gymnasium as gym
 
     import gaitor_env  # noqa: F401  (registration)
-    from expert.controller import ExpertController
 
     env = gym.make("GaitorPallet-v0").unwrapped
     _WORKER["env"] = env
-    _WORKER["experts"] = {}
-    _WORKER["make_expert"] = ExpertController
+    _WORKER["experts"] = {}  # (gait, planner) -> ExpertController, made on first use
 
 
 def run_task(task: EpisodeTask, episodes_dir: str) -> dict:
@@ -152,7 +150,9 @@ def run_task(task: EpisodeTask, episodes_dir: str) -> dict:
         _worker_init()
     env, key = _WORKER["env"], (task.gait, task.planner)
     if key not in _WORKER["experts"]:
-        _WORKER["experts"][key] = _WORKER["make_expert"](gait=task.gait, planner=task.planner)
+        from expert.controller import ExpertController
+
+        _WORKER["experts"][key] = ExpertController(gait=task.gait, planner=task.planner)
     expert = _WORKER["experts"][key]
     started = time.perf_counter()
     obs, _ = env.reset(seed=task.seed, options={"terrain": task.terrain, "command": task.commands})
