@@ -16,26 +16,9 @@ import gaitor_env  # noqa: F401
 from expert import ExpertController
 from gaitor_env.constants import CONTROL_DT_S, GAIT_LABELS
 from gaitor_env.terrain import TerrainSpec
+from stopwatch import Stopwatch  # benchmarks/, the script's folder
 
 SPEED = {"trot": 0.5, "crawl": 0.15, "pace": 0.3}
-
-
-class Stopwatch:
-    """Accumulates the time spent in a wrapped callable."""
-
-    def __init__(self, fn):
-        self.fn, self.seconds, self.calls = fn, 0.0, 0
-
-    def __call__(self, *args, **kwargs):
-        start = time.perf_counter()
-        try:
-            return self.fn(*args, **kwargs)
-        finally:
-            self.seconds += time.perf_counter() - start
-            self.calls += 1
-
-    def per_call_us(self) -> float:
-        return 1e6 * self.seconds / max(self.calls, 1)
 
 
 def main() -> None:

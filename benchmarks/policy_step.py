@@ -23,23 +23,7 @@ from expert import ExpertController  # noqa: E402
 from gaitor.policy import GaitorPolicy  # noqa: E402
 from gaitor_env.constants import CONTROL_DT_S  # noqa: E402
 from gaitor_env.terrain import TerrainSpec  # noqa: E402
-
-
-class Stopwatch:
-    def __init__(self, fn):
-        self.fn, self.seconds, self.calls = fn, 0.0, 0
-
-    def __call__(self, *args, **kwargs):
-        start = time.perf_counter()
-        try:
-            return self.fn(*args, **kwargs)
-        finally:
-            self.seconds += time.perf_counter() - start
-            self.calls += 1
-
-    @property
-    def us(self) -> float:
-        return 1e6 * self.seconds / max(self.calls, 1)
+from stopwatch import Stopwatch  # noqa: E402  (benchmarks/, the script's folder)
 
 
 def loop(policy, ticks: int):
@@ -63,15 +47,16 @@ def main() -> None:
     gaitor._latents, gaitor._decode = latents, decode
     g_act, g_step, g_loop = loop(gaitor, args.ticks)
     e_act, e_step, e_loop = loop(ExpertController(gait="trot"), args.ticks)
-    learned = latents.us + decode.us
+    learned = latents.per_call_us() + decode.per_call_us()
     print(f"Gaitor learned part       {learned:8.1f} us per tick (goal <= 250)")
-    print(f"  encoders + planner      {latents.us:8.1f} us")
-    print(f"  decoder + predictor     {decode.us:8.1f} us")
-    print(f"Gaitor whole tick (+WBC)  {g_act.us:8.1f} us   env step {g_step.us:7.1f} us   "
+    print(f"  encoders + planner      {latents.per_call_us():8.1f} us")
+    print(f"  decoder + predictor     {decode.per_call_us():8.1f} us")
+    g_us, e_us = g_act.per_call_us(), e_act.per_call_us()
+    print(f"Gaitor whole tick (+WBC)  {g_us:8.1f} us   env step {g_step.per_call_us():7.1f} us   "
           f"closed loop {CONTROL_DT_S / g_loop:5.2f}x real time")
-    print(f"expert whole tick         {e_act.us:8.1f} us   env step {e_step.us:7.1f} us   "
+    print(f"expert whole tick         {e_us:8.1f} us   env step {e_step.per_call_us():7.1f} us   "
           f"closed loop {CONTROL_DT_S / e_loop:5.2f}x real time")
-    print(f"ratio Gaitor / expert     {g_act.us / e_act.us:8.2f}")
+    print(f"ratio Gaitor / expert     {g_us / e_us:8.2f}")
 
 
 if __name__ == "__main__":
