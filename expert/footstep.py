@@ -180,6 +180,13 @@ class HeuristicFootstepPlanner:
 
         return mask
 
+    def acceptable(self, candidates: np.ndarray, state: FootstepState, command: np.ndarray,
+                   height_at: HeightFn) -> np.ndarray:
+        """(4, K) bool: the world candidates (4, K, 2) are flat and within each leg's reach."""
+        _, low, high = self._heights(candidates, height_at)
+        return (high - low <= self.config.flatness_tol_m) & self.reachable(state, command)(
+            candidates)
+
     def flat_nearest(self, nominal: np.ndarray, direction: float, height_at: HeightFn,
                      reachable=None) -> np.ndarray:
         """(4, 2) the cheapest flat candidates around the nominal footholds (4, 2), with

@@ -2,13 +2,15 @@
 
 One episode is one foothold decision (a contextual bandit, as RLOC's planner is trained per
 step): a robot pose on a random pallet course, one leg about to be placed, a gait, a command.
-The policy sees what the closed-loop planner will see and corrects the nominal (Raibert)
-foothold; the reward judges the corrected foothold with the exact terrain geometry. This
+The policy sees what the closed-loop planner will see and corrects the heuristic planner's
+foothold (Raibert's nominal foothold moved to the nearest flat spot of the sensed height map);
+the reward judges the corrected foothold with the exact terrain geometry. This
 kinematic model costs microseconds per decision; the planner is evaluated in the full closed
 loop of GaitorPallet-v0.
 
 Observation (``Box``, flat vector, :class:`ObservationLayout`): the sensed height patch around
-the nominal foothold (heading frame, relative to the nominal's height, divided by 0.125 m),
+the heuristic foothold (heading frame, relative to its height, divided by 0.125 m), that
+foothold's offset from the nominal one (heading frame, divided by ``max_dx_m``),
 base velocity and command in the base frame, the leg's gait phase (sin, cos), the leg
 (one-hot), the gait label. Action (``Box(-1, 1, (2,))``): the correction along and across the
 heading, scaled by ``max_dx_m`` and ``max_dy_m``.
@@ -69,7 +71,7 @@ class ObservationLayout:
 
     @property
     def size(self) -> int:
-        return self.patch + 2 + 3 + 2 + NUM_LEGS + 1
+        return self.patch + 2 + 2 + 3 + 2 + NUM_LEGS + 1
 
 
 def patch_points(config: FootholdEnvConfig) -> np.ndarray:
@@ -80,29 +82,33 @@ def patch_points(config: FootholdEnvConfig) -> np.ndarray:
     return np.stack(np.meshgrid(xs, ys, indexing="ij"), -1).reshape(-1, 2)
 
 
-def foothold_observations(state: FootstepState, command: np.ndarray, nominal: np.ndarray,
+def foothold_observations(state: FootstepState, command: np.ndarray, base: np.ndarray,
                           height_at, config: FootholdEnvConfig, legs=range(NUM_LEGS)):
-    """(len(legs), obs) observations of the foothold decisions of ``legs``; the closed-loop
-    planner and the training env build them with this one function."""
+    """(len(legs), obs) observations of the foothold decisions of ``legs`` around the (4, 2)
+    footholds ``base`` to be corrected; the closed-loop planner and the training env build
+    them with this one function."""
     legs = list(legs)
     rot = rot2d(np.array(state.yaw))
     local = patch_points(config)  # (P, 2)
-    centres = nominal[legs]  # (L, 2)
+    centres = base[legs]  # (L, 2)
     heights = height_at(centres[:, None, :] + local @ rot.T)  # (L, P)
-    base = height_at(centres)  # (L,)
-    patch = (heights - base[:, None]) / HEIGHT_SCALE_M
+    ground = height_at(centres)  # (L,)
+    patch = (heights - ground[:, None]) / HEIGHT_SCALE_M
+    # How far the heuristic already moved each foothold from Raibert's (heading frame): what is
+    # left of the leg's reach.
+    shift = (centres - nominal_footholds(state, command)[legs]) @ rot / config.max_dx_m
     leg_phase = state.gait.leg_phases(state.phase)[legs] * 2 * math.pi
     one_hot = np.eye(NUM_LEGS)[legs]
     common = np.concatenate([state.robot.base_lin_vel[:2], command[:3]])
-    return np.column_stack([patch, np.tile(common, (len(legs), 1)), np.sin(leg_phase),
+    return np.column_stack([patch, shift, np.tile(common, (len(legs), 1)), np.sin(leg_phase),
                             np.cos(leg_phase), one_hot, np.full(len(legs), state.gait.label)])
 
 
-def apply_correction(nominal: np.ndarray, action: np.ndarray, yaw: float,
+def apply_correction(base: np.ndarray, action: np.ndarray, yaw: float,
                      config: FootholdEnvConfig) -> np.ndarray:
-    """(L, 2) world footholds: nominal (L, 2) plus the scaled correction (L, 2) in [-1, 1]."""
+    """(L, 2) world footholds: ``base`` (L, 2) plus the scaled correction (L, 2) in [-1, 1]."""
     step = np.clip(action, -1.0, 1.0) * [config.max_dx_m, config.max_dy_m]
-    return nominal + step @ rot2d(np.array(yaw)).T
+    return base + step @ rot2d(np.array(yaw)).T
 
 
 class FootholdEnv(gym.Env):
@@ -118,7 +124,7 @@ class FootholdEnv(gym.Env):
         self.observation_space = spaces.Box(-np.inf, np.inf, (self.layout.size,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self._sensor = HeightMapSensor()
-        self._reach = HeuristicFootstepPlanner()
+        self._heuristic = HeuristicFootstepPlanner()
         self.terrain = None
         self._uses = 0
 
@@ -136,8 +142,8 @@ class FootholdEnv(gym.Env):
         self.leg = int(rng.integers(NUM_LEGS))
         self.state = self._scenario(rng, gait)
         self.height_map = self._sense()
-        self.nominal = nominal_footholds(self.state, self.command)
-        obs = foothold_observations(self.state, self.command, self.nominal, self.height_map,
+        self.base = self._heuristic.plan(self.state, self.command, self.height_map)[:, :2]
+        obs = foothold_observations(self.state, self.command, self.base, self.height_map,
                                     self.config, [self.leg])[0]
         return obs.astype(np.float32), {"leg": self.leg, "gait": name}
 
@@ -176,7 +182,7 @@ class FootholdEnv(gym.Env):
 
     def step(self, action):
         action = np.asarray(action, dtype=float).reshape(1, 2)
-        foothold = apply_correction(self.nominal[[self.leg]], action, self.state.yaw,
+        foothold = apply_correction(self.base[[self.leg]], action, self.state.yaw,
                                     self.config)[0]
         terms = self.reward_terms(foothold, action[0])
         reward = float(sum(terms.values()))
@@ -192,7 +198,8 @@ class FootholdEnv(gym.Env):
         heights = self.terrain.height_at(np.vstack([foothold, disk]))
         flat = heights.max() - heights.min() <= c.flatness_tol_m
         candidates = np.tile(foothold, (NUM_LEGS, 1, 1))  # (4, 1, 2), the reach mask's shape
-        reachable = bool(self._reach.reachable(self.state, self.command)(candidates)[self.leg, 0])
+        reachable = bool(
+            self._heuristic.reachable(self.state, self.command)(candidates)[self.leg, 0])
         return {
             "clearance": min(clearance, c.clearance_full_m) / c.clearance_full_m,
             "flat": 0.0 if flat else -c.flat_penalty,

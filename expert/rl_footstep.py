@@ -1,4 +1,4 @@
-"""The RL footstep planner (RLOC-style): PPO corrections of the nominal footholds.
+"""The RL footstep planner (RLOC-style): PPO corrections of the heuristic planner's footholds.
 
 :func:`train` runs stable-baselines3's PPO on :class:`~expert.footstep_env.FootholdEnv` and
 exports the actor; :class:`RLFootstepPlanner` runs it (numpy, a few microseconds per call) behind
@@ -16,17 +16,19 @@ from typing import Callable
 
 import numpy as np
 
-from expert.footstep import (FootstepState, HeightFn, HeuristicFootstepPlanner,
-                             nominal_footholds)
-from expert.footstep_env import (FootholdEnv, FootholdEnvConfig, apply_correction,
-                                 foothold_observations)
+from expert.footstep import FootstepState, HeightFn, HeuristicFootstepPlanner
+from expert.footstep_env import (FootholdEnv, FootholdEnvConfig, ObservationLayout,
+                                 apply_correction, foothold_observations, patch_points)
 
 DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "footstep_planner.pt"
 CHECKPOINT_FORMAT = "gaitor.footstep_planner/1"
 
 
 class RLFootstepPlanner:
-    """Nominal (Raibert) footholds corrected by a trained policy.
+    """The heuristic planner's footholds corrected by a trained policy.
+
+    A corrected foothold that leaves the leg's reach or is not flat in the sensed height map
+    is not taken: the heuristic one is kept (the feasibility check of RLOC's planner).
 
     Args:
         layers: the actor's (weight (out, in), bias (out,)) pairs; tanh between them.
@@ -37,7 +39,13 @@ class RLFootstepPlanner:
                  env_config: FootholdEnvConfig = FootholdEnvConfig()):
         self.layers = [(np.asarray(w, dtype=float), np.asarray(b, dtype=float)) for w, b in layers]
         self.env_config = env_config
-        self._reach = HeuristicFootstepPlanner()
+        expected = ObservationLayout(len(patch_points(env_config))).size
+        if self.layers[0][0].shape[1] != expected or self.layers[-1][0].shape[0] != 2:
+            raise ValueError(
+                f"footstep-planner weights take {self.layers[0][0].shape[1]} inputs and give "
+                f"{self.layers[-1][0].shape[0]} outputs; this observation layout needs "
+                f"{expected} inputs and 2 outputs (weights from an older layout: retrain them)")
+        self._heuristic = HeuristicFootstepPlanner()
 
     @staticmethod
     def available(path: str | Path | None = None) -> bool:
@@ -78,12 +86,11 @@ class RLFootstepPlanner:
         return np.clip(x, -1.0, 1.0)
 
     def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
-        nominal = nominal_footholds(state, command)  # (4, 2)
-        obs = foothold_observations(state, command, nominal, height_at, self.env_config)
-        xy = apply_correction(nominal, self.act(obs), state.yaw, self.env_config)
-        # A correction that would leave the leg's reach is not taken.
-        reachable = self._reach.reachable(state, command)(xy[:, None, :])[:, 0]
-        xy = np.where(reachable[:, None], xy, nominal)
+        base = self._heuristic.plan(state, command, height_at)[:, :2]  # (4, 2)
+        obs = foothold_observations(state, command, base, height_at, self.env_config)
+        xy = apply_correction(base, self.act(obs), state.yaw, self.env_config)
+        keep = self._heuristic.acceptable(xy[:, None, :], state, command, height_at)[:, 0]
+        xy = np.where(keep[:, None], xy, base)
         return np.column_stack([xy, height_at(xy) + state.foot_radius_m])
 
 

@@ -64,3 +64,17 @@ def test_plain_callable_and_height_map_agree_on_flat_spots():
     b = planner.plan(state(), command, lambda xy: hmap.height_at(xy))
     assert terrain.edge_distance(b[:, :2]).min() >= planner.config.edge_margin_m - 0.02
     np.testing.assert_allclose(a[~C.LEG_IS_FRONT], b[~C.LEG_IS_FRONT])
+
+
+def test_acceptable_footholds_are_flat_and_within_reach():
+    # The same pallet edge at x = 0.46: a front foot on it is refused, one 10 cm before it or
+    # on the pallet is taken, and one a metre ahead is out of reach.
+    terrain = TerrainSpec(pallets=(Pallet((1.06, 0.0), (1.2, 2.0), 0.1),), goal_x=3.0,
+                          start=(-1.0, 0.0, 0.0))
+    planner = HeuristicFootstepPlanner()
+    xs = np.array([0.46, 0.36, 0.58, 1.45])
+    candidates = np.zeros((C.NUM_LEGS, len(xs), 2))
+    candidates[:, :, 0], candidates[:, :, 1] = xs, 0.3  # every leg gets the same candidates
+    ok = planner.acceptable(candidates, state(), np.array([0, 0, 0, 1, 1 / 0.72]),
+                            sensed(terrain))
+    assert ok[0].tolist() == [False, True, True, False]  # LF
