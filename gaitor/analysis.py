@@ -134,16 +134,20 @@ def axis_correlations(grid: dict) -> dict:
 
 # --- figures ----------------------------------------------------------------------------------
 
-CONTACT_COLOURS = {"LF+RH": "tab:green", "RF+LH": "tab:red", "all four": "tab:blue",
+CONTACT_COLOURS = {"LF+RH": "tab:green", "RF+LH": "tab:red", "LF+LH": "tab:olive",
+                   "RF+RH": "tab:purple", "three": "tab:orange", "all four": "tab:blue",
                    "other": "0.75"}
 
 
 def contact_classes(contact: np.ndarray) -> np.ndarray:
-    """The paper's colour classes of contact states (LEGS order LF, LH, RF, RH)."""
+    """The paper's colour classes of contact states (LEGS order LF, LH, RF, RH): the trot's
+    diagonal pairs and all four feet, plus the pace's lateral pairs and the crawl's three."""
     c = np.asarray(contact) > 0.5
     out = np.full(len(c), "other", dtype=object)
-    out[c[:, 0] & c[:, 3] & ~c[:, 1] & ~c[:, 2]] = "LF+RH"
-    out[c[:, 1] & c[:, 2] & ~c[:, 0] & ~c[:, 3]] = "RF+LH"
+    pairs = {"LF+RH": (0, 3), "RF+LH": (2, 1), "LF+LH": (0, 1), "RF+RH": (2, 3)}
+    for name, legs in pairs.items():
+        out[c[:, list(legs)].all(axis=1) & (c.sum(axis=1) == 2)] = name
+    out[c.sum(axis=1) == 3] = "three"
     out[c.all(axis=1)] = "all four"
     return out
 

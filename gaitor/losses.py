@@ -12,7 +12,10 @@ import torch.nn.functional as F
 @dataclasses.dataclass(frozen=True)
 class LossConfig:
     contact_weight: float = 1.0  # gamma of the BCE term
-    reconstruction_target: float = 0.1  # GECO's tolerance on the normalised MSE
+    # GECO's tolerance on the normalised MSE. At 0.4, eight of the ten latent dimensions
+    # collapse to the prior and the phase runs round the other two, as in the paper; at 0.1
+    # all ten stay in use and no dimension pair carries the phase (measured, see the README).
+    reconstruction_target: float = 0.4
     beta_init: float = 1e-3
     beta_min: float = 1e-6
     beta_max: float = 1.0

@@ -2,7 +2,7 @@
 then the latent planner.
 
     python scripts/train_gaitor.py --data outputs/datasets/gaitor/pallets-v0 \\
-        --out gaitor/weights/gaitor.pt [--device cpu|cuda] [--epochs 8] [--seed 0]
+        --out gaitor/weights/gaitor.pt [--device cpu|cuda] [--epochs 10] [--seed 0]
 """
 
 import argparse

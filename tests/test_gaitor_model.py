@@ -93,3 +93,20 @@ def test_checkpoint_round_trip_and_malicious_pickle(arrays, tmp_path):
         pickle.dump({"format": "gaitor.model/1", "payload": Evil()}, f)
     with pytest.raises(ValueError, match="weights-only"):
         load_checkpoint(tmp_path / "evil.pt")
+
+
+def test_phase_monotonicity_and_contact_classes():
+    from gaitor.analysis import contact_classes, phase_monotonicity
+
+    t = np.linspace(0, 4 * np.pi, 200)
+    circle = np.column_stack([np.sin(t), np.cos(t)])  # phi = atan2(z0, z1) = t
+    episode = np.zeros(len(t), dtype=int)
+    assert phase_monotonicity(circle, (0, 1), episode) == 1.0
+    # Back and forth along a line beside the origin: phi swings forth and back, half the time
+    # against its dominant direction.
+    line = np.column_stack([np.sin(t), np.zeros_like(t) + 1e-3])
+    assert phase_monotonicity(line, (0, 1), episode) == pytest.approx(0.5, abs=0.05)
+    contacts = np.array([[1, 0, 0, 1], [0, 1, 1, 0], [1, 1, 0, 0], [0, 0, 1, 1], [1, 1, 1, 0],
+                         [1, 1, 1, 1], [1, 0, 0, 0]])
+    assert contact_classes(contacts).tolist() == ["LF+RH", "RF+LH", "LF+LH", "RF+RH", "three",
+                                                  "all four", "other"]
