@@ -80,18 +80,12 @@ def duty_factors(contact: np.ndarray) -> np.ndarray:
     return np.asarray(contact, dtype=float).mean(axis=0)
 
 
-def phase_lags(contact: np.ndarray, dt_s: float = CONTROL_DT_S) -> np.ndarray:
-    """(4,) phase lag of each leg's touchdowns behind LF's, in cycles [0, 1) (LF itself 0).
-
-    For every LF cycle (between consecutive LF touchdowns) the first touchdown of each leg in
-    that cycle gives a lag; lags are averaged on the circle. NaN where there is no cycle.
-    """
+def phase_lag_samples(contact: np.ndarray, dt_s: float = CONTROL_DT_S) -> list[np.ndarray]:
+    """Per leg, the lags [cycles] of its touchdowns behind LF's: for every LF cycle (between
+    consecutive LF touchdowns), the first touchdown of the leg in that cycle (LF: none)."""
     events = contact_events(contact, int(round(MIN_SWING_S / dt_s)))
     lf = [land for _, land in events[0]]
-    lags = np.full(NUM_LEGS, np.nan)
-    if len(lf) < 2:
-        return lags
-    lags[0] = 0.0
+    out = [np.zeros(0)]
     for leg in range(1, NUM_LEGS):
         lands = np.array([land for _, land in events[leg]])
         samples = []
@@ -99,10 +93,26 @@ def phase_lags(contact: np.ndarray, dt_s: float = CONTROL_DT_S) -> np.ndarray:
             inside = lands[(lands >= a) & (lands < b)]
             if len(inside):
                 samples.append((inside[0] - a) / (b - a))
-        if samples:
-            angle = np.angle(np.mean(np.exp(2j * np.pi * np.array(samples))))
+        out.append(np.array(samples))
+    return out
+
+
+def mean_lags(samples: list[np.ndarray]) -> np.ndarray:
+    """(4,) circular means in [0, 1) of :func:`phase_lag_samples` (LF 0; NaN without any)."""
+    lags = np.full(NUM_LEGS, np.nan)
+    if any(len(s) for s in samples[1:]):
+        lags[0] = 0.0
+    for leg in range(1, NUM_LEGS):
+        if len(samples[leg]):
+            angle = np.angle(np.mean(np.exp(2j * np.pi * samples[leg])))
             lags[leg] = (angle / (2 * np.pi)) % 1.0
     return lags
+
+
+def phase_lags(contact: np.ndarray, dt_s: float = CONTROL_DT_S) -> np.ndarray:
+    """(4,) phase lag of each leg's touchdowns behind LF's, in cycles [0, 1) (LF itself 0),
+    averaged on the circle over LF's cycles. NaN where there is no cycle."""
+    return mean_lags(phase_lag_samples(contact, dt_s))
 
 
 def touchdown_points(foot_world: np.ndarray, contact: np.ndarray,

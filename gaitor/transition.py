@@ -72,15 +72,19 @@ def by_gait_label(run: TransitionRun, bins: np.ndarray = np.linspace(-1, 1, 9)) 
     half = (bins[1] - bins[0]) / 2
     out = {"gait_label": [], "duty_factors": [], "lf_lh_lag": [], "ticks": []}
     for centre in bins:
-        sel = np.abs(run.gait_label - centre) <= half + 1e-9
-        if sel.sum() < int(1.0 / CONTROL_DT_S):  # under a second of data
+        ticks = np.flatnonzero(np.abs(run.gait_label - centre) <= half + 1e-9)
+        if len(ticks) < int(1.0 / CONTROL_DT_S):  # under a second of data
             continue
-        contact = run.contact[sel]
-        lags = metrics.phase_lags(contact)
+        # The label passes a bin several times (down and back up): lags are taken within each
+        # pass, never across the jump between passes.
+        passes = np.split(ticks, np.flatnonzero(np.diff(ticks) > 1) + 1)
+        samples = [metrics.phase_lag_samples(run.contact[p]) for p in passes]
+        lags = metrics.mean_lags([np.concatenate([s[leg] for s in samples])
+                                  for leg in range(len(samples[0]))])
         out["gait_label"].append(float(centre))
-        out["duty_factors"].append(metrics.duty_factors(contact).tolist())
+        out["duty_factors"].append(metrics.duty_factors(run.contact[ticks]).tolist())
         out["lf_lh_lag"].append(float(lags[1]))
-        out["ticks"].append(int(sel.sum()))
+        out["ticks"].append(int(len(ticks)))
     return out
 
 
