@@ -57,12 +57,15 @@ def phase_monotonicity(z: np.ndarray, dims: tuple[int, int], episode: np.ndarray
     return good / total if total else float("nan")
 
 
-def gait_context(bundle: GaitorBundle, gait: str, encoded: dict | None = None) -> dict:
-    """Decoding context of a gait: command, label, flat-ground z_g and the mean of the other
-    latent dimensions over that gait's windows (zeros without data)."""
-    label = GAIT_LABELS[gait]
+def gait_context(bundle: GaitorBundle, gait: str | float, encoded: dict | None = None) -> dict:
+    """Decoding context of a gait (a name, or any label in [-1, 1]): command, label,
+    flat-ground z_g and the mean of the other latent dimensions over that gait's windows
+    (zeros without data). Between the named gaits the speed is interpolated."""
+    labels = [GAIT_LABELS[g] for g in ("pace", "crawl", "trot")]
+    label = GAIT_LABELS[gait] if isinstance(gait, str) else float(gait)
+    speed = np.interp(label, labels, [ANALYSIS_SPEED[g] for g in ("pace", "crawl", "trot")])
     norm = bundle.normalizer
-    command = np.array([ANALYSIS_SPEED[gait], 0.0, 0.0], dtype=np.float32)
+    command = np.array([speed, 0.0, 0.0], dtype=np.float32)
     flat = np.zeros((1, bundle.window.terrain_history, 2), dtype=np.float32)
     terrain = (flat - norm.stats["terrain"][0]) / norm.stats["terrain"][1]
     with torch.no_grad():
@@ -75,15 +78,21 @@ def gait_context(bundle: GaitorBundle, gait: str, encoded: dict | None = None) -
             "z_g": z_g, "z_mean": z_mean, "cadence": default_cadence(label)}
 
 
+def orbit_phase(context: dict, cycles: float) -> np.ndarray:
+    """(T,) [rad] the phase of ``cycles`` gait cycles at the context's cadence, per tick."""
+    ticks = int(round(cycles / (context["cadence"] * CONTROL_DT_S)))
+    return 2 * math.pi * context["cadence"] * CONTROL_DT_S * np.arange(ticks)
+
+
 @torch.no_grad()
-def decode_orbit(bundle: GaitorBundle, context: dict, amplitude: tuple[float, float],
+def decode_orbit(bundle: GaitorBundle, context: dict, amplitude,
                  cycles: float = 3.0, dims: tuple[int, int] | None = None) -> dict:
     """Decode z0 = a sin(phi), z1 = b cos(phi), phi advancing at the gait's cadence; the
-    first decoded state of every tick strings together into a gait. ``dims`` replaces the
-    bundle's (z0, z1) dimensions. Returns the decoded states (T, 62) (physical units) and
-    contact probabilities (T, 4)."""
-    ticks = int(round(cycles / (context["cadence"] * CONTROL_DT_S)))
-    phi = 2 * math.pi * context["cadence"] * CONTROL_DT_S * np.arange(ticks)
+    first decoded state of every tick strings together into a gait. ``amplitude`` is (a, b),
+    each a number or one per tick; ``dims`` replaces the bundle's (z0, z1) dimensions.
+    Returns the decoded states (T, 62) (physical units) and contact probabilities (T, 4)."""
+    phi = orbit_phase(context, cycles)
+    ticks = len(phi)
     z = np.tile(context["z_mean"], (ticks, 1))
     d0, d1 = dims or bundle.latent_dims
     z[:, d0] = amplitude[0] * np.sin(phi)
@@ -95,6 +104,29 @@ def decode_orbit(bundle: GaitorBundle, context: dict, amplitude: tuple[float, fl
     states = bundle.vae.decode(z, z_g, cmd, gait)[:, 0].numpy()
     contact = torch.sigmoid(bundle.vae.contact_logits(z, cmd, gait)[:, 0]).numpy()
     return {"states": bundle.normalizer.denormalize("decoder", states), "contact": contact}
+
+
+@torch.no_grad()
+def planned_radius(bundle: GaitorBundle, context: dict, cycles: float) -> np.ndarray:
+    """(T,) the planner's radius along :func:`orbit_phase` on the context's terrain."""
+    phi = torch.as_tensor(orbit_phase(context, cycles), dtype=torch.float32)
+    radius, _ = bundle.planner(phi, context["z_g"].expand(len(phi), -1))
+    return radius.numpy()
+
+
+def intermediate_gaits(bundle: GaitorBundle, labels=np.linspace(1, -1, 9),
+                       cycles: float = 6.0) -> dict:
+    """The decoder's gait at each label, open loop: the planner's orbit decoded on flat
+    ground, its predicted contacts measured (duty factors, LF-LH lag)."""
+    out = {"gait_label": [], "lf_lh_lag": [], "duty_factors": []}
+    for g in labels:
+        context = gait_context(bundle, float(g))
+        radius = planned_radius(bundle, context, cycles)
+        contact = decode_orbit(bundle, context, (radius, radius), cycles)["contact"] > 0.5
+        out["gait_label"].append(float(g))
+        out["lf_lh_lag"].append(float(metrics.phase_lags(contact)[1]))
+        out["duty_factors"].append(metrics.duty_factors(contact).round(3).tolist())
+    return out
 
 
 def decoded_swings(orbit: dict) -> tuple[float, float]:

@@ -9,6 +9,7 @@ cycle, pace about none, the crawl in between): the intermediate gaits the paper 
 from __future__ import annotations
 
 import dataclasses
+import multiprocessing
 
 import gymnasium as gym
 import numpy as np
@@ -65,6 +66,29 @@ def run_transition(policy, seed: int, keyframes=TRANSITION_KEYFRAMES) -> Transit
             break
     t, g, c, z = (np.array(v) for v in zip(*rows))
     return TransitionRun(seed, fell, len(t) * CONTROL_DT_S, t, g, c, z)
+
+
+def _transition_worker(job) -> list[TransitionRun]:
+    make_policy, seeds, keyframes = job
+    policy = make_policy()
+    return [run_transition(policy, seed, keyframes) for seed in seeds]
+
+
+def run_transitions(make_policy, seeds, workers: int = 1,
+                    keyframes=TRANSITION_KEYFRAMES) -> list[TransitionRun]:
+    """Transition episodes of a fresh policy from ``make_policy`` (picklable) over ``seeds``,
+    in ``workers`` processes, in seed order."""
+    from expert.evaluation import single_threaded_children
+
+    seeds = list(seeds)
+    workers = max(1, min(workers, len(seeds)))
+    jobs = [(make_policy, seeds[i::workers], keyframes) for i in range(workers)]
+    if workers == 1:
+        runs = _transition_worker(jobs[0])
+    else:
+        with single_threaded_children(), multiprocessing.get_context("spawn").Pool(workers) as pool:
+            runs = [r for part in pool.map(_transition_worker, jobs) for r in part]
+    return sorted(runs, key=lambda r: r.seed)
 
 
 def by_gait_label(run: TransitionRun, bins: np.ndarray = np.linspace(-1, 1, 9)) -> dict:

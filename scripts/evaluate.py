@@ -110,22 +110,32 @@ def courses(args) -> None:
 
 
 def transition(args) -> None:
-    from gaitor.transition import by_gait_label, lag_monotone, plot_transition, run_transition
+    from gaitor.transition import by_gait_label, lag_monotone, plot_transition, run_transitions
     from gaitor_env.plotting import save_figure
 
     make_policy, label = policy_factory(args.controller[0], args)
-    policy = make_policy()
-    runs = [run_transition(policy, seed) for seed in range(args.seed, args.seed + args.episodes)]
+    runs = run_transitions(make_policy, range(args.seed, args.seed + args.episodes),
+                           workers=args.workers)
     tables = [by_gait_label(r) for r in runs]
     report = {"controller": label, "episodes": len(runs),
               "falls": int(sum(r.fell for r in runs)),
               "runs": [{"seed": r.seed, "fell": r.fell, "seconds": round(r.seconds, 2),
                         "lag_monotone": lag_monotone(t), **t} for r, t in zip(runs, tables)]}
+    tables = {f"closed loop, seed {args.seed}": report["runs"][0]}
+    if args.controller[0] == "gaitor":  # also the decoder's own gaits, open loop
+        from gaitor.analysis import intermediate_gaits
+
+        decoded = intermediate_gaits(make_policy().bundle)
+        report["decoded"] = {"lag_monotone": lag_monotone(decoded), **decoded}
+        tables["decoded, open loop"] = report["decoded"]
     save_figure(plot_transition(runs[0]), args.figures / "transition_seed{}.png".format(runs[0].seed))
     print(json.dumps({k: report[k] for k in ("controller", "episodes", "falls")}, indent=2))
-    for run in report["runs"][:1]:
-        for g, lag, duty in zip(run["gait_label"], run["lf_lh_lag"], run["duty_factors"]):
-            print(f"g={g:+.2f}  LF-LH lag {lag:.3f}  duty {[round(d, 2) for d in duty]}")
+    print("lag monotone in g:", sum(r["lag_monotone"] for r in report["runs"]), "of",
+          len(runs), "runs")
+    for name, table in tables.items():
+        print(f"{name}: lag monotone {table['lag_monotone']}")
+        for g, lag, duty in zip(table["gait_label"], table["lf_lh_lag"], table["duty_factors"]):
+            print(f"  g={g:+.2f}  LF-LH lag {lag:.3f}  duty {[round(d, 2) for d in duty]}")
     write(args.json, json.dumps(report, indent=2))
 
 
