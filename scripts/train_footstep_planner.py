@@ -25,7 +25,7 @@ def parse_args():
     return p.parse_args()
 
 
-def plot_curve(curve, path: Path) -> None:
+def plot_curve(curve, path: Path, levels: dict[str, float]) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -33,7 +33,10 @@ def plot_curve(curve, path: Path) -> None:
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     steps, rewards = zip(*curve)
-    ax.plot(steps, rewards)
+    ax.plot(steps, rewards, label="PPO rollouts (stochastic policy)")
+    for (name, value), style in zip(levels.items(), ("--", ":")):
+        ax.axhline(value, ls=style, color="k", lw=1, label=f"{name}: {value:.3f}")
+    ax.legend(fontsize=7, loc="lower right")
     ax.set_xlabel("environment steps (foothold decisions)")
     ax.set_ylabel("mean reward per decision")
     ax.set_title("RL footstep planner: PPO training")
@@ -52,11 +55,13 @@ def main() -> None:
                f"{args.seed} --envs {args.envs} --out {args.out}")
     path = export_policy(model, args.out, env_config,
                          {"command": command, "steps": args.steps, "seed": args.seed,
-                          "minutes": round(minutes, 2), "final_reward": curve[-1][1]})
-    plot_curve(curve, args.curve)
+                          "minutes": round(minutes, 2), "final_reward": curve[-1][1],
+                          "curve": [list(c) for c in curve]})
     planner = RLFootstepPlanner.load(path)
     trained = mean_reward(planner.act)
     heuristic = mean_reward(lambda obs: obs[:, :2] * 0.0)  # the heuristic footholds
+    plot_curve(curve, args.curve, {"trained, deterministic": trained,
+                                   "heuristic footholds": heuristic})
     print(json.dumps({"weights": str(path), "curve": str(args.curve),
                       "training_minutes": round(minutes, 2),
                       "mean_reward_trained": round(trained, 4),
