@@ -197,7 +197,8 @@ def summarize(results: list[EpisodeResult]) -> dict:
         "success_rate": float(np.mean([r.success for r in results])) if n else float("nan"),
         "fall_rate": float(np.mean([r.fell for r in results])) if n else float("nan"),
         "success_by_height": {k: {"success_rate": float(np.mean(v)), "episodes": len(v)}
-                              for k, v in sorted(by_bin.items())},
+                              for k, v in sorted(by_bin.items(),
+                                                 key=lambda kv: metrics.height_bin_order(kv[0]))},
         "mean_speed_mps": float(np.mean([r.mean_speed_mps for r in results])) if n else 0.0,
         "commanded_speed_mps": float(np.mean([r.commanded_speed_mps for r in results]))
         if n else 0.0,
@@ -253,7 +254,8 @@ def side_by_side(summaries: dict[str, dict]) -> str:
     names = list(summaries)
     rows = [("success rate", lambda s: f"{100 * s['success_rate']:.1f} %"),
             ("fall rate", lambda s: f"{100 * s['fall_rate']:.1f} %")]
-    bins = sorted({b for s in summaries.values() for b in s["success_by_height"]})
+    bins = sorted({b for s in summaries.values() for b in s["success_by_height"]},
+                  key=metrics.height_bin_order)
     for b in bins:
         rows.append((f"success {b}", lambda s, b=b: (
             f"{100 * s['success_by_height'][b]['success_rate']:.1f} %"

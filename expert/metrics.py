@@ -131,6 +131,13 @@ def mean_and_std(values) -> dict:
     return {"mean": float(values.mean()), "std": float(values.std()), "n": int(values.size)}
 
 
+def height_bin_order(label: str) -> float:
+    """Sort key of :func:`height_bin` labels: by height, "flat" first."""
+    if label == "flat":
+        return -1.0
+    return float(label.lstrip(">").split("-")[0].split()[0])
+
+
 def height_bin(height_m: float) -> str:
     """Label of the DESIGN.md height bin of a course's highest pallet ("flat" for none)."""
     cm = 100 * height_m
