@@ -81,30 +81,31 @@ def duty_factors(contact: np.ndarray) -> np.ndarray:
 
 
 def phase_lag_samples(contact: np.ndarray, dt_s: float = CONTROL_DT_S) -> list[np.ndarray]:
-    """Per leg, the lags [cycles] of its touchdowns behind LF's: for every LF cycle (between
-    consecutive LF touchdowns), the first touchdown of the leg in that cycle (LF: none)."""
+    """Per leg, (n, 3) rows (first tick, end tick of an LF cycle between two LF touchdowns,
+    lag [cycles] of the leg's first touchdown in that cycle); LF itself has none."""
     events = contact_events(contact, int(round(MIN_SWING_S / dt_s)))
     lf = [land for _, land in events[0]]
-    out = [np.zeros(0)]
+    out = [np.zeros((0, 3))]
     for leg in range(1, NUM_LEGS):
         lands = np.array([land for _, land in events[leg]])
-        samples = []
+        rows = []
         for a, b in zip(lf[:-1], lf[1:]):
             inside = lands[(lands >= a) & (lands < b)]
             if len(inside):
-                samples.append((inside[0] - a) / (b - a))
-        out.append(np.array(samples))
+                rows.append((a, b, (inside[0] - a) / (b - a)))
+        out.append(np.array(rows).reshape(-1, 3))
     return out
 
 
 def mean_lags(samples: list[np.ndarray]) -> np.ndarray:
-    """(4,) circular means in [0, 1) of :func:`phase_lag_samples` (LF 0; NaN without any)."""
+    """(4,) circular means in [0, 1) of the lags of :func:`phase_lag_samples` rows (LF 0;
+    NaN without any)."""
     lags = np.full(NUM_LEGS, np.nan)
     if any(len(s) for s in samples[1:]):
         lags[0] = 0.0
     for leg in range(1, NUM_LEGS):
         if len(samples[leg]):
-            angle = np.angle(np.mean(np.exp(2j * np.pi * samples[leg])))
+            angle = np.angle(np.mean(np.exp(2j * np.pi * samples[leg][:, 2])))
             lags[leg] = (angle / (2 * np.pi)) % 1.0
     return lags
 

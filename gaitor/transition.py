@@ -95,20 +95,19 @@ def by_gait_label(run: TransitionRun, bins: np.ndarray = np.linspace(-1, 1, 9)) 
     """Duty factors and LF-LH lag per gait-label bin (centres of ``bins``, +-half a step)."""
     half = (bins[1] - bins[0]) / 2
     out = {"gait_label": [], "duty_factors": [], "lf_lh_lag": [], "ticks": []}
+    # Lags are measured once over the whole run; a bin takes the LF cycles during which the
+    # label stays in it (never a cycle spliced from two passes of the label through the bin).
+    samples = metrics.phase_lag_samples(run.contact)
     for centre in bins:
-        ticks = np.flatnonzero(np.abs(run.gait_label - centre) <= half + 1e-9)
-        if len(ticks) < int(1.0 / CONTROL_DT_S):  # under a second of data
+        in_bin = np.abs(run.gait_label - centre) <= half + 1e-9
+        if in_bin.sum() < int(1.0 / CONTROL_DT_S):  # under a second of data
             continue
-        # The label passes a bin several times (down and back up): lags are taken within each
-        # pass, never across the jump between passes.
-        passes = np.split(ticks, np.flatnonzero(np.diff(ticks) > 1) + 1)
-        samples = [metrics.phase_lag_samples(run.contact[p]) for p in passes]
-        lags = metrics.mean_lags([np.concatenate([s[leg] for s in samples])
-                                  for leg in range(len(samples[0]))])
+        lags = metrics.mean_lags([s[[bool(in_bin[int(a):int(b)].all()) for a, b, _ in s]]
+                                  .reshape(-1, 3) for s in samples])
         out["gait_label"].append(float(centre))
-        out["duty_factors"].append(metrics.duty_factors(run.contact[ticks]).tolist())
+        out["duty_factors"].append(metrics.duty_factors(run.contact[in_bin]).tolist())
         out["lf_lh_lag"].append(float(lags[1]))
-        out["ticks"].append(int(len(ticks)))
+        out["ticks"].append(int(in_bin.sum()))
     return out
 
 

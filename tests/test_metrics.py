@@ -51,13 +51,12 @@ def test_height_bins():
 def test_transition_lags_are_taken_within_each_pass_of_a_label():
     from gaitor.transition import TransitionRun, by_gait_label
 
-    crawl = gait_contacts([0.0, 0.75, 0.5, 0.25], 0.8, cycles=4, ticks_per_cycle=400)
-    trot = gait_contacts([0.0, 0.5, 0.5, 0.0], 0.5, cycles=4, ticks_per_cycle=400)
-    # crawl (g = 0), trot (g = 1), then crawl again, resumed a third of a cycle later: the
-    # jump between the two crawl passes must not count as a cycle.
-    contact = np.vstack([crawl, trot, np.roll(crawl, -133, axis=0)])
-    label = np.concatenate([np.zeros(len(crawl)), np.ones(len(trot)), np.zeros(len(crawl))])
+    # One steady crawl; the label leaves 0 for 1750 ticks (not a whole number of cycles) and
+    # comes back. Splicing the two passes at 0 together would put a phase jump in the crawl.
+    contact = gait_contacts([0.0, 0.75, 0.5, 0.25], 0.8, cycles=12, ticks_per_cycle=400)
+    label = np.zeros(len(contact))
+    label[1600:3350] = 1.0
     t = np.arange(len(label)) * 0.0025
     table = by_gait_label(TransitionRun(0, False, t[-1], t, label, contact, np.zeros((len(t), 2))))
     lags = dict(zip(table["gait_label"], table["lf_lh_lag"]))
-    assert lags[0.0] == pytest.approx(0.75, abs=0.01) and lags[1.0] == pytest.approx(0.5, abs=0.01)
+    assert lags[0.0] == pytest.approx(0.75, abs=0.01) and lags[1.0] == pytest.approx(0.75, abs=0.01)
