@@ -97,12 +97,13 @@ class ExpertController(Policy):
         gait: "trot", "crawl", "pace", or None to take the demonstrated gait nearest to the
             command's gait label at each episode start.
         planner: a :class:`~expert.footstep.FootstepPlanner`, or a name ("auto", "rl",
-            "heuristic"); default "heuristic", which does better in closed loop than the
-            shipped RL planner (100 trot courses: 97 % against 83 %).
+            "heuristic"); default "auto": the shipped RL planner when its weights are
+            present, else the heuristic one (100 courses: trot 98 % against 97 %, crawl 99 %
+            against 96 %, with feet further from pallet edges).
         config: timing rules and the configs of the parts.
     """
 
-    def __init__(self, gait: str | None = "trot", planner: FootstepPlanner | str = "heuristic",
+    def __init__(self, gait: str | None = "trot", planner: FootstepPlanner | str = "auto",
                  config: ExpertConfig = ExpertConfig()):
         self.fixed_gait = None if gait is None else gait_by_name(gait)
         self.planner = planner_by_name(planner) if isinstance(planner, str) else planner

@@ -32,7 +32,7 @@ def parse_args():
     p.add_argument("--controller", nargs="+", choices=["expert", "gaitor"], default=["expert"])
     p.add_argument("--experiment", choices=["courses", "transition"], default="courses")
     p.add_argument("--gait", choices=sorted(DEFAULT_SPEED), default="trot")
-    p.add_argument("--planner", choices=PLANNER_NAMES, default="heuristic",
+    p.add_argument("--planner", choices=PLANNER_NAMES, default="auto",
                    help="footstep planner of the expert (auto: rl when its weights are shipped)")
     p.add_argument("--checkpoint", default=None, help="Gaitor weights (default: shipped)")
     p.add_argument("--episodes", type=int, default=20)
