@@ -154,16 +154,22 @@ def evaluate(make_policy: Callable[[], Any], seeds, *, env_kwargs: dict | None =
              terrain=None, command=None, max_seconds: float | None = None,
              workers: int = 1) -> list[EpisodeResult]:
     """Evaluate a fresh policy from ``make_policy`` (picklable) over ``seeds``, in parallel."""
+    results = map_seeds(lambda part: (make_policy, part, env_kwargs or {}, terrain, command,
+                                      max_seconds), _worker, seeds, workers)
+    return sorted(results, key=lambda r: r.seed)
+
+
+def map_seeds(make_job: Callable[[list], Any], worker: Callable[[Any], list], seeds,
+              workers: int) -> list:
+    """Split ``seeds`` over ``workers`` processes (spawned, one BLAS thread each): each runs
+    ``worker(make_job(its seeds))``, which returns a list; the lists are concatenated."""
     seeds = list(seeds)
     workers = max(1, min(workers, len(seeds)))
-    jobs = [(make_policy, seeds[i::workers], env_kwargs or {}, terrain, command, max_seconds)
-            for i in range(workers)]
+    jobs = [make_job(seeds[i::workers]) for i in range(workers)]
     if workers == 1:
-        results = _worker(jobs[0])
-    else:
-        with single_threaded_children(), multiprocessing.get_context("spawn").Pool(workers) as pool:
-            results = [r for part in pool.map(_worker, jobs) for r in part]
-    return sorted(results, key=lambda r: r.seed)
+        return list(worker(jobs[0]))
+    with single_threaded_children(), multiprocessing.get_context("spawn").Pool(workers) as pool:
+        return [r for part in pool.map(worker, jobs) for r in part]
 
 
 @contextlib.contextmanager

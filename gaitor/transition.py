@@ -9,7 +9,6 @@ cycle, pace about none, the crawl in between): the intermediate gaits the paper 
 from __future__ import annotations
 
 import dataclasses
-import multiprocessing
 
 import gymnasium as gym
 import numpy as np
@@ -78,16 +77,10 @@ def run_transitions(make_policy, seeds, workers: int = 1,
                     keyframes=TRANSITION_KEYFRAMES) -> list[TransitionRun]:
     """Transition episodes of a fresh policy from ``make_policy`` (picklable) over ``seeds``,
     in ``workers`` processes, in seed order."""
-    from expert.evaluation import single_threaded_children
+    from expert.evaluation import map_seeds
 
-    seeds = list(seeds)
-    workers = max(1, min(workers, len(seeds)))
-    jobs = [(make_policy, seeds[i::workers], keyframes) for i in range(workers)]
-    if workers == 1:
-        runs = _transition_worker(jobs[0])
-    else:
-        with single_threaded_children(), multiprocessing.get_context("spawn").Pool(workers) as pool:
-            runs = [r for part in pool.map(_transition_worker, jobs) for r in part]
+    runs = map_seeds(lambda part: (make_policy, part, keyframes), _transition_worker, seeds,
+                     workers)
     return sorted(runs, key=lambda r: r.seed)
 
 
