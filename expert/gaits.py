@@ -84,6 +84,14 @@ def gait_by_name(name: str) -> Gait:
     return GAITS[name]
 
 
+def blended(label: float, attribute: str) -> float:
+    """A numeric gait attribute at a continuous label g, piecewise-linear between pace (-1),
+    crawl (0) and trot (1): references that change smoothly through a gait transition."""
+    gaits = sorted(GAITS.values(), key=lambda g: g.label)
+    return float(np.interp(label, [g.label for g in gaits],
+                           [getattr(g, attribute) for g in gaits]))
+
+
 def nearest_gait(label: float) -> Gait:
     """The demonstrated gait whose label is closest to a continuous label g."""
     return min(GAITS.values(), key=lambda g: abs(g.label - label))

@@ -29,7 +29,7 @@ from expert.base_motion import control_pitch as pitch_angle
 from expert.base_motion import rotation_yaw_pitch
 from expert.controller import unloading_caps
 from expert.footstep import FootstepState, nominal_footholds
-from expert.gaits import GaitClock, nearest_gait
+from expert.gaits import GaitClock, blended, nearest_gait
 from expert.kinematics import RobotModel
 from expert.terrain_signal import TerrainFilter, TerrainFilterConfig, control_pitch
 from expert.policy import Policy
@@ -261,9 +261,10 @@ class GaitorPolicy(Policy):
         base_rot = rotation_yaw_pitch(yaw, -pitch_c) @ so3_exp(np.array([roll, 0.0, 0.0]))
         base_pos = robot.base_pos.copy()
         if stance.any():  # the gait's nominal height over the loaded feet (the height that
-            # puts them where the decoder has them drifts: measured worse)
+            # puts them where the decoder has them drifts: measured worse), blended between
+            # the gaits so that it does not jump as g passes between them
             base_pos[2] = float(np.mean(dyn.foot_pos[stance, 2]) - self.foot_radius
-                                + nearest_gait(float(gait)).base_height_m)
+                                + blended(float(gait), "base_height_m"))
         lin = rot @ states[0, s["c_dot"]][:3].astype(float)
         # The horizontal base velocity the operator asked for (the decoded one echoes the
         # robot's own drift: measured worse).
@@ -277,7 +278,7 @@ class GaitorPolicy(Policy):
             base_rot=base_rot, base_ang_vel=rot @ states[0, s["c_dot"]][3:].astype(float),
             base_ang_acc=np.zeros(3), foot_pos=foot_pos, foot_vel=foot_vel, foot_acc=foot_acc,
             joint_pos=states[0, s["q"]].astype(float), max_normal_force=caps,
-            com_xy_stiff=False, friction_coefficient=0.5 + 0.25 * max(0.0, -float(gait)))
+            com_xy_stiff=False, friction_coefficient=blended(float(gait), "friction_coefficient"))
         return (*self._guard.command(dyn, ref, robot.joint_pos), stance)
 
 
