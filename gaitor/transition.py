@@ -118,13 +118,16 @@ def lag_monotone(table: dict) -> bool:
 
 def plot_transition(run: TransitionRun):
     """Contact schedule over time with the gait label (paper, Fig. 1 bottom rows), and the
-    z0-z1 trajectory coloured by the gait label."""
+    z0-z1 trajectory where the label is held at trot, crawl and pace, its points coloured by
+    the contact state (Fig. 1, second row)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(12, 5), dpi=110)
+    from gaitor.analysis import CONTACT_COLOURS, contact_classes
+
+    fig = Figure(figsize=(13, 5), dpi=110)
     FigureCanvasAgg(fig)
-    grid = fig.add_gridspec(2, 3)
+    grid = fig.add_gridspec(2, 5)
     ax = fig.add_subplot(grid[0, :2])
     for leg, name in enumerate(("LF", "LH", "RF", "RH")):
         on = run.contact[:, leg] > 0
@@ -135,12 +138,19 @@ def plot_transition(run: TransitionRun):
     label.plot(run.time, run.gait_label)
     label.set_ylabel("gait label g")
     label.set_xlabel("time [s]")
-    plane = fig.add_subplot(grid[:, 2])
-    sc = plane.scatter(run.latent[:, 0], run.latent[:, 1], c=run.gait_label, s=1, cmap="coolwarm")
-    fig.colorbar(sc, ax=plane, label="g")
-    plane.set_xlabel("z0")
-    plane.set_ylabel("z1")
-    plane.set_aspect("equal")
-    plane.set_title("latent trajectory")
+    classes = contact_classes(run.contact)
+    for k, (name, g) in enumerate((("trot", 1.0), ("crawl", 0.0), ("pace", -1.0))):
+        plane = fig.add_subplot(grid[:, 2 + k])
+        held = np.abs(run.gait_label - g) < 1e-6
+        for cls, colour in CONTACT_COLOURS.items():
+            m = held & (classes == cls)
+            if m.any():
+                plane.scatter(run.latent[m, 0], run.latent[m, 1], s=2, color=colour, label=cls)
+        plane.set_xlabel("z0")
+        plane.set_ylabel("z1")
+        plane.set_aspect("equal")
+        plane.set_title(f"g = {g:+.0f} ({name})" if held.any() else f"{name}: not reached")
+        if held.any():
+            plane.legend(markerscale=4, fontsize=6, loc="upper right")
     fig.tight_layout()
     return fig
