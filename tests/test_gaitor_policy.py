@@ -63,3 +63,15 @@ def test_parabola_fit_is_exact_on_a_parabola():
     assert pos == pytest.approx(0.3 + 1.5 * dt - 4.0 * dt ** 2, abs=1e-6)
     assert vel == pytest.approx(1.5 - 8.0 * dt, abs=1e-3)
     assert acc == pytest.approx(-8.0, rel=1e-2)
+
+
+def test_shipped_decoder_passes_through_intermediate_gaits(policy):
+    from gaitor.analysis import intermediate_gaits
+    from gaitor.transition import lag_monotone
+
+    table = intermediate_gaits(policy.bundle, labels=np.linspace(1, -1, 9))
+    lag = dict(zip(table["gait_label"], table["lf_lh_lag"]))
+    assert lag[1.0] == pytest.approx(0.5, abs=0.05)  # trot: LH half a cycle behind LF
+    assert lag[0.0] == pytest.approx(0.75, abs=0.05)  # crawl: LF, RH, RF, LH
+    assert min(lag[-1.0], 1 - lag[-1.0]) < 0.05  # pace: LF and LH together
+    assert lag_monotone(table)  # and in between, continuously from one to the next
