@@ -55,6 +55,13 @@ def test_bad_checkpoint_is_refused(tmp_path):
         RLFootstepPlanner.load(tmp_path / "missing.pt")
 
 
+def test_weights_of_another_observation_layout_are_refused():
+    size = FootholdEnv().layout.size
+    with pytest.raises(ValueError, match=f"needs {size} inputs"):
+        RLFootstepPlanner([(np.zeros((8, size - 2)), np.zeros(8)), (np.zeros((2, 8)), np.zeros(2))])
+    RLFootstepPlanner([(np.zeros((8, size)), np.zeros(8)), (np.zeros((2, 8)), np.zeros(2))])
+
+
 def test_shipped_weights_drive_a_short_course():
     import gymnasium as gym
 
@@ -73,3 +80,10 @@ def test_shipped_weights_drive_a_short_course():
     result, _ = run_episode(env, ExpertController(gait="trot", planner=planner), 0,
                             command={"vx": 0.5, "gait": 1.0})
     assert result.success
+
+
+def test_shipped_weights_beat_the_heuristic_footholds_they_correct():
+    planner = RLFootstepPlanner.load()
+    trained = mean_reward(planner.act, episodes=300)
+    heuristic = mean_reward(lambda obs: np.zeros((len(obs), 2)), episodes=300)
+    assert trained > heuristic + 0.02
