@@ -95,8 +95,9 @@ def by_gait_label(run: TransitionRun, bins: np.ndarray = np.linspace(-1, 1, 9)) 
         in_bin = np.abs(run.gait_label - centre) <= half + 1e-9
         if in_bin.sum() < int(1.0 / CONTROL_DT_S):  # under a second of data
             continue
-        lags = metrics.mean_lags([s[[bool(in_bin[int(a):int(b)].all()) for a, b, _ in s]]
-                                  .reshape(-1, 3) for s in samples])
+        inside = [np.array([in_bin[int(a):int(b)].all() for a, b, _ in rows], dtype=bool)
+                  for rows in samples]
+        lags = metrics.mean_lags([rows[keep] for rows, keep in zip(samples, inside)])
         out["gait_label"].append(float(centre))
         out["duty_factors"].append(metrics.duty_factors(run.contact[in_bin]).tolist())
         out["lf_lh_lag"].append(float(lags[1]))

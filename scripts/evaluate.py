@@ -116,11 +116,11 @@ def transition(args) -> None:
     make_policy, label = policy_factory(args.controller[0], args)
     runs = run_transitions(make_policy, range(args.seed, args.seed + args.episodes),
                            workers=args.workers)
-    tables = [by_gait_label(r) for r in runs]
+    by_label = [by_gait_label(r) for r in runs]
     report = {"controller": label, "episodes": len(runs),
               "falls": int(sum(r.fell for r in runs)),
               "runs": [{"seed": r.seed, "fell": r.fell, "seconds": round(r.seconds, 2),
-                        "lag_monotone": lag_monotone(t), **t} for r, t in zip(runs, tables)]}
+                        "lag_monotone": lag_monotone(t), **t} for r, t in zip(runs, by_label)]}
     tables = {f"closed loop, seed {args.seed}": report["runs"][0]}
     if args.controller[0] == "gaitor":  # also the decoder's own gaits, open loop
         from gaitor.analysis import intermediate_gaits
