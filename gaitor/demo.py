@@ -15,7 +15,8 @@ import gymnasium as gym
 from expert import ExpertController
 from expert.evaluation import run_episode, side_by_side, summarize
 from gaitor.policy import GaitorPolicy
-from gaitor.transition import by_gait_label, lag_monotone, plot_transition, run_transition
+from gaitor.transition import (by_gait_label, format_by_gait_label, lag_monotone,
+                               plot_transition, run_transition)
 from gaitor_env.plotting import plot_course, save_figure
 
 DEMO_COMMAND = {"vx": 0.5, "gait": 1.0}
@@ -85,9 +86,7 @@ def run_demo(seed: int = 0, out_dir: str | Path = "outputs/demo", video: bool = 
     save_figure(plot_transition(transition), out / "transition.png")
     print(f"\ntransition trot -> crawl -> pace -> trot: "
           f"{'fell' if transition.fell else 'no fall'} in {transition.seconds:.1f} s")
-    for g, lag, duty in zip(table["gait_label"], table["lf_lh_lag"], table["duty_factors"]):
-        print(f"  g = {g:+.2f}   LF-LH phase lag {lag:.2f} cycles   "
-              f"duty factors {' '.join(f'{d:.2f}' for d in duty)}")
+    print(format_by_gait_label(table))
     gif = _write_gif(g_env, snapshots, out / "gaitor_course.gif") if video else None
     print(f"\nfigures: {plot}, {out / 'transition.png'}" + (f", video: {gif}" if gif else ""))
     return {"course": summaries, "transition_fell": transition.fell,

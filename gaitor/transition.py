@@ -105,6 +105,14 @@ def by_gait_label(run: TransitionRun, bins: np.ndarray = np.linspace(-1, 1, 9)) 
     return out
 
 
+def format_by_gait_label(table: dict) -> str:
+    """The lines of a :func:`by_gait_label` (or open-loop) table, one per gait label."""
+    return "\n".join(
+        f"  g = {g:+.2f}   LF-LH phase lag {lag:.3f} cycles   duty factors "
+        + " ".join(f"{d:.2f}" for d in duty)
+        for g, lag, duty in zip(table["gait_label"], table["lf_lh_lag"], table["duty_factors"]))
+
+
 def lag_monotone(table: dict) -> bool:
     """Whether the LF-LH lag moves monotonically from trot to pace, unwrapped from 0.5."""
     order = np.argsort(table["gait_label"])[::-1]  # trot (1) first

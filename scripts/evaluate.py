@@ -110,7 +110,8 @@ def courses(args) -> None:
 
 
 def transition(args) -> None:
-    from gaitor.transition import by_gait_label, lag_monotone, plot_transition, run_transitions
+    from gaitor.transition import (by_gait_label, format_by_gait_label, lag_monotone,
+                                   plot_transition, run_transitions)
     from gaitor_env.plotting import save_figure
 
     make_policy, label = policy_factory(args.controller[0], args)
@@ -134,8 +135,7 @@ def transition(args) -> None:
           len(runs), "runs")
     for name, table in tables.items():
         print(f"{name}: lag monotone {table['lag_monotone']}")
-        for g, lag, duty in zip(table["gait_label"], table["lf_lh_lag"], table["duty_factors"]):
-            print(f"  g={g:+.2f}  LF-LH lag {lag:.3f}  duty {[round(d, 2) for d in duty]}")
+        print(format_by_gait_label(table))
     write(args.json, json.dumps(report, indent=2))
 
 
