@@ -5,7 +5,8 @@ expert, side by side in one run on one core.
 
 The learned part is the encoder, terrain encoder, planner, decoder and performance predictor
 (numpy, one BLAS thread; goal <= 0.25 ms per tick; the paper's budget is 2.5 ms at 400 Hz, in
-C++). Flat-ground trot at 0.4 m/s.
+C++): its mean, 99th percentile and worst tick, with the robot encoder spread over eight ticks
+(the default) and, beside it, evaluated whole at every tick. Flat-ground trot at 0.4 m/s.
 """
 
 import os
@@ -14,13 +15,16 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core, before numpy loa
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import dataclasses  # noqa: E402
 import time  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 import gymnasium as gym  # noqa: E402
 
 import gaitor_env  # noqa: E402,F401
 from expert import ExpertController  # noqa: E402
-from gaitor.policy import GaitorPolicy  # noqa: E402
+from gaitor.policy import GaitorPolicy, GaitorPolicyConfig  # noqa: E402
 from gaitor_env.constants import CONTROL_DT_S  # noqa: E402
 from gaitor_env.terrain import TerrainSpec  # noqa: E402
 from stopwatch import Stopwatch  # noqa: E402  (benchmarks/, the script's folder)
@@ -37,20 +41,30 @@ def loop(policy, ticks: int):
     return act, step, (time.perf_counter() - start) / ticks
 
 
+def learned_part(stages: int, checkpoint, ticks: int):
+    """Per-tick times [us] of the learned part, its two halves, and the whole Gaitor tick."""
+    config = dataclasses.replace(GaitorPolicyConfig(), encoder_stages=stages)
+    gaitor = GaitorPolicy.load(checkpoint, config)
+    latents, decode = Stopwatch(gaitor._latents), Stopwatch(gaitor._decode)
+    gaitor._latents, gaitor._decode = latents, decode
+    act, step, loop_s = loop(gaitor, ticks)
+    return latents.calls_us() + decode.calls_us(), latents, decode, act, step, loop_s
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--ticks", type=int, default=2000)
     p.add_argument("--checkpoint", default=None)
     args = p.parse_args()
-    gaitor = GaitorPolicy.load(args.checkpoint)
-    latents, decode = Stopwatch(gaitor._latents), Stopwatch(gaitor._decode)
-    gaitor._latents, gaitor._decode = latents, decode
-    g_act, g_step, g_loop = loop(gaitor, args.ticks)
+    learned, latents, decode, g_act, g_step, g_loop = learned_part(8, args.checkpoint, args.ticks)
+    whole = learned_part(1, args.checkpoint, args.ticks)[0]
     e_act, e_step, e_loop = loop(ExpertController(gait="trot"), args.ticks)
-    learned = latents.per_call_us() + decode.per_call_us()
-    print(f"Gaitor learned part       {learned:8.1f} us per tick (goal <= 250)")
+    for name, us in (("Gaitor learned part", learned), ("  encoder whole each tick", whole)):
+        print(f"{name:26s}{us.mean():8.1f} us per tick (goal <= 250)   "
+              f"p99 {np.percentile(us, 99):6.1f}   worst {us.max():6.1f}")
     print(f"  encoders + planner      {latents.per_call_us():8.1f} us")
     print(f"  decoder + predictor     {decode.per_call_us():8.1f} us")
+    print(f"ratio spread / whole      {learned.mean() / whole.mean():8.2f}")
     g_us, e_us = g_act.per_call_us(), e_act.per_call_us()
     print(f"Gaitor whole tick (+WBC)  {g_us:8.1f} us   env step {g_step.per_call_us():7.1f} us   "
           f"closed loop {CONTROL_DT_S / g_loop:5.2f}x real time")

@@ -2,20 +2,28 @@
 
 import time
 
+import numpy as np
+
 
 class Stopwatch:
-    """Wraps ``fn``; ``per_call_us()`` is the mean time per call in microseconds."""
+    """Wraps ``fn``; ``per_call_us()`` is the mean time per call in microseconds and
+    ``calls_us()`` the time of each call."""
 
     def __init__(self, fn):
-        self.fn, self.seconds, self.calls = fn, 0.0, 0
+        self.fn, self.seconds, self.calls, self._each = fn, 0.0, 0, []
 
     def __call__(self, *args, **kwargs):
         start = time.perf_counter()
         try:
             return self.fn(*args, **kwargs)
         finally:
-            self.seconds += time.perf_counter() - start
+            elapsed = time.perf_counter() - start
+            self.seconds += elapsed
             self.calls += 1
+            self._each.append(elapsed)
 
     def per_call_us(self) -> float:
         return 1e6 * self.seconds / max(self.calls, 1)
+
+    def calls_us(self) -> np.ndarray:
+        return 1e6 * np.asarray(self._each)

@@ -1,12 +1,17 @@
 """``GaitorPolicy``: the trained Gaitor as a closed-loop controller (paper, Sec. 3.6).
 
-Every 400 Hz tick: the 50 Hz history of the robot state is encoded; the planner gives the
-radius for the current phase and terrain latent and overwrites z0, z1 with R sin(phi),
-R sin(phi + pi/2); the decoder, given the operator's base heading, the continuous gait label
+Every 400 Hz tick the planner gives the radius for the current phase and terrain latent and
+overwrites z0, z1 of the robot latent with R sin(phi), R sin(phi + pi/2); the decoder, given the operator's base heading, the continuous gait label
 and z_g, predicts the next states and the performance predictor the contacts; the expert's
 whole-body controller tracks them and gives the env action. The phase advances by the
 cadence. The terrain input comes from the height map at the next predicted footholds through
 the dataset's filter; the base pitch follows the average control pitch.
+
+The robot encoder reads the 50 Hz history of the state. By default one evaluation is spread
+over eight ticks (``encoder_stages``; its first layer, 4960 x 256 weights, is most of the
+learned part's cost), so it encodes at the history's 50 Hz: the latent's other eight
+dimensions lag by 17-35 ms, while z0, z1, which carry the fast gait phase, come from the
+planner at every tick. ``encoder_stages=1`` encodes the whole history at every tick.
 
 What the WBC gets: from the decoder the joint posture, the feet (the first 8 decoded ticks,
 fitted by a parabola for velocity and acceleration), the base roll and angular velocity;
@@ -74,6 +79,59 @@ class NumpyMLP:
         return x
 
 
+class StagedMLP:
+    """A :class:`NumpyMLP` evaluated over ``stages`` calls: ``start(x)`` freezes the input, each
+    ``step()`` computes one block of the first layer's units (the costly layer of a wide input)
+    and the last one also the layers after it, returning the output; ``None`` before that.
+    The output is the network's on the frozen input exactly; each call costs about
+    1/``stages`` of a whole evaluation."""
+
+    def __init__(self, mlp: NumpyMLP, stages: int):
+        if not isinstance(stages, int) or stages < 1:
+            raise ValueError(f"stages must be a positive int, got {stages!r}")
+        w, b = mlp.layers[0]
+        if stages > w.shape[1]:
+            raise ValueError(f"stages must be at most the first layer's {w.shape[1]} units, "
+                             f"got {stages}")
+        self.stages = stages
+        self._blocks = [(np.ascontiguousarray(w[:, cols]), b[cols], cols)
+                        for cols in np.array_split(np.arange(w.shape[1]), stages)]
+        self._rest = mlp.layers[1:]
+        self._hidden = np.empty(w.shape[1], dtype=np.float32)
+        self._x: np.ndarray | None = None
+        self._stage = 0
+
+    @property
+    def busy(self) -> bool:
+        """Whether an evaluation was started and has steps left."""
+        return self._x is not None
+
+    def start(self, x: np.ndarray) -> None:
+        self._x, self._stage = np.asarray(x, dtype=np.float32).reshape(-1), 0
+
+    def step(self) -> np.ndarray | None:
+        if self._x is None:
+            raise RuntimeError("StagedMLP.step() before start()")
+        w, b, cols = self._blocks[self._stage]
+        self._hidden[cols] = self._x @ w + b
+        self._stage += 1
+        if self._stage < self.stages:
+            return None
+        self._x = None
+        x = self._hidden
+        for w, b in self._rest:
+            x = _ELU(x) @ w + b
+        return x
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """The whole evaluation at once."""
+        self.start(x)
+        out = None
+        while out is None:
+            out = self.step()
+        return out
+
+
 def parabola_fit(steps: int) -> np.ndarray:
     """(3, steps) least-squares map from samples at ticks 1..steps ahead to the value, the
     velocity and the acceleration at tick 1 of the parabola through them: smooth derivatives
@@ -92,6 +150,7 @@ class GaitorPolicyConfig:
     wbc: WBCConfig = WBCConfig(dynamic_com_kd_xy=12.0)
     terrain_filter: TerrainFilterConfig = TerrainFilterConfig()
     max_qp_failures: int = 40
+    encoder_stages: int = 8  # ticks one evaluation of the robot encoder is spread over
 
 
 @dataclasses.dataclass(frozen=True)
@@ -120,7 +179,9 @@ class GaitorPolicy(Policy):
         self.config = config
         self.window = bundle.window
         vae = bundle.vae
-        self.encoder = NumpyMLP(vae.encoder)
+        # Only the posterior mean is used at deployment.
+        encoder = NumpyMLP(vae.encoder, slice(0, vae.config.latent_dim))
+        self.encoder = StagedMLP(encoder, config.encoder_stages)
         self.terrain_encoder = NumpyMLP(vae.terrain_encoder)
         c = vae.config
         self.decoder = NumpyMLP(vae.decoder, slice(0, DECODED_STEPS * c.state_dim))
@@ -188,6 +249,7 @@ class GaitorPolicy(Policy):
         self.clock = GaitClock(0.0)
         self.phi = None
         self._radius = 0.0
+        self._mean = self.encoder(self._history())  # the first tick encodes at once
         self._yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         self._guard.reset(robot.joint_pos)
         self._started = True
@@ -213,13 +275,26 @@ class GaitorPolicy(Policy):
         footholds = np.column_stack([xy, heights + self.foot_radius])
         return footholds, pitch_angle(footholds, self.foot_radius)
 
-    def _latents(self):
+    def _history(self) -> np.ndarray:
+        """The encoder's input: the 50 Hz samples of x_k, normalised, flattened."""
         w = self.window
-        rows = np.arange(0, w.lookback + 1, w.history_stride)  # the 50 Hz samples
+        rows = np.arange(0, w.lookback + 1, w.history_stride)
         pose = relative_pose(self._pos[rows], self._rot[rows], self._pos[0], self._rot[0])
         history = np.concatenate([self._instant[rows], pose.astype(np.float32)], axis=-1)
-        out = self.encoder(self._norm("encoder", history).reshape(1, -1))[0]
-        mean = out[: len(out) // 2]
+        return self._norm("encoder", history).reshape(-1)
+
+    def _encode(self) -> np.ndarray:
+        """The posterior mean of z_r: an evaluation spread over ``encoder_stages`` ticks, the
+        next one starting on the history of the tick the last one ends."""
+        if not self.encoder.busy:
+            self.encoder.start(self._history())
+        out = self.encoder.step()
+        if out is not None:
+            self._mean = out
+        return self._mean
+
+    def _latents(self):
+        mean = self._encode()
         z_g = self.terrain_encoder(self._norm("terrain", self._terrain).reshape(1, -1))[0]
         d0, d1 = self.dims
         if self.phi is None:  # start the phase where the encoding is
@@ -282,4 +357,4 @@ class GaitorPolicy(Policy):
         return (*self._guard.command(dyn, ref, robot.joint_pos), stance)
 
 
-__all__ = ["DEFAULT_WEIGHTS", "GaitorPolicy", "GaitorPolicyConfig", "GaitorTick"]
+__all__ = ["DEFAULT_WEIGHTS", "GaitorPolicy", "GaitorPolicyConfig", "GaitorTick", "StagedMLP"]

@@ -75,3 +75,38 @@ def test_shipped_decoder_passes_through_intermediate_gaits(policy):
     assert lag[0.0] == pytest.approx(0.75, abs=0.05)  # crawl: LF, RH, RF, LH
     assert min(lag[-1.0], 1 - lag[-1.0]) < 0.05  # pace: LF and LH together
     assert lag_monotone(table)  # and in between, continuously from one to the next
+
+
+def test_staged_mlp_spreads_one_evaluation_exactly(policy):
+    from gaitor.policy import NumpyMLP, StagedMLP
+
+    full = NumpyMLP(policy.bundle.vae.encoder, slice(0, 10))
+    staged = StagedMLP(full, 8)
+    x = np.random.default_rng(0).standard_normal(full.layers[0][0].shape[0]).astype(np.float32)
+    staged.start(x)
+    outputs = [staged.step() for _ in range(8)]
+    assert all(o is None for o in outputs[:7]) and not staged.busy
+    np.testing.assert_allclose(outputs[7], full(x[None])[0], rtol=1e-5, atol=1e-5)
+    with pytest.raises(ValueError, match="stages"):
+        StagedMLP(full, 0)
+    with pytest.raises(RuntimeError, match="start"):
+        staged.step()
+
+
+def test_staged_encoder_walks_like_the_per_tick_one():
+    import dataclasses
+
+    from gaitor.policy import GaitorPolicyConfig
+
+    per_tick = GaitorPolicy.load(config=dataclasses.replace(GaitorPolicyConfig(), encoder_stages=1))
+    staged = GaitorPolicy.load()
+    assert staged.config.encoder_stages == 8
+    ends = []
+    for p in (per_tick, staged):
+        contacts, fell, obs = run(p, {"vx": 0.4, "gait": 1.0}, 2.0)
+        assert not fell and obs["base_pos"][0] > 0.4
+        assert metrics.phase_lags(contacts)[1] == pytest.approx(0.5, abs=0.15)
+        ends.append(obs["base_pos"])
+    # z0, z1 come from the planner every tick; the other eight dimensions change slowly, so
+    # encoding at 50 Hz leaves the walk where it was (1 mm apart after 3 s when measured).
+    assert np.linalg.norm(ends[0] - ends[1]) < 0.02
