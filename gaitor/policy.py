@@ -51,7 +51,7 @@ from gaitor_env.state import RobotState
 
 DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "gaitor.pt"
 DECODED_STEPS = 8  # decoded states (20 ms) fitted by a parabola: position, velocity, acceleration
-_ELU = lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0)))  # noqa: E731
+_ELU = lambda x: np.maximum(x, 0) + np.expm1(np.minimum(x, 0))  # noqa: E731
 
 
 class NumpyMLP:
