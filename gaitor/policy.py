@@ -227,6 +227,8 @@ class GaitorPolicy(Policy):
         contact = contacts[0]
         q_des, qd_des, tau, failed, stance = self._whole_body(obs, robot, rot, states, contacts,
                                                               pitch_c, gait, command.astype(float))
+        self._sync_clock(contacts > self.config.stance_threshold, float(command[3]),
+                         float(command[4]))
         self.clock.advance(float(command[4]), CONTROL_DT_S)
         self._yaw += float(command[2]) * CONTROL_DT_S
         self.phi += 2 * math.pi * float(command[4]) * CONTROL_DT_S
@@ -263,6 +265,24 @@ class GaitorPolicy(Policy):
     def _norm(self, key: str, value: np.ndarray) -> np.ndarray:
         mean, std = self.stats[key]
         return ((value - mean) / std).astype(np.float32)
+
+    def _sync_clock(self, loaded: np.ndarray, label: float, cadence_hz: float) -> None:
+        """Put the gait clock that times the next footholds on Gaitor's own contact schedule.
+
+        The decoded gait runs at the latent phase, not at a clock started at zero (measured:
+        the clock's trot stance agreed with the predicted one at 10-19 % of the ticks, half a
+        cycle off). A leg in swing that the performance predictor has touching down in n + 1
+        ticks puts the clock at its touchdown phase less n + 1 ticks of cadence; the legs that
+        land within the horizon are averaged on the circle.
+        """
+        landing = ~loaded[0] & loaded.any(axis=0)
+        if not landing.any():
+            return
+        ticks = np.argmax(loaded, axis=0)[landing] + 1
+        offsets = np.asarray(nearest_gait(label).offsets)[landing]
+        implied = 2 * np.pi * (offsets - ticks * cadence_hz * CONTROL_DT_S)
+        mean = math.atan2(np.sin(implied).mean(), np.cos(implied).mean())
+        self.clock.phi = (mean / (2 * np.pi)) % 1.0
 
     def _footholds(self, obs, robot: RobotState, command):
         """Next footholds by the expert's nominal rule, at their sensed heights."""
