@@ -110,3 +110,21 @@ def test_staged_encoder_walks_like_the_per_tick_one():
     # z0, z1 come from the planner every tick; the other eight dimensions change slowly, so
     # encoding at 50 Hz leaves the walk where it was (1 mm apart after 3 s when measured).
     assert np.linalg.norm(ends[0] - ends[1]) < 0.02
+
+
+def test_gait_clock_follows_the_predicted_contact_schedule(policy):
+    """The clock that times the next footholds (the terrain input) runs on Gaitor's own
+    contact schedule: its stance pattern matches the predicted one (a free-running clock
+    agreed at 10-19 % of the ticks in trot, half a cycle off)."""
+    from expert.gaits import TROT
+
+    env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(),
+                   command={"vx": 0.4, "gait": 1.0}, max_episode_steps=1201)
+    obs, _ = env.reset(seed=0)
+    agree = []
+    for tick in range(1200):
+        action, _ = policy.predict(obs, episode_start=np.array([tick == 0]))
+        if tick >= 400:
+            agree.append(TROT.in_stance(policy.clock.phi) == policy.last_tick.stance)
+        obs, *_ = env.step(action)
+    assert np.mean(agree) > 0.85
