@@ -1,11 +1,12 @@
 """``GaitorPolicy``: the trained Gaitor as a closed-loop controller (paper, Sec. 3.6).
 
 Every 400 Hz tick the planner gives the radius for the current phase and terrain latent and
-overwrites z0, z1 of the robot latent with R sin(phi), R sin(phi + pi/2); the decoder, given the operator's base heading, the continuous gait label
-and z_g, predicts the next states and the performance predictor the contacts; the expert's
-whole-body controller tracks them and gives the env action. The phase advances by the
-cadence. The terrain input comes from the height map at the next predicted footholds through
-the dataset's filter; the base pitch follows the average control pitch.
+overwrites z0, z1 of the robot latent with R sin(phi), R sin(phi + pi/2); the decoder, given
+the operator's base heading, the continuous gait label and z_g, predicts the next states and
+the performance predictor the contacts; the expert's whole-body controller tracks them and
+gives the env action. The phase advances by the cadence. The terrain input comes from the
+height map at the next predicted footholds (timed by a gait clock that follows the predicted
+touchdowns) through the dataset's filter; the base pitch follows the average control pitch.
 
 The robot encoder reads the 50 Hz history of the state. By default one evaluation is spread
 over eight ticks (``encoder_stages``; its first layer, 4960 x 256 weights, is most of the
