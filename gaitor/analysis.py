@@ -1,7 +1,8 @@
 """Latent-space analysis of a trained Gaitor (paper, Sec. 4.1 and appendix).
 
 - :func:`encode_episodes`: the posterior means along expert episodes, with contacts and gait.
-- :func:`phase_monotonicity`: how steadily atan2(z0, z1) advances.
+- :func:`phase_monotonicity`: how steadily atan2(z0, z1) advances;
+  :func:`revolutions_per_cycle`: how far it turns per gait cycle.
 - :func:`decode_orbit`: decode an elliptical latent trajectory (what the planner commands)
   into a gait; :func:`swing_grid` measures decoded swing height and length over a grid of
   ellipse amplitudes along z0 and z1, :func:`axis_correlations` their correlations.
@@ -55,6 +56,23 @@ def phase_monotonicity(z: np.ndarray, dims: tuple[int, int], episode: np.ndarray
         good += int(np.sum(step * direction > 0))
         total += len(step)
     return good / total if total else float("nan")
+
+
+def revolutions_per_cycle(z: np.ndarray, dims: tuple[int, int], episode: np.ndarray,
+                          contact: np.ndarray) -> float:
+    """Net turns of phi = atan2(z0, z1) per gait cycle (LF touchdown to LF touchdown), summed
+    over the episodes: 1 when the phase goes once round per cycle, however unevenly."""
+    turns, cycles = 0.0, 0
+    for e in np.unique(episode):
+        m = episode == e
+        touchdowns = np.flatnonzero(np.diff(contact[m, 0].astype(int)) == 1) + 1
+        if len(touchdowns) < 2:
+            continue
+        first, last = touchdowns[0], touchdowns[-1]
+        phi = np.unwrap(np.arctan2(z[m, dims[0]], z[m, dims[1]])[first:last + 1])
+        turns += float(abs(phi[-1] - phi[0])) / (2 * np.pi)
+        cycles += len(touchdowns) - 1
+    return turns / cycles if cycles else float("nan")
 
 
 def gait_context(bundle: GaitorBundle, gait: str | float, encoded: dict | None = None) -> dict:

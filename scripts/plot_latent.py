@@ -29,7 +29,8 @@ def main() -> None:
     encoded = analysis.encode_episodes(bundle, data, val if len(val) else [0])
     report = {"latent_dims": list(bundle.latent_dims),
               "posterior_variance": bundle.posterior_variance.round(4).tolist(),
-              "phase_monotone_fraction": {}, "swing_axis_correlations": {}}
+              "phase_monotone_fraction": {}, "phase_revolutions_per_cycle": {},
+              "swing_axis_correlations": {}}
     save_figure(analysis.plot_variance(bundle), args.out / "posterior_variance.png")
     radius = float(np.median(np.hypot(encoded["z"][:, bundle.latent_dims[0]],
                                       encoded["z"][:, bundle.latent_dims[1]])))
@@ -40,6 +41,9 @@ def main() -> None:
             continue
         report["phase_monotone_fraction"][gait] = analysis.phase_monotonicity(
             encoded["z"][sel], bundle.latent_dims, encoded["episode"][sel])
+        report["phase_revolutions_per_cycle"][gait] = analysis.revolutions_per_cycle(
+            encoded["z"][sel], bundle.latent_dims, encoded["episode"][sel],
+            encoded["contact"][sel])
         context = analysis.gait_context(bundle, gait, encoded)
         grid = analysis.swing_grid(bundle, context, amplitudes)
         report["swing_axis_correlations"][gait] = analysis.axis_correlations(grid)

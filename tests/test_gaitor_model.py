@@ -96,7 +96,7 @@ def test_checkpoint_round_trip_and_malicious_pickle(arrays, tmp_path):
 
 
 def test_phase_monotonicity_and_contact_classes():
-    from gaitor.analysis import contact_classes, phase_monotonicity
+    from gaitor.analysis import contact_classes, phase_monotonicity, revolutions_per_cycle
 
     t = np.linspace(0, 4 * np.pi, 200)
     circle = np.column_stack([np.sin(t), np.cos(t)])  # phi = atan2(z0, z1) = t
@@ -106,6 +106,18 @@ def test_phase_monotonicity_and_contact_classes():
     # against its dominant direction.
     line = np.column_stack([np.sin(t), np.zeros_like(t) + 1e-3])
     assert phase_monotonicity(line, (0, 1), episode) == pytest.approx(0.5, abs=0.05)
+    # Four gait cycles of 100 samples, LF down for the first half of each: once round per
+    # cycle on the circle, however unevenly (phi stalls for a quarter of each cycle here);
+    # swinging back and forth over a quarter circle gets nowhere.
+    tt = np.arange(400)
+    lf = (tt % 100 < 50).astype(int)
+    contact, one = np.column_stack([lf, lf, lf, lf]), np.zeros(len(tt), dtype=int)
+    uneven = 2 * np.pi * (tt // 100 + np.clip((tt % 100) / 75, 0, 1))
+    ring = np.column_stack([np.sin(uneven), np.cos(uneven)])
+    assert revolutions_per_cycle(ring, (0, 1), one, contact) == pytest.approx(1.0, abs=1e-9)
+    swing = np.pi / 4 * (1 + np.sin(tt / 10))
+    back_and_forth = np.column_stack([np.sin(swing), np.cos(swing)])
+    assert revolutions_per_cycle(back_and_forth, (0, 1), one, contact) < 0.1
     contacts = np.array([[1, 0, 0, 1], [0, 1, 1, 0], [1, 1, 0, 0], [0, 0, 1, 1], [1, 1, 1, 0],
                          [1, 1, 1, 1], [1, 0, 0, 0]])
     assert contact_classes(contacts).tolist() == ["LF+RH", "RF+LH", "LF+LH", "RF+RH", "three",
