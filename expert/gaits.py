@@ -16,6 +16,7 @@ import dataclasses
 
 import numpy as np
 
+from gaitor_env.commands import between_gaits
 from gaitor_env.constants import GAIT_LABELS, LEGS
 
 
@@ -87,9 +88,7 @@ def gait_by_name(name: str) -> Gait:
 def blended(label: float, attribute: str) -> float:
     """A numeric gait attribute at a continuous label g, piecewise-linear between pace (-1),
     crawl (0) and trot (1): references that change smoothly through a gait transition."""
-    gaits = sorted(GAITS.values(), key=lambda g: g.label)
-    return float(np.interp(label, [g.label for g in gaits],
-                           [getattr(g, attribute) for g in gaits]))
+    return between_gaits(label, {g.name: getattr(g, attribute) for g in GAITS.values()})
 
 
 def nearest_gait(label: float) -> Gait:

@@ -20,7 +20,7 @@ from expert import metrics
 from gaitor.data import EpisodeArrays, build_windows, window_ends
 from gaitor.state import STATE_SLICES
 from gaitor.training import GaitorBundle
-from gaitor_env.commands import default_cadence
+from gaitor_env.commands import between_gaits, default_cadence
 from gaitor_env.constants import CONTROL_DT_S, GAIT_LABELS
 
 ANALYSIS_SPEED = {"trot": 0.4, "crawl": 0.15, "pace": 0.25}
@@ -79,9 +79,8 @@ def gait_context(bundle: GaitorBundle, gait: str | float, encoded: dict | None =
     """Decoding context of a gait (a name, or any label in [-1, 1]): command, label,
     flat-ground z_g and the mean of the other latent dimensions over that gait's windows
     (zeros without data). Between the named gaits the speed is interpolated."""
-    labels = [GAIT_LABELS[g] for g in ("pace", "crawl", "trot")]
     label = GAIT_LABELS[gait] if isinstance(gait, str) else float(gait)
-    speed = np.interp(label, labels, [ANALYSIS_SPEED[g] for g in ("pace", "crawl", "trot")])
+    speed = between_gaits(label, ANALYSIS_SPEED)
     norm = bundle.normalizer
     command = np.array([speed, 0.0, 0.0], dtype=np.float32)
     flat = np.zeros((1, bundle.window.terrain_history, 2), dtype=np.float32)

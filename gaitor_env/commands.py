@@ -28,11 +28,16 @@ COMMAND_HIGH = np.array([1.0, 0.5, 1.0, 1.0, 3.0])
 COMMAND_KEYS = ("vx", "vy", "yaw_rate", "gait", "cadence")
 
 
+def between_gaits(label: float, values: dict[str, float]) -> float:
+    """A per-gait value ``{"trot": .., "crawl": .., "pace": ..}`` at a continuous gait label,
+    piecewise-linear between pace (-1), crawl (0) and trot (1)."""
+    names = ("pace", "crawl", "trot")
+    return float(np.interp(label, [GAIT_LABELS[g] for g in names], [values[g] for g in names]))
+
+
 def default_cadence(gait: float) -> float:
     """Cadence [Hz] for a gait label, piecewise-linear between pace (-1), crawl (0), trot (1)."""
-    labels = [GAIT_LABELS[g] for g in ("pace", "crawl", "trot")]
-    values = [GAIT_CADENCE_HZ[g] for g in ("pace", "crawl", "trot")]
-    return float(np.interp(gait, labels, values))
+    return between_gaits(gait, GAIT_CADENCE_HZ)
 
 
 @dataclasses.dataclass(frozen=True)
