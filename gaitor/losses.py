@@ -21,6 +21,9 @@ class LossConfig:
     beta_max: float = 1.0
     geco_step: float = 0.05  # step size of log(beta)
     geco_smoothing: float = 0.99  # moving average of the constraint
+    # Weight of the phase-consistency term of the fine-tuning stage (beyond the paper; see
+    # :func:`phase_rotation_loss`); 0 leaves it out.
+    phase_weight: float = 1.0
 
 
 class GECO:
@@ -68,6 +71,27 @@ def vae_losses(out: dict, batch: dict, beta: float, config: LossConfig = LossCon
     terrain = F.mse_loss(out["terrain_recon"], batch["terrain"])
     total = mse + beta * kl + config.contact_weight * bce + terrain
     return {"total": total, "mse": mse, "kl": kl, "bce": bce, "terrain": terrain}
+
+
+def rotate_phase(z0: torch.Tensor, z1: torch.Tensor, angle: torch.Tensor):
+    """(z0, z1) turned by ``angle`` [rad] in phi = atan2(z0, z1): R sin(phi + a), R cos(phi + a)."""
+    c, s = torch.cos(angle), torch.sin(angle)
+    return z0 * c + z1 * s, z1 * c - z0 * s
+
+
+def phase_rotation_loss(early: torch.Tensor, late: torch.Tensor,
+                        advance: torch.Tensor) -> torch.Tensor:
+    """Phase consistency (beyond the paper): the (z0, z1) posterior means of a window and of
+    one ``advance`` [rad] of gait phase later, (B, 2) each, should differ by that rotation.
+
+    The deployed planner turns phi at the cadence; this asks the encoder for the same. The
+    squared error is divided by the batch's mean squared radius (not differentiated), so
+    shrinking the ring does not satisfy it.
+    """
+    z0, z1 = rotate_phase(early[:, 0], early[:, 1], advance)
+    error = (late[:, 0] - z0) ** 2 + (late[:, 1] - z1) ** 2
+    scale = 0.5 * (early.pow(2).sum(-1) + late.pow(2).sum(-1)).mean().detach()
+    return error.mean() / scale.clamp_min(1e-6)
 
 
 def contact_accuracy(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:

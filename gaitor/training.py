@@ -1,6 +1,12 @@
 """Training Gaitor: the VAE with terrain autoencoder and performance predictor (GECO), then the
 latent planner by behavioural cloning. Checkpoints are state_dicts plus configs, loaded with
-``torch.load(..., weights_only=True)``."""
+``torch.load(..., weights_only=True)``.
+
+Between the two, beyond the paper, a fine-tuning stage (``TrainConfig.phase_epochs``) adds a
+phase-consistency term: once z0, z1 are identified, the encoder is asked to turn them at the
+expert's gait-phase rate, as the deployed planner does (:func:`gaitor.losses.phase_rotation_loss`).
+Without it the crawl's phase steps back at a quarter of the steps (measured; see the README).
+"""
 
 from __future__ import annotations
 
@@ -15,7 +21,8 @@ import torch
 
 from gaitor.data import (EpisodeArrays, Normalizer, WindowConfig, build_windows, load_dataset,
                          split_episodes, window_ends)
-from gaitor.losses import GECO, LossConfig, contact_accuracy, planner_loss, vae_losses
+from gaitor.losses import (GECO, LossConfig, contact_accuracy, phase_rotation_loss,
+                           planner_loss, vae_losses)
 from gaitor.model import GaitorConfig, GaitorVAE, LatentPlanner, latent_phase_radius
 
 CHECKPOINT_FORMAT = "gaitor.model/1"
@@ -36,6 +43,10 @@ class TrainConfig:
     planner_batch_size: int = 1024
     planner_learning_rate: float = 1e-3
     log_every: int = 50  # steps
+    # Phase-consistency fine-tuning after z0, z1 are identified (beyond the paper); 0 skips it.
+    phase_epochs: int = 3
+    phase_learning_rate: float = 3e-4
+    phase_gap_ticks: tuple[int, int] = (2, 40)  # the later window of a pair, 5-100 ms on
 
 
 @dataclasses.dataclass
@@ -61,10 +72,20 @@ def _batches(ends: np.ndarray, size: int, rng: np.random.Generator):
         yield ends[order[i:i + size]]
 
 
+def _pairs(data: EpisodeArrays, ends: np.ndarray, window: WindowConfig, gaps: tuple[int, int],
+           rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Windows ``ends`` and partners a random 5-100 ms later in the same episode; windows
+    without room for one are dropped."""
+    late = ends + rng.integers(gaps[0], gaps[1] + 1, size=len(ends))
+    e = data.episode[ends]
+    keep = late <= data.starts[e] + data.lengths[e] - 1 - window.horizon
+    return ends[keep], late[keep]
+
+
 class CsvLog:
     """Append rows to a CSV file, flushed after every row."""
 
-    FIELDS = ("phase", "epoch", "step", "total", "mse", "kl", "bce", "terrain", "beta",
+    FIELDS = ("phase", "epoch", "step", "total", "mse", "kl", "bce", "terrain", "rotation", "beta",
               "val_mse", "val_contact_accuracy", "planner_loss", "seconds")
 
     def __init__(self, path: Path | None):
@@ -110,8 +131,6 @@ def train_gaitor(data: EpisodeArrays | str | Path, out: str | Path, *,
                  log_csv: str | Path | None = None, progress: bool = True,
                  provenance: dict | None = None) -> dict:
     """Train on a dataset (folder or loaded arrays) and write the checkpoint to ``out``."""
-    from tqdm import tqdm
-
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.threads)
     rng = np.random.default_rng(config.seed)
@@ -128,16 +147,60 @@ def train_gaitor(data: EpisodeArrays | str | Path, out: str | Path, *,
                          f"than {window.horizon} ticks)")
     norm = Normalizer.fit(data, train_ends, window, seed=config.seed)
     vae = GaitorVAE(model_config).to(config.device)
-    optim = torch.optim.AdamW(vae.parameters(), lr=config.learning_rate,
+    geco, log = GECO(loss), CsvLog(Path(log_csv) if log_csv else None)
+    run = dict(data=data, norm=norm, window=window, geco=geco, loss=loss, log=log,
+               val_ends=val_ends, config=config, rng=rng, started=started, progress=progress)
+    val = _vae_stage(vae, train_ends, config.epochs, config.learning_rate, "vae", **run)
+    variance = val["posterior_variance"]
+    z0, z1 = (int(i) for i in np.argsort(variance)[:2])
+    if config.phase_epochs > 0 and loss.phase_weight > 0:
+        val = _vae_stage(vae, train_ends, config.phase_epochs, config.phase_learning_rate,
+                         "phase", dims=(z0, z1), **run)
+    planner, planner_metrics = train_planner(vae, data, train_eps, norm, window, (z0, z1),
+                                             model_config, config, log, rng, progress)
+    log.close()
+    metrics = {"validation_mse": val["mse"], "validation_contact_accuracy": val["contact_accuracy"],
+               "posterior_variance": val["posterior_variance"].tolist(),
+               "posterior_variance_before_phase_stage": variance.tolist(),
+               "latent_dims": [z0, z1],
+               "beta": geco.beta, "training_minutes": (time.time() - started) / 60,
+               "train_windows": int(len(train_ends)), "train_episodes": int(len(train_eps)),
+               "validation_episodes": int(len(val_eps)), **planner_metrics}
+    save_checkpoint(out, vae, planner, norm, (z0, z1), window, model_config, loss, metrics,
+                    provenance or {})
+    return metrics
+
+
+def _vae_stage(vae: GaitorVAE, train_ends: np.ndarray, epochs: int, learning_rate: float,
+               name: str, *, data, norm, window, geco, loss, log, val_ends, config, rng,
+               started, progress, dims: tuple[int, int] | None = None) -> dict:
+    """``epochs`` of the VAE losses (GECO's beta carried on), cosine-annealed from
+    ``learning_rate``; with ``dims`` (z0, z1) each batch is pairs of windows and the
+    phase-consistency term is added. Returns the last validation metrics."""
+    from tqdm import tqdm
+
+    optim = torch.optim.AdamW(vae.parameters(), lr=learning_rate,
                               weight_decay=config.weight_decay)
     steps_per_epoch = int(np.ceil(len(train_ends) / config.batch_size))
-    sched = torch.optim.lr_scheduler.CosineAnnealingLR(optim, config.epochs * steps_per_epoch)
-    geco, log, step = GECO(loss), CsvLog(Path(log_csv) if log_csv else None), 0
-    bar = tqdm(total=config.epochs * steps_per_epoch, desc="VAE", disable=not progress)
-    for epoch in range(config.epochs):
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(optim, epochs * steps_per_epoch)
+    bar = tqdm(total=epochs * steps_per_epoch, desc=name, disable=not progress)
+    step, d = 0, list(dims or ())
+    for epoch in range(epochs):
         for ends in _batches(train_ends, config.batch_size, rng):
+            if dims is not None:  # the batch's first half and a later partner of each
+                early, late = _pairs(data, ends[:len(ends) // 2], window,
+                                     config.phase_gap_ticks, rng)
+                ends = np.concatenate([early, late])
             b = _tensors(norm.apply(build_windows(data, ends, window)), config.device)
-            terms = vae_losses(vae(b), b, geco.beta, loss)
+            out = vae(b)
+            terms = vae_losses(out, b, geco.beta, loss)
+            if dims is not None:
+                n = len(early)
+                advance = 2 * np.pi * np.mod(data.phase[late] - data.phase[early], 1.0)
+                terms["rotation"] = phase_rotation_loss(
+                    out["mean"][:n, d], out["mean"][n:, d],
+                    torch.as_tensor(advance, dtype=torch.float32, device=config.device))
+                terms["total"] = terms["total"] + loss.phase_weight * terms["rotation"]
             optim.zero_grad()
             terms["total"].backward()
             optim.step()
@@ -147,27 +210,15 @@ def train_gaitor(data: EpisodeArrays | str | Path, out: str | Path, *,
             bar.update()
             if step % config.log_every == 0:
                 bar.set_postfix(mse=f"{terms['mse'].item():.4f}", beta=f"{geco.beta:.1e}")
-                log.row(phase="vae", epoch=epoch, step=step, beta=geco.beta,
+                log.row(phase=name, epoch=epoch, step=step, beta=geco.beta,
                         seconds=round(time.time() - started, 1),
                         **{k: v.item() for k, v in terms.items()})
         val = evaluate_vae(vae, data, val_ends, norm, window, config.device)
-        log.row(phase="validation", epoch=epoch, step=step, val_mse=val["mse"],
+        log.row(phase=f"validation_{name}", epoch=epoch, step=step, val_mse=val["mse"],
                 val_contact_accuracy=val["contact_accuracy"],
                 seconds=round(time.time() - started, 1))
     bar.close()
-    variance = val["posterior_variance"]
-    z0, z1 = (int(i) for i in np.argsort(variance)[:2])
-    planner, planner_metrics = train_planner(vae, data, train_eps, norm, window, (z0, z1),
-                                             model_config, config, log, rng, progress)
-    log.close()
-    metrics = {"validation_mse": val["mse"], "validation_contact_accuracy": val["contact_accuracy"],
-               "posterior_variance": variance.tolist(), "latent_dims": [z0, z1],
-               "beta": geco.beta, "training_minutes": (time.time() - started) / 60,
-               "train_windows": int(len(train_ends)), "train_episodes": int(len(train_eps)),
-               "validation_episodes": int(len(val_eps)), **planner_metrics}
-    save_checkpoint(out, vae, planner, norm, (z0, z1), window, model_config, loss, metrics,
-                    provenance or {})
-    return metrics
+    return val
 
 
 def train_planner(vae: GaitorVAE, data: EpisodeArrays, episodes: np.ndarray, norm: Normalizer,

@@ -8,8 +8,9 @@ import torch
 
 from gaitor.data import (Normalizer, WindowConfig, build_windows, load_dataset, split_episodes,
                          window_ends)
-from gaitor.losses import GECO, LossConfig, vae_losses
-from gaitor.model import GaitorConfig, GaitorVAE, LatentPlanner, latent_phase_radius
+from gaitor.losses import GECO, LossConfig, phase_rotation_loss, rotate_phase, vae_losses
+from gaitor.model import (GaitorConfig, GaitorVAE, LatentPlanner, latent_phase_radius,
+                          planner_latents)
 from gaitor.state import STATE_DIM, STATE_SLICES
 from gaitor.training import TrainConfig, load_checkpoint, train_gaitor
 
@@ -74,14 +75,57 @@ def test_planner_polar_conventions():
     assert r.shape == (4,) and logits.shape == (4, 32) and (0 <= r).all() and (r <= 3).all()
 
 
+def test_phase_rotation_loss():
+    radius, phi = torch.full((64,), 1.3), torch.linspace(-3, 3, 64)
+    advance = torch.full((64,), 0.4)
+    early = torch.stack(planner_latents(radius, phi), dim=-1)
+    late = torch.stack(planner_latents(radius, phi + advance), dim=-1)
+    # Turning by the advance is the planner's step along phi.
+    np.testing.assert_allclose(torch.stack(rotate_phase(early[:, 0], early[:, 1], advance), -1),
+                               late, atol=1e-6)
+    assert float(phase_rotation_loss(early, late, advance)) < 1e-10
+    backward = torch.stack(planner_latents(radius, phi - advance), dim=-1)
+    wrong = float(phase_rotation_loss(early, backward, advance))
+    # |e^{i0.8} - 1|^2 = 2 - 2 cos 0.8, whatever the ring's size.
+    assert wrong == pytest.approx(2 - 2 * np.cos(0.8), rel=1e-5)
+    assert float(phase_rotation_loss(0.01 * early, 0.01 * backward, advance)) == \
+        pytest.approx(wrong, rel=1e-4)
+
+
+def test_phase_stage_turns_the_phase_at_the_gait_rate(arrays, tmp_path):
+    """The fine-tuning stage lowers the phase-consistency error on the training pairs."""
+    from gaitor.training import _pairs
+
+    window = WindowConfig()
+    train, _ = split_episodes(len(arrays.starts), window)
+    early, late = _pairs(arrays, window_ends(arrays, train, window)[::7], window, (2, 40),
+                         np.random.default_rng(1))
+    advance = torch.as_tensor(2 * np.pi * np.mod(arrays.phase[late] - arrays.phase[early], 1))
+    errors = {}
+    for phase_epochs in (0, 2):
+        config = TrainConfig(epochs=2, phase_epochs=phase_epochs, planner_epochs=1,
+                             validation_windows=500)
+        train_gaitor(arrays, tmp_path / f"g{phase_epochs}.pt", config=config, progress=False)
+        bundle = load_checkpoint(tmp_path / f"g{phase_epochs}.pt")
+        d = list(bundle.latent_dims)
+        with torch.no_grad():
+            z = [bundle.vae.encode(torch.as_tensor(bundle.normalizer.apply(
+                build_windows(arrays, ends, window))["encoder"]))[0][:, d] for ends in (early, late)]
+        errors[phase_epochs] = float(phase_rotation_loss(z[0], z[1], advance.float()))
+    assert errors[2] < 0.5 * errors[0]
+
+
 def test_checkpoint_round_trip_and_malicious_pickle(arrays, tmp_path):
     out = tmp_path / "g.pt"
     metrics = train_gaitor(arrays, out, config=TrainConfig(epochs=1, planner_epochs=1,
+                                                           phase_epochs=1,
                                                            validation_windows=500),
                            progress=False)
     bundle = load_checkpoint(out)
     assert len(bundle.latent_dims) == 2 and bundle.latent_dims[0] != bundle.latent_dims[1]
-    variance = bundle.posterior_variance
+    # z0, z1 are the lowest-variance dimensions when they are identified, before the
+    # phase stage.
+    variance = np.asarray(metrics["posterior_variance_before_phase_stage"])
     assert variance[list(bundle.latent_dims)].max() <= np.sort(variance)[1] + 1e-9
     assert metrics["validation_contact_accuracy"] > 0.3
 
