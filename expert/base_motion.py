@@ -90,6 +90,45 @@ def control_pitch(footholds: np.ndarray, foot_radius_m: float) -> float:
     return math.atan2(rise, max(run, 0.3))
 
 
+class SupportTerrain:
+    """Height and pitch of the base over the terrain under the feet, filtered: stance feet
+    where they stand, swing feet where they will land. The expert's base motion, and Gaitor's
+    base references, follow it."""
+
+    def __init__(self, config: BaseMotionConfig = BaseMotionConfig(), dt_s: float = 0.0025):
+        self.config = config
+        self.dt = dt_s
+        self.terrain_z = 0.0
+        self.pitch = 0.0
+
+    def reset(self, terrain_z: float) -> None:
+        self.terrain_z = terrain_z
+        self.pitch = 0.0
+
+    def update(self, feet: np.ndarray, footholds: np.ndarray, stance: np.ndarray,
+               foot_radius_m: float) -> tuple[np.ndarray, float]:
+        """Advance one tick; returns the support (4, 3) and its (unfiltered) control pitch."""
+        c, dt = self.config, self.dt
+        support = np.where(stance[:, None], feet, footholds)
+        terrain = support[:, 2].mean() - foot_radius_m
+        self.terrain_z += dt / (c.height_time_constant_s + dt) * (terrain - self.terrain_z)
+        pitch_c = control_pitch(support, foot_radius_m)
+        self.pitch += dt / (c.pitch_time_constant_s + dt) * (-pitch_c - self.pitch)
+        return support, pitch_c
+
+    def base_height(self, height_m: float, support: np.ndarray) -> float:
+        """The base ``height_m`` over the filtered terrain, clamped so every hip stays within
+        reach of its foot (pitch included)."""
+        c = self.config
+        hip_x = np.where(LEG_IS_FRONT, c.hip_x_m, -c.hip_x_m)
+        # A hip at base-frame x sits x*sin(pitch) below the base origin (nose down > 0).
+        drop = hip_x * math.sin(self.pitch)
+        upper = np.min(support[:, 2] + c.max_hip_height_m + drop)
+        lower = np.max(support[:, 2] + c.min_hip_height_m + drop)
+        height = self.terrain_z + height_m
+        return float(min(max(height, lower), upper)) if lower <= upper else float(upper)
+
+
 class BaseMotionPlanner:
     """Stateful reference generator; :meth:`reset` at every episode start."""
 
@@ -98,13 +137,21 @@ class BaseMotionPlanner:
         self.config = config
         self.dt = dt_s
         self._start_delay = start_delay_s
+        self.support = SupportTerrain(config, dt_s)
+
+    @property
+    def terrain_z(self) -> float:
+        return self.support.terrain_z
+
+    @property
+    def pitch(self) -> float:
+        return self.support.pitch
 
     def reset(self, base_pos: np.ndarray, yaw: float, terrain_z: float) -> None:
         self.t = 0.0
         self.pos = np.array(base_pos, dtype=float)  # base-origin reference, world
         self.yaw = yaw
-        self.terrain_z = terrain_z
-        self.pitch = 0.0
+        self.support.reset(terrain_z)
         self._crawl_prev = None  # COM offset target of the previous swing, for blending
 
     def update(self, *, base_pos: np.ndarray, yaw: float, command: np.ndarray, gait: Gait,
@@ -134,15 +181,8 @@ class BaseMotionPlanner:
                                                   -c.max_lead_m, c.max_lead_m)
         else:  # dynamic gaits regulate velocity, not position: the reference is where it is
             self.pos[:2] = base_pos[:2]
-        # Terrain under the robot: where stance feet stand and swing feet will land.
-        support = np.where(stance[:, None], feet, footholds)
-        terrain = support[:, 2].mean() - foot_radius_m
-        alpha_h = dt / (c.height_time_constant_s + dt)
-        self.terrain_z += alpha_h * (terrain - self.terrain_z)
-        pitch_c = control_pitch(support, foot_radius_m)
-        alpha_p = dt / (c.pitch_time_constant_s + dt)
-        self.pitch += alpha_p * (-pitch_c - self.pitch)
-        self.pos[2] = self._reachable_height(self.terrain_z + gait.base_height_m, support)
+        support, pitch_c = self.support.update(feet, footholds, stance, foot_radius_m)
+        self.pos[2] = self.support.base_height(gait.base_height_m, support)
         rot = rotation_yaw_pitch(self.yaw, self.pitch)
 
         com_pos, com_vel, com_acc = self.pos + com_offset, vel, np.zeros(3)
@@ -183,16 +223,6 @@ class BaseMotionPlanner:
         left_support = bool(leg_phase[LEG_IS_LEFT].max() < gait.duty_factor)
         tau = float(leg_phase[LEG_IS_LEFT if left_support else ~LEG_IS_LEFT].max()) * period_s
         return pace_sway(tau, swing, half_width, com_height, left_support)
-
-    def _reachable_height(self, height: float, support: np.ndarray) -> float:
-        """Clamp a base height so every hip stays within reach of its foot (pitch included)."""
-        c = self.config
-        hip_x = np.where(LEG_IS_FRONT, c.hip_x_m, -c.hip_x_m)
-        # A hip at base-frame x sits x*sin(pitch) below the base origin (nose down > 0).
-        drop = hip_x * math.sin(self.pitch)
-        upper = np.min(support[:, 2] + c.max_hip_height_m + drop)
-        lower = np.max(support[:, 2] + c.min_hip_height_m + drop)
-        return float(min(max(height, lower), upper)) if lower <= upper else float(upper)
 
     def _crawl_shift(self, gait: Gait, phase: float, period_s: float, support: np.ndarray,
                      com: np.ndarray):

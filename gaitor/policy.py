@@ -6,7 +6,8 @@ the operator's base heading, the continuous gait label and z_g, predicts the nex
 the performance predictor the contacts; the expert's whole-body controller tracks them and
 gives the env action. The phase advances by the cadence. The terrain input comes from the
 height map at the next predicted footholds (timed by a gait clock that follows the predicted
-touchdowns) through the dataset's filter; the base pitch follows the average control pitch.
+touchdowns) through the dataset's filter; the base pitch follows the average control pitch
+of the support, as the expert's does (:class:`expert.base_motion.SupportTerrain`).
 
 The robot encoder reads the 50 Hz history of the state. By default one evaluation is spread
 over eight ticks (``encoder_stages``; its first layer, 4960 x 256 weights, is most of the
@@ -31,8 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from expert.base_motion import control_pitch as pitch_angle
-from expert.base_motion import rotation_yaw_pitch
+from expert.base_motion import BaseMotionConfig, SupportTerrain, rotation_yaw_pitch
 from expert.controller import unloading_caps
 from expert.footstep import FootstepState, nominal_footholds
 from expert.gaits import GaitClock, blended, nearest_gait
@@ -152,6 +152,7 @@ class GaitorPolicyConfig:
     terrain_filter: TerrainFilterConfig = TerrainFilterConfig()
     max_qp_failures: int = 40
     encoder_stages: int = 8  # ticks one evaluation of the robot encoder is spread over
+    base: BaseMotionConfig = BaseMotionConfig()  # the filter of the base pitch (the expert's)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -197,6 +198,7 @@ class GaitorPolicy(Policy):
         self._guard = GuardedWBC(WholeBodyController(self.robot, config.wbc),
                                  config.max_qp_failures)
         self._maps = HeightMapCache()
+        self._support = SupportTerrain(config.base, CONTROL_DT_S)
         self.foot_radius = urdf_facts().foot_radius_m
         self.last_tick: GaitorTick | None = None
 
@@ -215,7 +217,7 @@ class GaitorPolicy(Policy):
         if not self._started:
             self._start(instant, robot, rot, command)
         self._push(instant, robot.base_pos, rot)
-        footholds, pitch_c = self._footholds(obs, robot, command)
+        footholds = self._footholds(obs, robot, command)
         xg = self.terrain_filter.step(control_pitch(footholds[:, 2] - self.foot_radius))
         if self._terrain is None:  # the history before the first tick repeats it (as in training)
             self._terrain = np.tile(xg.astype(np.float32), (self.window.terrain_history, 1))
@@ -226,8 +228,9 @@ class GaitorPolicy(Policy):
         cmd = self._norm("command", command[:3])
         states, contacts = self._decode(z, z_g, cmd, gait)
         contact = contacts[0]
-        q_des, qd_des, tau, failed, stance = self._whole_body(obs, robot, rot, states, contacts,
-                                                              pitch_c, gait, command.astype(float))
+        q_des, qd_des, tau, failed, stance = self._whole_body(robot, rot, states, contacts,
+                                                              footholds, gait,
+                                                              command.astype(float))
         self._sync_clock(contacts > self.config.stance_threshold, float(command[3]),
                          float(command[4]))
         self.clock.advance(float(command[4]), CONTROL_DT_S)
@@ -255,6 +258,8 @@ class GaitorPolicy(Policy):
         self._mean = self.encoder(self._history())  # the first tick encodes at once
         self._yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         self._guard.reset(robot.joint_pos)
+        self._support.reset(float(self.robot.dynamics(robot).foot_pos[:, 2].mean())
+                            - self.foot_radius)
         self._started = True
 
     def _push(self, instant, pos, rot) -> None:
@@ -293,8 +298,7 @@ class GaitorPolicy(Policy):
                            1.0 / float(command[4]), self.foot_radius, gait.base_height_m)
         xy = nominal_footholds(fs, command.astype(float))
         heights = self._maps.get(obs).height_at(xy)
-        footholds = np.column_stack([xy, heights + self.foot_radius])
-        return footholds, pitch_angle(footholds, self.foot_radius)
+        return np.column_stack([xy, heights + self.foot_radius])
 
     def _history(self) -> np.ndarray:
         """The encoder's input: the 50 Hz samples of x_k, normalised, flattened."""
@@ -340,7 +344,7 @@ class GaitorPolicy(Policy):
         logits = self.predictor(np.concatenate([z, context])[None])[0]
         return states * std + mean, 1.0 / (1.0 + np.exp(-logits.reshape(c.horizon, c.contacts)))
 
-    def _whole_body(self, obs, robot: RobotState, rot, states, contacts, pitch_c, gait, command):
+    def _whole_body(self, robot: RobotState, rot, states, contacts, footholds, gait, command):
         """Track the decoded motion with the expert's WBC."""
         cfg, s = self.config, STATE_SLICES
         dyn = self.robot.dynamics(robot)
@@ -353,8 +357,13 @@ class GaitorPolicy(Policy):
         ee = states[:, s["ee"]].reshape(-1, NUM_LEGS, 3).astype(float)  # (K, 4, 3) base frame
         roll = float(states[0, s["roll_pitch"]][0])
         yaw = self._yaw  # the heading the command's yaw rate integrates to
-        # The paper's phase lead: the base pitch follows the (average) control pitch.
-        base_rot = rotation_yaw_pitch(yaw, -pitch_c) @ so3_exp(np.array([roll, 0.0, 0.0]))
+        # The paper's phase lead: the base pitch follows the average control pitch, as the
+        # expert's does: filtered, of the stance feet where they stand and the swing feet where
+        # they land (of the next footholds of all four, measured worse: the base levels while
+        # the hind feet are still below a pallet, and a hind foot lands in the air).
+        self._support.update(dyn.foot_pos, footholds, stance, self.foot_radius)
+        base_rot = rotation_yaw_pitch(yaw, self._support.pitch) @ so3_exp(
+            np.array([roll, 0.0, 0.0]))
         base_pos = robot.base_pos.copy()
         if stance.any():  # the gait's nominal height over the loaded feet (the height that
             # puts them where the decoder has them drifts: measured worse), blended between
