@@ -3,6 +3,8 @@ then the latent planner.
 
     python scripts/train_gaitor.py --data outputs/datasets/gaitor/pallets-v0 \\
         --out gaitor/weights/gaitor.pt [--device cpu|cuda] [--epochs 10] [--seed 0]
+
+``--phase-epochs 0`` leaves out the phase-consistency stage, which the paper does not have.
 """
 
 import argparse
@@ -22,6 +24,9 @@ def main() -> None:
     p.add_argument("--out", type=Path, required=True, help="checkpoint to write")
     p.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
     p.add_argument("--epochs", type=int, default=TrainConfig.epochs)
+    p.add_argument("--phase-epochs", type=int, default=TrainConfig.phase_epochs,
+                   help="epochs of the phase-consistency stage after z0, z1 are identified "
+                        "(beyond the paper; 0 skips it)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--reconstruction-target", type=float,
                    default=LossConfig.reconstruction_target,
@@ -30,11 +35,16 @@ def main() -> None:
     args = p.parse_args()
     if args.device == "cuda" and not torch.cuda.is_available():
         p.error("--device cuda: no CUDA device is available")
-    config = TrainConfig(epochs=args.epochs, seed=args.seed, device=args.device)
+    if args.epochs < 1 or args.phase_epochs < 0:
+        p.error(f"--epochs must be >= 1 and --phase-epochs >= 0, got {args.epochs} and "
+                f"{args.phase_epochs}")
+    config = TrainConfig(epochs=args.epochs, phase_epochs=args.phase_epochs, seed=args.seed,
+                         device=args.device)
     loss = LossConfig(reconstruction_target=args.reconstruction_target)
     log = args.log or args.out.with_suffix(".csv")
     command = (f"python scripts/train_gaitor.py --data {args.data} --out {args.out} "
-               f"--device {args.device} --epochs {args.epochs} --seed {args.seed} "
+               f"--device {args.device} --epochs {args.epochs} "
+               f"--phase-epochs {args.phase_epochs} --seed {args.seed} "
                f"--reconstruction-target {args.reconstruction_target}")
     start = time.time()
     metrics = train_gaitor(args.data, args.out, config=config, loss=loss, log_csv=log,

@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from expert.base_motion import (BaseMotionPlanner, control_pitch, pace_sway,
+from expert.base_motion import (BaseMotionPlanner, SupportTerrain, control_pitch, pace_sway,
                                 rotation_yaw_pitch)
 from expert.gaits import TROT
 
@@ -45,3 +45,27 @@ def test_base_height_keeps_every_hip_within_reach():
     hips_z = ref.base_pos[2] - np.array([1, -1, 1, -1]) * cfg.hip_x_m * math.sin(planner.pitch)
     assert (hips_z - feet[:, 2] <= cfg.max_hip_height_m + 1e-6).all()
     assert (hips_z - feet[:, 2] >= cfg.min_hip_height_m - 1e-6).all()
+
+
+def test_support_pitch_follows_the_stance_feet_not_the_next_footholds():
+    """Front feet up on a 12.5 cm pallet, hind feet still below it with their next footholds
+    on it: the pitch is the one of where the feet stand, reached with the filter's lag."""
+    support = SupportTerrain()
+    support.reset(0.0)
+    feet = np.array([[0.45, 0.3, 0.155], [-0.45, 0.3, 0.03], [0.45, -0.3, 0.155],
+                     [-0.45, -0.3, 0.03]])  # LF, LH, RF, RH
+    footholds = feet + [0.2, 0.0, 0.0]
+    footholds[[1, 3], 2] = 0.155
+    stance = np.array([True, True, True, True])
+    pitch = []
+    for _ in range(800):  # 2 s
+        support.update(feet, footholds, stance, 0.03)
+        pitch.append(support.pitch)
+    assert pitch[-1] == pytest.approx(-math.atan2(0.125, 0.9), rel=1e-3)  # nose up
+    # First order with the 0.15 s time constant: 63 % of the way after 0.15 s (60 ticks).
+    assert pitch[59] / pitch[-1] == pytest.approx(1 - math.exp(-1), abs=0.01)
+    # The hind legs in swing: their footholds on the pallet count, and the base levels.
+    stance[[1, 3]] = False
+    for _ in range(400):
+        support.update(feet, footholds, stance, 0.03)
+    assert abs(support.pitch) < 1e-3
