@@ -4,7 +4,8 @@ latent planner by behavioural cloning. Checkpoints are state_dicts plus configs,
 
 Between the two, beyond the paper, a fine-tuning stage (``TrainConfig.phase_epochs``) adds a
 phase-consistency term: once z0, z1 are identified, the encoder is asked to turn them at the
-expert's gait-phase rate, as the deployed planner does (:func:`gaitor.losses.phase_rotation_loss`).
+expert's gait-phase rate, as the deployed planner does
+(:func:`gaitor.losses.phase_rotation_loss`).
 Without it the crawl's phase steps back at a quarter of the steps (measured; see the README).
 """
 
@@ -85,8 +86,8 @@ def _pairs(data: EpisodeArrays, ends: np.ndarray, window: WindowConfig, gaps: tu
 class CsvLog:
     """Append rows to a CSV file, flushed after every row."""
 
-    FIELDS = ("phase", "epoch", "step", "total", "mse", "kl", "bce", "terrain", "rotation", "beta",
-              "val_mse", "val_contact_accuracy", "planner_loss", "seconds")
+    FIELDS = ("phase", "epoch", "step", "total", "mse", "kl", "bce", "terrain", "rotation",
+              "beta", "val_mse", "val_contact_accuracy", "planner_loss", "seconds")
 
     def __init__(self, path: Path | None):
         self._file = None
@@ -194,7 +195,7 @@ def _vae_stage(vae: GaitorVAE, train_ends: np.ndarray, epochs: int, learning_rat
             b = _tensors(norm.apply(build_windows(data, ends, window)), config.device)
             out = vae(b)
             terms = vae_losses(out, b, geco.beta, loss)
-            if dims is not None:
+            if dims is not None and len(early):  # (a last batch of one window has no pair)
                 n = len(early)
                 advance = 2 * np.pi * np.mod(data.phase[late] - data.phase[early], 1.0)
                 terms["rotation"] = phase_rotation_loss(

@@ -108,9 +108,11 @@ def test_phase_stage_turns_the_phase_at_the_gait_rate(arrays, tmp_path):
         train_gaitor(arrays, tmp_path / f"g{phase_epochs}.pt", config=config, progress=False)
         bundle = load_checkpoint(tmp_path / f"g{phase_epochs}.pt")
         d = list(bundle.latent_dims)
-        with torch.no_grad():
-            z = [bundle.vae.encode(torch.as_tensor(bundle.normalizer.apply(
-                build_windows(arrays, ends, window))["encoder"]))[0][:, d] for ends in (early, late)]
+        z = []
+        for ends in (early, late):
+            history = bundle.normalizer.apply(build_windows(arrays, ends, window))["encoder"]
+            with torch.no_grad():
+                z.append(bundle.vae.encode(torch.as_tensor(history))[0][:, d])
         errors[phase_epochs] = float(phase_rotation_loss(z[0], z[1], advance.float()))
     assert errors[2] < 0.5 * errors[0]
 
