@@ -66,7 +66,13 @@ def _write_gif(env, snapshots: list, path: Path) -> Path | None:
     return path
 
 
-def run_demo(seed: int = 0, out_dir: str | Path = "outputs/demo", video: bool = True) -> dict:
+# The default course: pallets up to 10 cm, and one that Gaitor crosses. It crosses 67 % of the
+# 100 evaluation courses (README); seed 0's, for one, ends in a fall.
+DEMO_SEED = 14
+
+
+def run_demo(seed: int = DEMO_SEED, out_dir: str | Path = "outputs/demo",
+             video: bool = True) -> dict:
     """Run the demo; returns the numbers it prints."""
     out = Path(out_dir)
     gaitor, expert = GaitorPolicy.load(), ExpertController(gait="trot")
@@ -93,4 +99,4 @@ def run_demo(seed: int = 0, out_dir: str | Path = "outputs/demo", video: bool = 
             "lag_monotone": lag_monotone(table), "lag_by_gait_label": table}
 
 
-__all__ = ["run_demo"]
+__all__ = ["DEMO_SEED", "run_demo"]

@@ -7,12 +7,14 @@ where offscreen rendering works) are written to ``--out``.
 
 import argparse
 
-from gaitor.demo import run_demo
+from gaitor.demo import DEMO_SEED, run_demo
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seed", type=int, default=0, help="seed of the pallet course")
+    parser.add_argument("--seed", type=int, default=DEMO_SEED,
+                        help="seed of the pallet course (default: one with 10 cm pallets that "
+                             "Gaitor crosses)")
     parser.add_argument("--out", default="outputs/demo", help="folder for the figures")
     parser.add_argument("--no-video", action="store_true", help="skip the GIF")
     args = parser.parse_args()
