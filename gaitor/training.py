@@ -83,6 +83,12 @@ def _pairs(data: EpisodeArrays, ends: np.ndarray, window: WindowConfig, gaps: tu
     return ends[keep], late[keep]
 
 
+def _phase_advance(data: EpisodeArrays, early: np.ndarray, late: np.ndarray) -> np.ndarray:
+    """[rad] the expert's gait-phase advance from rows ``early`` to rows ``late`` (each under
+    one cycle later)."""
+    return 2 * np.pi * np.mod(data.phase[late] - data.phase[early], 1.0)
+
+
 class CsvLog:
     """Append rows to a CSV file, flushed after every row."""
 
@@ -197,10 +203,10 @@ def _vae_stage(vae: GaitorVAE, train_ends: np.ndarray, epochs: int, learning_rat
             terms = vae_losses(out, b, geco.beta, loss)
             if dims is not None and len(early):  # (a last batch of one window has no pair)
                 n = len(early)
-                advance = 2 * np.pi * np.mod(data.phase[late] - data.phase[early], 1.0)
                 terms["rotation"] = phase_rotation_loss(
                     out["mean"][:n, d], out["mean"][n:, d],
-                    torch.as_tensor(advance, dtype=torch.float32, device=config.device))
+                    torch.as_tensor(_phase_advance(data, early, late), dtype=torch.float32,
+                                    device=config.device))
                 terms["total"] = terms["total"] + loss.phase_weight * terms["rotation"]
             optim.zero_grad()
             terms["total"].backward()

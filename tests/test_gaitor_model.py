@@ -94,13 +94,13 @@ def test_phase_rotation_loss():
 
 def test_phase_stage_turns_the_phase_at_the_gait_rate(arrays, tmp_path):
     """The fine-tuning stage lowers the phase-consistency error on the training pairs."""
-    from gaitor.training import _pairs
+    from gaitor.training import _pairs, _phase_advance
 
     window = WindowConfig()
     train, _ = split_episodes(len(arrays.starts), window)
     early, late = _pairs(arrays, window_ends(arrays, train, window)[::7], window, (2, 40),
                          np.random.default_rng(1))
-    advance = torch.as_tensor(2 * np.pi * np.mod(arrays.phase[late] - arrays.phase[early], 1))
+    advance = torch.as_tensor(_phase_advance(arrays, early, late))
     errors = {}
     for phase_epochs in (0, 2):
         config = TrainConfig(epochs=2, phase_epochs=phase_epochs, planner_epochs=1,
