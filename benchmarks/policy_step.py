@@ -3,8 +3,8 @@ expert, side by side in one run on one core.
 
     python benchmarks/policy_step.py [--ticks 2000] [--checkpoint gaitor/weights/gaitor.pt]
 
-The learned part is the encoder, terrain encoder, planner, decoder and performance predictor
-(numpy, one BLAS thread; goal <= 0.25 ms per tick; the paper's budget is 2.5 ms at 400 Hz, in
+The learned part is the encoder, terrain encoder, planner, decoder and performance predictor,
+and the decoder and planner once more where they give the next footholds (numpy, one BLAS thread; goal <= 0.25 ms per tick; the paper's budget is 2.5 ms at 400 Hz, in
 C++): its mean, 99th percentile and worst tick, with the robot encoder spread over eight ticks
 (the default) and, beside it, evaluated whole at every tick. Flat-ground trot at 0.4 m/s.
 """
@@ -42,13 +42,23 @@ def loop(policy, ticks: int):
 
 
 def learned_part(stages: int, checkpoint, ticks: int):
-    """Per-tick times [us] of the learned part, its two halves, and the whole Gaitor tick."""
+    """Per-tick times [us] of the learned part, its three pieces, and the whole Gaitor tick."""
     config = dataclasses.replace(GaitorPolicyConfig(), encoder_stages=stages)
     gaitor = GaitorPolicy.load(checkpoint, config)
-    latents, decode = Stopwatch(gaitor._latents), Stopwatch(gaitor._decode)
-    gaitor._latents, gaitor._decode = latents, decode
+    pieces = [Stopwatch(getattr(gaitor, name))
+              for name in ("_latents", "_decode", "_decoded_footholds")]
+    gaitor._latents, gaitor._decode, gaitor._decoded_footholds = pieces
+    per_tick, act = [], gaitor.act
+
+    def timed_act(obs):  # the learned part's time within each tick
+        before = sum(p.seconds for p in pieces)
+        out = act(obs)
+        per_tick.append(sum(p.seconds for p in pieces) - before)
+        return out
+
+    gaitor.act = timed_act
     act, step, loop_s = loop(gaitor, ticks)
-    return latents.calls_us() + decode.calls_us(), latents, decode, act, step, loop_s
+    return 1e6 * np.asarray(per_tick), pieces, act, step, loop_s
 
 
 def main() -> None:
@@ -56,7 +66,8 @@ def main() -> None:
     p.add_argument("--ticks", type=int, default=2000)
     p.add_argument("--checkpoint", default=None)
     args = p.parse_args()
-    learned, latents, decode, g_act, g_step, g_loop = learned_part(8, args.checkpoint, args.ticks)
+    learned, (latents, decode, feet), g_act, g_step, g_loop = learned_part(8, args.checkpoint,
+                                                                             args.ticks)
     whole = learned_part(1, args.checkpoint, args.ticks)[0]
     e_act, e_step, e_loop = loop(ExpertController(gait="trot"), args.ticks)
     for name, us in (("Gaitor learned part", learned), ("  encoder whole each tick", whole)):
@@ -64,6 +75,8 @@ def main() -> None:
               f"p99 {np.percentile(us, 99):6.1f}   worst {us.max():6.1f}")
     print(f"  encoders + planner      {latents.per_call_us():8.1f} us")
     print(f"  decoder + predictor     {decode.per_call_us():8.1f} us")
+    print(f"  next footholds (50 Hz)  {feet.per_call_us() * feet.calls / args.ticks:8.1f} us "
+          f"per tick ({feet.per_call_us():.1f} us per call)")
     print(f"ratio spread / whole      {learned.mean() / whole.mean():8.2f}")
     g_us, e_us = g_act.per_call_us(), e_act.per_call_us()
     print(f"Gaitor whole tick (+WBC)  {g_us:8.1f} us   env step {g_step.per_call_us():7.1f} us   "

@@ -230,6 +230,7 @@ class GaitorPolicy(Policy):
             self._start(instant, robot, rot, command)
         self._push(instant, robot.base_pos, rot)
         footholds = self._footholds(obs, robot, command)
+        self._ticks += 1
         xg = self.terrain_filter.step(control_pitch(footholds[:, 2] - self.foot_radius))
         if self._terrain is None:  # the history before the first tick repeats it (as in training)
             self._terrain = np.tile(xg.astype(np.float32), (self.window.terrain_history, 1))
@@ -267,6 +268,8 @@ class GaitorPolicy(Policy):
         self.clock = GaitClock(0.0)
         self.phi = None
         self._radius = 0.0
+        self._ticks = 0
+        self._decoded_xy = None
         self._mean = self.encoder(self._history())  # the first tick encodes at once
         self._yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         self._guard.reset(robot.joint_pos)
@@ -307,7 +310,9 @@ class GaitorPolicy(Policy):
         gait = nearest_gait(float(command[3]))
         yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         if self.config.footholds == "decoded" and self.phi is not None:
-            xy = self._decoded_footholds(robot, gait, yaw, command)
+            if self._ticks % self.window.history_stride == 0 or self._decoded_xy is None:
+                self._decoded_xy = self._decoded_footholds(robot, gait, yaw, command)
+            xy = self._decoded_xy  # decoded at the history's 50 Hz: the terrain filter is slow
         else:  # (the first tick has no phase yet)
             fs = FootstepState(robot, yaw, np.zeros((NUM_LEGS, 3)), gait, self.clock.phi,
                                1.0 / float(command[4]), self.foot_radius, gait.base_height_m)
