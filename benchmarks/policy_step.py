@@ -75,7 +75,7 @@ def main() -> None:
               f"p99 {np.percentile(us, 99):6.1f}   worst {us.max():6.1f}")
     print(f"  encoders + planner      {latents.per_call_us():8.1f} us")
     print(f"  decoder + predictor     {decode.per_call_us():8.1f} us")
-    print(f"  next footholds (50 Hz)  {feet.per_call_us() * feet.calls / args.ticks:8.1f} us "
+    print(f"  next footholds          {feet.per_call_us() * feet.calls / args.ticks:8.1f} us "
           f"per tick ({feet.per_call_us():.1f} us per call)")
     print(f"ratio spread / whole      {learned.mean() / whole.mean():8.2f}")
     g_us, e_us = g_act.per_call_us(), e_act.per_call_us()

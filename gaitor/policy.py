@@ -244,6 +244,8 @@ class GaitorPolicy(Policy):
         q_des, qd_des, tau, failed, stance = self._whole_body(robot, rot, states, contacts,
                                                               footholds, gait,
                                                               command.astype(float))
+        self._stance_changed = self.last_tick is not None and bool(
+            (stance != self.last_tick.stance).any())
         self._sync_clock(contacts > self.config.stance_threshold, float(command[3]),
                          float(command[4]))
         self.clock.advance(float(command[4]), CONTROL_DT_S)
@@ -270,6 +272,7 @@ class GaitorPolicy(Policy):
         self._radius = 0.0
         self._ticks = 0
         self._decoded_xy = None
+        self._stance_changed = False
         self._mean = self.encoder(self._history())  # the first tick encodes at once
         self._yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         self._guard.reset(robot.joint_pos)
@@ -310,9 +313,12 @@ class GaitorPolicy(Policy):
         gait = nearest_gait(float(command[3]))
         yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         if self.config.footholds == "decoded" and self.phi is not None:
-            if self._ticks % self.window.history_stride == 0 or self._decoded_xy is None:
+            # Decoded at the history's 50 Hz (the terrain filter is slow), and at once when a
+            # foot lifts or lands (its next foothold is then a step further).
+            if (self._ticks % self.window.history_stride == 0 or self._decoded_xy is None
+                    or self._stance_changed):
                 self._decoded_xy = self._decoded_footholds(robot, gait, yaw, command)
-            xy = self._decoded_xy  # decoded at the history's 50 Hz: the terrain filter is slow
+            xy = self._decoded_xy
         else:  # (the first tick has no phase yet)
             fs = FootstepState(robot, yaw, np.zeros((NUM_LEGS, 3)), gait, self.clock.phi,
                                1.0 / float(command[4]), self.foot_radius, gait.base_height_m)
