@@ -4,9 +4,10 @@ expert, side by side in one run on one core.
     python benchmarks/policy_step.py [--ticks 2000] [--checkpoint gaitor/weights/gaitor.pt]
 
 The learned part is the encoder, terrain encoder, planner, decoder and performance predictor,
-and the decoder and planner once more where they give the next footholds (numpy, one BLAS thread; goal <= 0.25 ms per tick; the paper's budget is 2.5 ms at 400 Hz, in
-C++): its mean, 99th percentile and worst tick, with the robot encoder spread over eight ticks
-(the default) and, beside it, evaluated whole at every tick. Flat-ground trot at 0.4 m/s.
+and the decoder and planner once more where they give the next footholds (numpy, one BLAS
+thread; goal <= 0.25 ms per tick; the paper's budget is 2.5 ms at 400 Hz, in C++): its mean,
+99th percentile and worst tick, with the robot encoder spread over eight ticks (the default)
+and, beside it, evaluated whole at every tick. Flat-ground trot at 0.4 m/s.
 """
 
 import os

@@ -7,8 +7,9 @@ the performance predictor the contacts; the expert's whole-body controller track
 gives the env action. The phase advances by the cadence. The terrain input comes from the
 height map at the next predicted footholds through the dataset's filter: each foot decoded at
 the latent phase of its next touchdown (timed by a gait clock that follows the predicted
-touchdowns), so Gaitor senses the ground where it will step; the base pitch follows the average control pitch
-of the support, as the expert's does (:class:`expert.base_motion.SupportTerrain`).
+touchdowns), so Gaitor senses the ground where it will step; the base pitch follows the
+average control pitch of the support, as the expert's does
+(:class:`expert.base_motion.SupportTerrain`).
 
 The robot encoder reads the 50 Hz history of the state. By default one evaluation is spread
 over eight ticks (``encoder_stages``; its first layer, 4960 x 256 weights, is most of the

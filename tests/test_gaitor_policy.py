@@ -153,11 +153,12 @@ def test_decoded_footholds_predict_the_touchdowns(policy):
         assert not terminated
         feet = model.dynamics(RobotState.from_observation(obs)).foot_pos
         for leg in range(4):
-            if pending[leg] is not None and obs["foot_contact"][leg] and tick - pending[leg][1] > 20:
+            landed = obs["foot_contact"][leg] and pending[leg] is not None
+            if landed and tick - pending[leg][1] > 20:
                 errors.append(feet[leg, :2] - pending[leg][0])
                 pending[leg] = None
     errors = np.array(errors)
-    assert len(errors) >= 16  # two touchdowns per leg and second at least
+    assert len(errors) >= 16  # four touchdowns per leg at least
     distance = np.linalg.norm(errors, axis=1)
     assert np.median(distance) < 0.05, np.median(distance)
     assert np.percentile(distance, 90) < 0.09, np.percentile(distance, 90)
