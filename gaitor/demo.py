@@ -66,9 +66,9 @@ def _write_gif(env, snapshots: list, path: Path) -> Path | None:
     return path
 
 
-# The default course: pallets up to 10 cm, and one that Gaitor crosses. It crosses 67 % of the
-# 100 evaluation courses (README); seed 0's, for one, ends in a fall.
-DEMO_SEED = 14
+# The default course, the first of the evaluation's 100 (pallets up to 8.4 cm). Gaitor crossed it
+# in all three 100-course runs in the README, which cross 78-85 % of the courses.
+DEMO_SEED = 0
 
 
 def run_demo(seed: int = DEMO_SEED, out_dir: str | Path = "outputs/demo",
