@@ -54,6 +54,7 @@ from gaitor_env.state import RobotState
 
 DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "gaitor.pt"
 FOOTHOLD_SOURCES = ("decoded", "nominal")
+RADIUS_TABLE = 64  # phases at which the planner's radius is evaluated for each z_g
 DECODED_STEPS = 8  # decoded states (20 ms) fitted by a parabola: position, velocity, acceleration
 _ELU = lambda x: np.maximum(x, 0) + np.expm1(np.minimum(x, 0))  # noqa: E731
 
@@ -231,7 +232,6 @@ class GaitorPolicy(Policy):
             self._start(instant, robot, rot, command)
         self._push(instant, robot.base_pos, rot)
         footholds = self._footholds(obs, robot, command)
-        self._ticks += 1
         xg = self.terrain_filter.step(control_pitch(footholds[:, 2] - self.foot_radius))
         if self._terrain is None:  # the history before the first tick repeats it (as in training)
             self._terrain = np.tile(xg.astype(np.float32), (self.window.terrain_history, 1))
@@ -258,6 +258,7 @@ class GaitorPolicy(Policy):
             planned_joint_pos=states[0, STATE_SLICES["q"]].astype(float),
             commanded_joint_pos=q_des, qp_failed=failed, qp_failures=self._guard.failures,
             gave_up=self._guard.gave_up)
+        self._ticks += 1
         return encode_action(q_des, qd_des, tau)
 
     def _start(self, instant, robot: RobotState, rot, command) -> None:
@@ -274,6 +275,7 @@ class GaitorPolicy(Policy):
         self._ticks = 0
         self._decoded_xy = None
         self._stance_changed = False
+        self._z_g = None
         self._mean = self.encoder(self._history())  # the first tick encodes at once
         self._yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         self._guard.reset(robot.joint_pos)
@@ -338,7 +340,7 @@ class GaitorPolicy(Policy):
         period = 1.0 / float(command[4])
         t = gait.time_to_touchdown(self.clock.phi, period)  # (4,) [s]
         phi = self.phi + 2 * np.pi * t / period
-        radius = self._planner_radius(np.column_stack([np.sin(phi), np.cos(phi)]))
+        radius = self._radius_at(phi)
         z = np.tile(self._mean, (NUM_LEGS, 1))
         d0, d1 = self.dims
         z[:, d0], z[:, d1] = radius * np.sin(phi), radius * np.cos(phi)
@@ -371,23 +373,38 @@ class GaitorPolicy(Policy):
             self._mean = out
         return self._mean
 
-    def _planner_radius(self, sin_cos: np.ndarray) -> np.ndarray:
-        """(N,) the planner's radius (its bins' expectation) at phases (N, 2) (sin, cos) and
-        this tick's z_g."""
-        x = np.column_stack([sin_cos, np.tile(self._z_g, (len(sin_cos), 1))])
-        logits = self.planner(x.astype(np.float32))
+    def _refresh_terrain(self) -> None:
+        """z_g from the terrain history, and the planner's radius for it at RADIUS_TABLE
+        phases round the circle (one batched evaluation; :meth:`_radius_at` interpolates)."""
+        self._z_g = self.terrain_encoder(self._norm("terrain", self._terrain).reshape(1, -1))[0]
+        phases = 2 * np.pi * np.arange(RADIUS_TABLE) / RADIUS_TABLE
+        x = np.column_stack([np.sin(phases), np.cos(phases),
+                             np.tile(self._z_g, (RADIUS_TABLE, 1))]).astype(np.float32)
+        logits = self.planner(x)
         p = np.exp(logits - logits.max(axis=1, keepdims=True))
-        return (p / p.sum(axis=1, keepdims=True)) @ self.bins
+        self._radius_table = (p / p.sum(axis=1, keepdims=True)) @ self.bins
+
+    def _radius_at(self, phi):
+        """The planner's radius at phases ``phi`` [rad] (any shape), interpolated linearly in
+        the table of :meth:`_refresh_terrain`."""
+        x = np.mod(np.asarray(phi, dtype=float) / (2 * np.pi), 1.0) * RADIUS_TABLE
+        i = np.floor(x).astype(int) % RADIUS_TABLE
+        f = x - np.floor(x)
+        table = self._radius_table
+        return (1.0 - f) * table[i] + f * table[(i + 1) % RADIUS_TABLE]
 
     def _latents(self):
         mean = self._encode()
-        z_g = self.terrain_encoder(self._norm("terrain", self._terrain).reshape(1, -1))[0]
+        # z_g at the history's 50 Hz (its input, the filtered control pitch, changes slowly),
+        # half-way between the ticks that decode the next footholds
+        stride = self.window.history_stride
+        if self._z_g is None or self._ticks % stride == stride // 2:
+            self._refresh_terrain()
+        z_g = self._z_g
         d0, d1 = self.dims
         if self.phi is None:  # start the phase where the encoding is
             self.phi = math.atan2(float(mean[d0]), float(mean[d1]))
-        self._z_g = z_g
-        self._radius = float(self._planner_radius(
-            np.array([[math.sin(self.phi), math.cos(self.phi)]]))[0])
+        self._radius = float(self._radius_at(self.phi))
         z = mean.copy()
         z[d0] = self._radius * math.sin(self.phi)
         z[d1] = self._radius * math.sin(self.phi + math.pi / 2)
