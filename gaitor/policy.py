@@ -15,7 +15,9 @@ The robot encoder reads the 50 Hz history of the state. By default one evaluatio
 over eight ticks (``encoder_stages``; its first layer, 4960 x 256 weights, is most of the
 learned part's cost), so it encodes at the history's 50 Hz: the latent's other eight
 dimensions lag by 17-35 ms, while z0, z1, which carry the fast gait phase, come from the
-planner at every tick. ``encoder_stages=1`` encodes the whole history at every tick.
+planner at every tick. ``encoder_stages=1`` encodes the whole history at every tick. The
+terrain encoder, on its slowly changing input, and the next footholds also run at 50 Hz;
+with each z_g the planner's radius is tabulated round the circle and interpolated per tick.
 
 What the WBC gets: from the decoder the joint posture, the feet (the first 8 decoded ticks,
 fitted by a parabola for velocity and acceleration), the base roll and angular velocity;
