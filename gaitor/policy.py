@@ -334,10 +334,12 @@ class GaitorPolicy(Policy):
     def _decoded_footholds(self, robot: RobotState, gait, yaw: float, command) -> np.ndarray:
         """(4, 2) where Gaitor puts each foot at its next touchdown: the decoded foot at the
         latent phase of that touchdown (timed by the gait clock, with the planner's radius
-        there and the last tick's other latents), the base moved on by the command meanwhile.
+        there and the last tick's other latents), the base moved on by the command meanwhile
+        (the decoded feet are in the base frame; its small tilt is neglected here).
 
-        Measured against the touchdowns that followed (trot, course 16, predicted 0.15 s into
-        each swing): 2 cm short on average, against 5 cm long for the nominal rule.
+        Measured against the touchdowns that followed, predicted 0.1 s into each swing of a
+        flat trot: 3.5 cm off (median), against 4.0 cm for the nominal rule; 0.15 s in on
+        course 16: 2 cm short on average, against 5 cm long.
         """
         period = 1.0 / float(command[4])
         t = gait.time_to_touchdown(self.clock.phi, period)  # (4,) [s]
