@@ -45,6 +45,7 @@ from expert.terrain_signal import TerrainFilter, TerrainFilterConfig, control_pi
 from expert.policy import Policy
 from expert.wbc import WBCConfig, WBCReference, WholeBodyController
 from expert.wbc.guarded import GuardedWBC
+from gaitor.numpy_mlp import NumpyMLP, StagedMLP
 from gaitor.state import STATE_SLICES, instant_features, relative_pose
 from gaitor.training import GaitorBundle, load_checkpoint
 from gaitor_env.action import encode_action
@@ -58,87 +59,6 @@ DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "gaitor.pt"
 FOOTHOLD_SOURCES = ("decoded", "nominal")
 RADIUS_TABLE = 64  # phases at which the planner's radius is evaluated for each z_g
 DECODED_STEPS = 8  # decoded states (20 ms) fitted by a parabola: position, velocity, acceleration
-_ELU = lambda x: np.maximum(x, 0) + np.expm1(np.minimum(x, 0))  # noqa: E731
-
-
-class NumpyMLP:
-    """A torch ``mlp`` (Linear/ELU stack) evaluated with numpy: fast for single samples.
-
-    ``outputs`` keeps only those outputs of the last layer (the policy needs the first few
-    decoded states, not all twenty).
-    """
-
-    def __init__(self, module, outputs: slice | None = None):
-        import torch
-
-        self.layers = [(m.weight.detach().numpy().astype(np.float32).T.copy(),
-                        m.bias.detach().numpy().astype(np.float32))
-                       for m in module if isinstance(m, torch.nn.Linear)]
-        if outputs is not None:
-            w, b = self.layers[-1]
-            self.layers[-1] = (np.ascontiguousarray(w[:, outputs]), b[outputs].copy())
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        for i, (w, b) in enumerate(self.layers):
-            x = x @ w + b
-            if i < len(self.layers) - 1:
-                x = _ELU(x)
-        return x
-
-
-class StagedMLP:
-    """A :class:`NumpyMLP` evaluated over ``stages`` calls: ``start(x)`` freezes the input, each
-    ``step()`` computes one block of the first layer's units (the costly layer of a wide input)
-    and the last one also the layers after it, returning the output; ``None`` before that.
-    The output is the network's on the frozen input exactly; each call costs about
-    1/``stages`` of a whole evaluation."""
-
-    def __init__(self, mlp: NumpyMLP, stages: int):
-        if not isinstance(stages, int) or stages < 1:
-            raise ValueError(f"stages must be a positive int, got {stages!r}")
-        w, b = mlp.layers[0]
-        if stages > w.shape[1]:
-            raise ValueError(f"stages must be at most the first layer's {w.shape[1]} units, "
-                             f"got {stages}")
-        self.stages = stages
-        self._blocks = [(np.ascontiguousarray(w[:, cols]), b[cols], cols)
-                        for cols in np.array_split(np.arange(w.shape[1]), stages)]
-        self._rest = mlp.layers[1:]
-        self._hidden = np.empty(w.shape[1], dtype=np.float32)
-        self._x: np.ndarray | None = None
-        self._stage = 0
-
-    @property
-    def busy(self) -> bool:
-        """Whether an evaluation was started and has steps left."""
-        return self._x is not None
-
-    def start(self, x: np.ndarray) -> None:
-        self._x, self._stage = np.asarray(x, dtype=np.float32).reshape(-1), 0
-
-    def step(self) -> np.ndarray | None:
-        if self._x is None:
-            raise RuntimeError("StagedMLP.step() before start()")
-        w, b, cols = self._blocks[self._stage]
-        self._hidden[cols] = self._x @ w + b
-        self._stage += 1
-        if self._stage < self.stages:
-            return None
-        self._x = None
-        x = self._hidden
-        for w, b in self._rest:
-            x = _ELU(x) @ w + b
-        return x
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        """The whole evaluation at once."""
-        self.start(x)
-        out = None
-        while out is None:
-            out = self.step()
-        return out
-
-
 def parabola_fit(steps: int) -> np.ndarray:
     """(3, steps) least-squares map from samples at ticks 1..steps ahead to the value, the
     velocity and the acceleration at tick 1 of the parabola through them: smooth derivatives
@@ -353,11 +273,8 @@ class GaitorPolicy(Policy):
         mean, std = (v[STATE_SLICES["ee"]] for v in self.stats["decoder"])
         ee = (self.foot_decoder(x) * std + mean).reshape(NUM_LEGS, NUM_LEGS, 3)
         own = ee[np.arange(NUM_LEGS), np.arange(NUM_LEGS), :2]  # (4, 2) base frame
-        heading = yaw + float(command[2]) * t
-        c, s = np.cos(heading), np.sin(heading)
         moved = robot.base_pos[:2] + np.outer(t, rot2d(np.array(yaw)) @ command[:2])
-        return moved + np.column_stack([c * own[:, 0] - s * own[:, 1],
-                                        s * own[:, 0] + c * own[:, 1]])
+        return moved + np.einsum("kij,kj->ki", rot2d(yaw + float(command[2]) * t), own)
 
     def _history(self) -> np.ndarray:
         """The encoder's input: the 50 Hz samples of x_k, normalised, flattened."""
@@ -467,4 +384,4 @@ class GaitorPolicy(Policy):
         return (*self._guard.command(dyn, ref, robot.joint_pos), stance)
 
 
-__all__ = ["DEFAULT_WEIGHTS", "GaitorPolicy", "GaitorPolicyConfig", "GaitorTick", "StagedMLP"]
+__all__ = ["DEFAULT_WEIGHTS", "GaitorPolicy", "GaitorPolicyConfig", "GaitorTick"]

@@ -78,7 +78,7 @@ def test_shipped_decoder_passes_through_intermediate_gaits(policy):
 
 
 def test_staged_mlp_spreads_one_evaluation_exactly(policy):
-    from gaitor.policy import NumpyMLP, StagedMLP
+    from gaitor.numpy_mlp import NumpyMLP, StagedMLP
 
     full = NumpyMLP(policy.bundle.vae.encoder, slice(0, 10))
     staged = StagedMLP(full, 8)
