@@ -18,7 +18,7 @@ class NumpyMLP:
     decoded states, not all twenty).
     """
 
-    def __init__(self, module, outputs: slice | None = None):
+    def __init__(self, module, outputs: slice | np.ndarray | None = None):
         import torch
 
         self.layers = [(m.weight.detach().numpy().astype(np.float32).T.copy(),

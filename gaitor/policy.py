@@ -59,6 +59,16 @@ DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "gaitor.pt"
 FOOTHOLD_SOURCES = ("decoded", "nominal")
 RADIUS_TABLE = 64  # phases at which the planner's radius is evaluated for each z_g
 DECODED_STEPS = 8  # decoded states (20 ms) fitted by a parabola: position, velocity, acceleration
+
+
+def decoded_outputs(state_dim: int) -> np.ndarray:
+    """Indices of the decoder outputs the policy reads: the whole next state, and the feet of
+    the DECODED_STEPS - 1 after it (the rest of the horizon is not evaluated)."""
+    feet = np.arange(state_dim)[STATE_SLICES["ee"]]
+    return np.concatenate([np.arange(state_dim)]
+                          + [k * state_dim + feet for k in range(1, DECODED_STEPS)])
+
+
 def parabola_fit(steps: int) -> np.ndarray:
     """(3, steps) least-squares map from samples at ticks 1..steps ahead to the value, the
     velocity and the acceleration at tick 1 of the parabola through them: smooth derivatives
@@ -121,7 +131,7 @@ class GaitorPolicy(Policy):
         self.encoder = StagedMLP(encoder, config.encoder_stages)
         self.terrain_encoder = NumpyMLP(vae.terrain_encoder)
         c = vae.config
-        self.decoder = NumpyMLP(vae.decoder, slice(0, DECODED_STEPS * c.state_dim))
+        self.decoder = NumpyMLP(vae.decoder, decoded_outputs(c.state_dim))
         self.predictor = NumpyMLP(vae.performance_predictor)
         self.foot_decoder = NumpyMLP(vae.decoder, STATE_SLICES["ee"])  # the feet of tick 1
         self._fit = parabola_fit(DECODED_STEPS)
@@ -129,6 +139,9 @@ class GaitorPolicy(Policy):
         self.bins = bundle.planner.bins.numpy().astype(np.float32)
         self.stats = {k: (m.astype(np.float32), s.astype(np.float32))
                       for k, (m, s) in bundle.normalizer.stats.items()}
+        feet = STATE_SLICES["ee"]
+        self._decoded_stats = [np.concatenate([v, np.tile(v[feet], DECODED_STEPS - 1)])
+                               for v in self.stats["decoder"]]  # of the decoder's outputs
         self.dims = bundle.latent_dims
         self.robot = RobotModel()
         self._guard = GuardedWBC(WholeBodyController(self.robot, config.wbc),
@@ -162,9 +175,9 @@ class GaitorPolicy(Policy):
         z, z_g = self._latents()
         gait = np.float32(np.clip(command[3], -1.0, 1.0))
         self._context = np.concatenate([self._norm("command", command[:3]), [gait]])
-        states, contacts = self._decode(z, z_g, self._context)
+        state, feet, contacts = self._decode(z, z_g, self._context)
         contact = contacts[0]
-        q_des, qd_des, tau, failed, stance = self._whole_body(robot, rot, states, contacts,
+        q_des, qd_des, tau, failed, stance = self._whole_body(robot, rot, state, feet, contacts,
                                                               footholds, gait,
                                                               command.astype(float))
         self._stance_changed = self.last_tick is not None and bool(
@@ -177,7 +190,7 @@ class GaitorPolicy(Policy):
         self.last_tick = GaitorTick(
             phase=float(self.phi % (2 * math.pi)), radius=float(self._radius), latent=z.copy(),
             contact_probability=contact, stance=stance, footholds=footholds, terrain_signal=xg,
-            planned_joint_pos=states[0, STATE_SLICES["q"]].astype(float),
+            planned_joint_pos=state[STATE_SLICES["q"]].astype(float),
             commanded_joint_pos=q_des, qp_failed=failed, qp_failures=self._guard.failures,
             gave_up=self._guard.gave_up)
         self._ticks += 1
@@ -186,9 +199,11 @@ class GaitorPolicy(Policy):
     def _start(self, instant, robot: RobotState, rot, command) -> None:
         w = self.window
         length = w.lookback + 1
+        # The state history: a ring of the last lookback + 1 ticks, the oldest at _oldest.
         self._instant = np.tile(instant, (length, 1))
         self._pos = np.tile(robot.base_pos, (length, 1))
         self._rot = np.tile(rot, (length, 1, 1))
+        self._oldest = 0
         self._terrain = None
         self.terrain_filter = TerrainFilter(self.config.terrain_filter)
         self.clock = GaitClock(0.0)
@@ -206,10 +221,10 @@ class GaitorPolicy(Policy):
         self._started = True
 
     def _push(self, instant, pos, rot) -> None:
-        self._instant = np.roll(self._instant, -1, axis=0)
-        self._pos = np.roll(self._pos, -1, axis=0)
-        self._rot = np.roll(self._rot, -1, axis=0)
-        self._instant[-1], self._pos[-1], self._rot[-1] = instant, pos, rot
+        """The newest tick in place of the oldest."""
+        i = self._oldest
+        self._instant[i], self._pos[i], self._rot[i] = instant, pos, rot
+        self._oldest = (i + 1) % len(self._pos)
 
     def _norm(self, key: str, value: np.ndarray) -> np.ndarray:
         mean, std = self.stats[key]
@@ -264,7 +279,7 @@ class GaitorPolicy(Policy):
         period = 1.0 / float(command[4])
         t = gait.time_to_touchdown(self.clock.phi, period)  # (4,) [s]
         phi = self.phi + 2 * np.pi * t / period
-        radius = self._radius_at(phi)
+        radius = np.array([self._radius_at(p) for p in phi])
         z = np.tile(self._mean, (NUM_LEGS, 1))
         d0, d1 = self.dims
         z[:, d0], z[:, d1] = radius * np.sin(phi), radius * np.cos(phi)
@@ -279,8 +294,9 @@ class GaitorPolicy(Policy):
     def _history(self) -> np.ndarray:
         """The encoder's input: the 50 Hz samples of x_k, normalised, flattened."""
         w = self.window
-        rows = np.arange(0, w.lookback + 1, w.history_stride)
-        pose = relative_pose(self._pos[rows], self._rot[rows], self._pos[0], self._rot[0])
+        rows = (self._oldest + np.arange(0, w.lookback + 1, w.history_stride)) % len(self._pos)
+        old = rows[0]
+        pose = relative_pose(self._pos[rows], self._rot[rows], self._pos[old], self._rot[old])
         history = np.concatenate([self._instant[rows], pose.astype(np.float32)], axis=-1)
         return self._norm("encoder", history).reshape(-1)
 
@@ -303,16 +319,16 @@ class GaitorPolicy(Policy):
                              np.tile(self._z_g, (RADIUS_TABLE, 1))]).astype(np.float32)
         logits = self.planner(x)
         p = np.exp(logits - logits.max(axis=1, keepdims=True))
-        self._radius_table = (p / p.sum(axis=1, keepdims=True)) @ self.bins
+        self._radius_table = ((p / p.sum(axis=1, keepdims=True)) @ self.bins).tolist()
 
-    def _radius_at(self, phi):
-        """The planner's radius at phases ``phi`` [rad] (any shape), interpolated linearly in
-        the table of :meth:`_refresh_terrain`."""
-        x = np.mod(np.asarray(phi, dtype=float) / (2 * np.pi), 1.0) * RADIUS_TABLE
-        i = np.floor(x).astype(int) % RADIUS_TABLE
-        f = x - np.floor(x)
+    def _radius_at(self, phi: float) -> float:
+        """The planner's radius at the phase ``phi`` [rad], interpolated linearly in the table
+        of :meth:`_refresh_terrain` (plain floats: numpy's per-call cost is most of this)."""
+        x = (float(phi) / (2 * math.pi)) % 1.0 * RADIUS_TABLE
+        i = int(x)
+        f = x - i
         table = self._radius_table
-        return (1.0 - f) * table[i] + f * table[(i + 1) % RADIUS_TABLE]
+        return (1.0 - f) * table[i % RADIUS_TABLE] + f * table[(i + 1) % RADIUS_TABLE]
 
     def _latents(self):
         mean = self._encode()
@@ -325,23 +341,28 @@ class GaitorPolicy(Policy):
         d0, d1 = self.dims
         if self.phi is None:  # start the phase where the encoding is
             self.phi = math.atan2(float(mean[d0]), float(mean[d1]))
-        self._radius = float(self._radius_at(self.phi))
+        self._radius = self._radius_at(self.phi)
         z = mean.copy()
         z[d0] = self._radius * math.sin(self.phi)
         z[d1] = self._radius * math.sin(self.phi + math.pi / 2)
         return z.astype(np.float32), z_g.astype(np.float32)
 
     def _decode(self, z, z_g, context):
-        """The first DECODED_STEPS decoded states (physical units) and the contact
-        probabilities (M, 4) of the next M ticks."""
+        """The decoded next state (physical units), the decoded feet (DECODED_STEPS, 4, 3) in
+        the base frame from the next tick on, and the contact probabilities (M, 4) of the
+        next M ticks."""
         c = self.bundle.vae.config
-        states = self.decoder(np.concatenate([z, z_g, context])[None])[0]
-        states = states.reshape(DECODED_STEPS, c.state_dim)
-        mean, std = self.stats["decoder"]
-        logits = self.predictor(np.concatenate([z, context])[None])[0]
-        return states * std + mean, 1.0 / (1.0 + np.exp(-logits.reshape(c.horizon, c.contacts)))
+        mean, std = self._decoded_stats
+        out = self.decoder(np.concatenate([z, z_g, context]))
+        out = out * std + mean
+        state = out[:c.state_dim]
+        feet = np.concatenate([state[STATE_SLICES["ee"]], out[c.state_dim:]])
+        logits = self.predictor(np.concatenate([z, context]))
+        return (state, feet.reshape(DECODED_STEPS, NUM_LEGS, 3),
+                1.0 / (1.0 + np.exp(-logits.reshape(c.horizon, c.contacts))))
 
-    def _whole_body(self, robot: RobotState, rot, states, contacts, footholds, gait, command):
+    def _whole_body(self, robot: RobotState, rot, state, feet_base, contacts, footholds, gait,
+                    command):
         """Track the decoded motion with the expert's WBC."""
         cfg, s = self.config, STATE_SLICES
         dyn = self.robot.dynamics(robot)
@@ -351,8 +372,8 @@ class GaitorPolicy(Policy):
         lift = np.where((~loaded).any(axis=0), np.argmax(~loaded, axis=0), len(loaded))
         caps = unloading_caps(stance, lift * CONTROL_DT_S, cfg.unload_s, cfg.wbc)
         fit = self._fit  # (3, K): value, velocity, acceleration at the next tick
-        ee = states[:, s["ee"]].reshape(-1, NUM_LEGS, 3).astype(float)  # (K, 4, 3) base frame
-        roll = float(states[0, s["roll_pitch"]][0])
+        ee = feet_base.astype(float)  # (K, 4, 3) base frame
+        roll = float(state[s["roll_pitch"]][0])
         yaw = self._yaw  # the heading the command's yaw rate integrates to
         # The paper's phase lead: the base pitch follows the average control pitch, as the
         # expert's does: filtered, of the stance feet where they stand and the swing feet where
@@ -367,7 +388,7 @@ class GaitorPolicy(Policy):
             # the gaits so that it does not jump as g passes between them
             base_pos[2] = float(np.mean(dyn.foot_pos[stance, 2]) - self.foot_radius
                                 + blended(float(gait), "base_height_m"))
-        lin = rot @ states[0, s["c_dot"]][:3].astype(float)
+        lin = rot @ state[s["c_dot"]][:3].astype(float)
         # The horizontal base velocity the operator asked for (the decoded one echoes the
         # robot's own drift: measured worse).
         lin[:2] = rotation_yaw_pitch(yaw, 0.0)[:2, :2] @ command[:2]
@@ -377,9 +398,9 @@ class GaitorPolicy(Policy):
         com_offset = dyn.com - robot.base_pos
         ref = WBCReference(
             stance=stance, com_pos=base_pos + com_offset, com_vel=lin, com_acc=np.zeros(3),
-            base_rot=base_rot, base_ang_vel=rot @ states[0, s["c_dot"]][3:].astype(float),
+            base_rot=base_rot, base_ang_vel=rot @ state[s["c_dot"]][3:].astype(float),
             base_ang_acc=np.zeros(3), foot_pos=foot_pos, foot_vel=foot_vel, foot_acc=foot_acc,
-            joint_pos=states[0, s["q"]].astype(float), max_normal_force=caps,
+            joint_pos=state[s["q"]].astype(float), max_normal_force=caps,
             com_xy_stiff=False, friction_coefficient=blended(float(gait), "friction_coefficient"))
         return (*self._guard.command(dyn, ref, robot.joint_pos), stance)
 

@@ -93,6 +93,28 @@ def test_staged_mlp_spreads_one_evaluation_exactly(policy):
         staged.step()
 
 
+def test_decode_gives_the_model_s_states_and_contacts(policy):
+    """The policy evaluates only the decoder outputs it reads; they are the torch model's."""
+    from gaitor.policy import DECODED_STEPS
+    from gaitor.state import STATE_SLICES
+
+    vae, rng = policy.bundle.vae, np.random.default_rng(0)
+    c = vae.config
+    z, z_g = (rng.standard_normal((1, n)).astype(np.float32) for n in (c.latent_dim, c.terrain_latent_dim))
+    context = rng.standard_normal((1, 4)).astype(np.float32)
+    state, feet, contacts = policy._decode(z[0], z_g[0], context[0])
+    t = [torch.from_numpy(v) for v in (z, z_g, context[:, :3], context[:, 3:])]
+    with torch.no_grad():
+        states = vae.decode(*t)[0].numpy()
+        probabilities = torch.sigmoid(vae.contact_logits(t[0], *t[2:]))[0].numpy()
+    mean, std = policy.stats["decoder"]
+    states = states * std + mean
+    np.testing.assert_allclose(state, states[0], rtol=1e-4, atol=1e-4)
+    np.testing.assert_allclose(feet.reshape(DECODED_STEPS, -1),
+                               states[:DECODED_STEPS, STATE_SLICES["ee"]], rtol=1e-4, atol=1e-4)
+    np.testing.assert_allclose(contacts, probabilities, rtol=1e-4, atol=1e-5)
+
+
 def test_staged_encoder_walks_like_the_per_tick_one():
     import dataclasses
 
@@ -184,4 +206,5 @@ def test_radius_table_matches_the_planner(policy):
     p = np.exp(logits - logits.max(axis=1, keepdims=True))
     exact = (p / p.sum(axis=1, keepdims=True)) @ policy.bins
     assert np.ptp(exact) > 0.05  # the radius does change round the circle
-    assert np.abs(policy._radius_at(phi) - exact).max() < 0.01 * exact.mean()
+    table = np.array([policy._radius_at(p) for p in phi])
+    assert np.abs(table - exact).max() < 0.01 * exact.mean()
