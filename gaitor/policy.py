@@ -62,11 +62,11 @@ DECODED_STEPS = 8  # decoded states (20 ms) fitted by a parabola: position, velo
 
 
 def decoded_outputs(state_dim: int) -> np.ndarray:
-    """Indices of the decoder outputs the policy reads: the whole next state, and the feet of
-    the DECODED_STEPS - 1 after it (the rest of the horizon is not evaluated)."""
+    """Indices of the decoder outputs the policy reads: the whole next state, then the feet of
+    the first DECODED_STEPS states (the rest of the horizon is not evaluated)."""
     feet = np.arange(state_dim)[STATE_SLICES["ee"]]
     return np.concatenate([np.arange(state_dim)]
-                          + [k * state_dim + feet for k in range(1, DECODED_STEPS)])
+                          + [k * state_dim + feet for k in range(DECODED_STEPS)])
 
 
 def parabola_fit(steps: int) -> np.ndarray:
@@ -140,8 +140,10 @@ class GaitorPolicy(Policy):
         self.stats = {k: (m.astype(np.float32), s.astype(np.float32))
                       for k, (m, s) in bundle.normalizer.stats.items()}
         feet = STATE_SLICES["ee"]
-        self._decoded_stats = [np.concatenate([v, np.tile(v[feet], DECODED_STEPS - 1)])
+        self._decoded_stats = [np.concatenate([v, np.tile(v[feet], DECODED_STEPS)])
                                for v in self.stats["decoder"]]  # of the decoder's outputs
+        # of each foot's own horizontal position in the foot decoder's output
+        self._foot_stats = [v[feet].reshape(NUM_LEGS, 3)[:, :2] for v in self.stats["decoder"]]
         self.dims = bundle.latent_dims
         self.robot = RobotModel()
         self._guard = GuardedWBC(WholeBodyController(self.robot, config.wbc),
@@ -280,16 +282,16 @@ class GaitorPolicy(Policy):
         t = gait.time_to_touchdown(self.clock.phi, period)  # (4,) [s]
         phi = self.phi + 2 * np.pi * t / period
         radius = np.array([self._radius_at(p) for p in phi])
-        z = np.tile(self._mean, (NUM_LEGS, 1))
+        x = np.tile(np.concatenate([self._mean, self._z_g, self._context]), (NUM_LEGS, 1))
         d0, d1 = self.dims
-        z[:, d0], z[:, d1] = radius * np.sin(phi), radius * np.cos(phi)
-        x = np.column_stack([z, np.tile(np.concatenate([self._z_g, self._context]),
-                                        (NUM_LEGS, 1))]).astype(np.float32)
-        mean, std = (v[STATE_SLICES["ee"]] for v in self.stats["decoder"])
-        ee = (self.foot_decoder(x) * std + mean).reshape(NUM_LEGS, NUM_LEGS, 3)
-        own = ee[np.arange(NUM_LEGS), np.arange(NUM_LEGS), :2]  # (4, 2) base frame
-        moved = robot.base_pos[:2] + np.outer(t, rot2d(np.array(yaw)) @ command[:2])
-        return moved + np.einsum("kij,kj->ki", rot2d(yaw + float(command[2]) * t), own)
+        x[:, d0], x[:, d1] = radius * np.sin(phi), radius * np.cos(phi)
+        legs = np.arange(NUM_LEGS)
+        mean, std = self._foot_stats
+        own = self.foot_decoder(x).reshape(NUM_LEGS, NUM_LEGS, 3)[legs, legs, :2] * std + mean
+        # the rotations to each foot's heading at its touchdown, and to the base's now
+        rot = rot2d(np.append(yaw + float(command[2]) * t, yaw))
+        moved = robot.base_pos[:2] + np.outer(t, rot[-1] @ command[:2])
+        return moved + (rot[:-1] @ own[:, :, None])[:, :, 0]
 
     def _history(self) -> np.ndarray:
         """The encoder's input: the 50 Hz samples of x_k, normalised, flattened."""
@@ -355,8 +357,7 @@ class GaitorPolicy(Policy):
         mean, std = self._decoded_stats
         out = self.decoder(np.concatenate([z, z_g, context]))
         out = out * std + mean
-        state = out[:c.state_dim]
-        feet = np.concatenate([state[STATE_SLICES["ee"]], out[c.state_dim:]])
+        state, feet = out[:c.state_dim], out[c.state_dim:]
         logits = self.predictor(np.concatenate([z, context]))
         return (state, feet.reshape(DECODED_STEPS, NUM_LEGS, 3),
                 1.0 / (1.0 + np.exp(-logits.reshape(c.horizon, c.contacts))))
