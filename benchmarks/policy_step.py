@@ -6,7 +6,7 @@ expert, side by side in one run on one core.
 The learned part is the encoder, terrain encoder, planner, decoder and performance predictor,
 and the decoder and planner once more where they give the next footholds (numpy, one BLAS
 thread; goal <= 0.25 ms per tick; the paper's budget is 2.5 ms at 400 Hz, in C++): its mean,
-99th percentile and worst tick, with the robot encoder spread over eight ticks (the default)
+99th percentile and worst tick, with the robot encoder spread over its default ticks
 and, beside it, evaluated whole at every tick. Flat-ground trot at 0.4 m/s.
 """
 
@@ -67,8 +67,9 @@ def main() -> None:
     p.add_argument("--ticks", type=int, default=2000)
     p.add_argument("--checkpoint", default=None)
     args = p.parse_args()
-    learned, (latents, decode, feet), g_act, g_step, g_loop = learned_part(8, args.checkpoint,
-                                                                             args.ticks)
+    stages = GaitorPolicyConfig().encoder_stages
+    learned, (latents, decode, feet), g_act, g_step, g_loop = learned_part(
+        stages, args.checkpoint, args.ticks)
     whole = learned_part(1, args.checkpoint, args.ticks)[0]
     e_act, e_step, e_loop = loop(ExpertController(gait="trot"), args.ticks)
     for name, us in (("Gaitor learned part", learned), ("  encoder whole each tick", whole)):

@@ -12,12 +12,13 @@ average control pitch of the support, as the expert's does
 (:class:`expert.base_motion.SupportTerrain`).
 
 The robot encoder reads the 50 Hz history of the state. By default one evaluation is spread
-over eight ticks (``encoder_stages``; its first layer, 4960 x 256 weights, is most of the
-learned part's cost), so it encodes at the history's 50 Hz: the latent's other eight
-dimensions lag by 17-35 ms, while z0, z1, which carry the fast gait phase, come from the
-planner at every tick. ``encoder_stages=1`` encodes the whole history at every tick. The
-terrain encoder, on its slowly changing input, and the next footholds also run at 50 Hz;
-with each z_g the planner's radius is tabulated round the circle and interpolated per tick.
+over sixteen ticks (``encoder_stages``; its first layer, 4960 x 256 weights read from memory
+at each evaluation, is most of the learned part's cost), so it encodes at 25 Hz, every
+other sample of the history: the latent's other eight dimensions lag by 37-75 ms, while z0,
+z1, which carry the fast gait phase, come from the planner at every tick.
+``encoder_stages=1`` encodes the whole history at every tick. The terrain encoder, on its
+slowly changing input, and the next footholds run at the history's 50 Hz; with each z_g
+the planner's radius is tabulated round the circle and interpolated per tick.
 
 What the WBC gets: from the decoder the joint posture, the feet (the first 8 decoded ticks,
 fitted by a parabola for velocity and acceleration), the base roll and angular velocity;
@@ -87,7 +88,7 @@ class GaitorPolicyConfig:
     wbc: WBCConfig = WBCConfig(dynamic_com_kd_xy=12.0)
     terrain_filter: TerrainFilterConfig = TerrainFilterConfig()
     max_qp_failures: int = 40
-    encoder_stages: int = 8  # ticks one evaluation of the robot encoder is spread over
+    encoder_stages: int = 16  # ticks one evaluation of the robot encoder is spread over
     base: BaseMotionConfig = BaseMotionConfig()  # the filter of the base pitch (the expert's)
     # The next footholds (the terrain input, and the swing feet's in the base pitch):
     # "decoded", where the decoder puts each foot at the latent phase of its next touchdown

@@ -122,7 +122,7 @@ def test_staged_encoder_walks_like_the_per_tick_one():
 
     per_tick = GaitorPolicy.load(config=dataclasses.replace(GaitorPolicyConfig(), encoder_stages=1))
     staged = GaitorPolicy.load()
-    assert staged.config.encoder_stages == 8
+    assert staged.config.encoder_stages == 16
     ends = []
     for p in (per_tick, staged):
         contacts, fell, obs = run(p, {"vx": 0.4, "gait": 1.0}, 2.0)
@@ -130,7 +130,7 @@ def test_staged_encoder_walks_like_the_per_tick_one():
         assert metrics.phase_lags(contacts)[1] == pytest.approx(0.5, abs=0.15)
         ends.append(obs["base_pos"])
     # z0, z1 come from the planner every tick; the other eight dimensions change slowly, so
-    # encoding at 50 Hz leaves the walk where it was (1 mm apart after 3 s when measured).
+    # encoding at 25 Hz leaves the walk where it was (1.1 mm apart after 2 s when measured).
     assert np.linalg.norm(ends[0] - ends[1]) < 0.02
 
 
