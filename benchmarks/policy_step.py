@@ -7,7 +7,7 @@ The learned part is the encoder, terrain encoder, planner, decoder and performan
 and the decoder and planner once more where they give the next footholds (numpy, one BLAS
 thread; goal <= 0.25 ms per tick; the paper's budget is 2.5 ms at 400 Hz, in C++): its mean,
 99th percentile and worst tick, with the robot encoder spread over its default ticks
-and, beside it, evaluated whole at every tick. Flat-ground trot at 0.4 m/s.
+and, beside it, both encoders evaluated whole at every tick. Flat-ground trot at 0.4 m/s.
 """
 
 import os
@@ -72,7 +72,7 @@ def main() -> None:
         stages, args.checkpoint, args.ticks)
     whole = learned_part(1, args.checkpoint, args.ticks)[0]
     e_act, e_step, e_loop = loop(ExpertController(gait="trot"), args.ticks)
-    for name, us in (("Gaitor learned part", learned), ("  encoder whole each tick", whole)):
+    for name, us in (("Gaitor learned part", learned), ("  encoders whole each tick", whole)):
         print(f"{name:26s}{us.mean():8.1f} us per tick (goal <= 250)   "
               f"p99 {np.percentile(us, 99):6.1f}   worst {us.max():6.1f}")
     print(f"  encoders + planner      {latents.per_call_us():8.1f} us")

@@ -17,8 +17,9 @@ at each evaluation, is most of the learned part's cost), so it encodes at 25 Hz,
 other sample of the history: the latent's other eight dimensions lag by 37-75 ms, while z0,
 z1, which carry the fast gait phase, come from the planner at every tick.
 ``encoder_stages=1`` encodes the whole history at every tick. The terrain encoder, on its
-slowly changing input, and the next footholds run at the history's 50 Hz; with each z_g
-the planner's radius is tabulated round the circle and interpolated per tick.
+slowly changing input, is evaluated once per encoder evaluation, half-way through it; with
+each z_g the planner's radius is tabulated round the circle and interpolated per tick. The
+next footholds are decoded at the history's 50 Hz.
 
 What the WBC gets: from the decoder the joint posture, the feet (the first 8 decoded ticks,
 fitted by a parabola for velocity and acceleration), the base roll and angular velocity;
@@ -256,9 +257,11 @@ class GaitorPolicy(Policy):
         gait = nearest_gait(float(command[3]))
         yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         if self.config.footholds == "decoded" and self.phi is not None:
-            # Decoded at the history's 50 Hz (the terrain filter is slow), and at once when a
-            # foot lifts or lands (its next foothold is then a step further).
-            if (self._ticks % self.window.history_stride == 0 or self._decoded_xy is None
+            # Decoded at the history's 50 Hz (the terrain filter is slow), between the ticks
+            # that start an encoder evaluation or refresh z_g, and at once when a foot lifts
+            # or lands (its next foothold is then a step further).
+            stride = self.window.history_stride
+            if (self._ticks % stride == stride // 2 or self._decoded_xy is None
                     or self._stance_changed):
                 self._decoded_xy = self._decoded_footholds(robot, gait, yaw, command)
             xy = self._decoded_xy
@@ -335,10 +338,10 @@ class GaitorPolicy(Policy):
 
     def _latents(self):
         mean = self._encode()
-        # z_g at the history's 50 Hz (its input, the filtered control pitch, changes slowly),
-        # half-way between the ticks that decode the next footholds
-        stride = self.window.history_stride
-        if self._z_g is None or self._ticks % stride == stride // 2:
+        # z_g (its input, the filtered control pitch, changes slowly) once per encoder
+        # evaluation, half-way through it
+        stages = self.config.encoder_stages
+        if self._z_g is None or self._ticks % stages == stages // 2:
             self._refresh_terrain()
         z_g = self._z_g
         d0, d1 = self.dims
