@@ -7,7 +7,9 @@ The learned part is the encoder, terrain encoder, planner, decoder and performan
 and the decoder and planner once more where they give the next footholds (numpy, one BLAS
 thread; goal <= 0.25 ms per tick; the paper's budget is 2.5 ms at 400 Hz, in C++): its mean,
 99th percentile and worst tick, with the robot encoder spread over its default ticks
-and, beside it, both encoders evaluated whole at every tick. Flat-ground trot at 0.4 m/s.
+and, beside it, both encoders evaluated whole at every tick (and so the planner's radius
+table too: the ratio is not comparable with runs before the terrain encoder went to the
+encoder's rate). Flat-ground trot at 0.4 m/s.
 """
 
 import os

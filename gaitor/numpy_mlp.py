@@ -14,8 +14,8 @@ _ELU = lambda x: np.maximum(x, 0) + np.expm1(np.minimum(x, 0))  # noqa: E731
 class NumpyMLP:
     """A torch ``mlp`` (Linear/ELU stack) evaluated with numpy: fast for single samples.
 
-    ``outputs`` keeps only those outputs of the last layer (the policy needs the first few
-    decoded states, not all twenty).
+    ``outputs`` (a slice or indices) keeps only those outputs of the last layer (the policy
+    reads the next decoded state and the feet of the first few, not all twenty states).
     """
 
     def __init__(self, module, outputs: slice | np.ndarray | None = None):

@@ -257,9 +257,10 @@ class GaitorPolicy(Policy):
         gait = nearest_gait(float(command[3]))
         yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         if self.config.footholds == "decoded" and self.phi is not None:
-            # Decoded at the history's 50 Hz (the terrain filter is slow), between the ticks
-            # that start an encoder evaluation or refresh z_g, and at once when a foot lifts
-            # or lands (its next foothold is then a step further).
+            # Decoded at the history's 50 Hz (the terrain filter is slow), with the default
+            # 16 encoder stages between the ticks that start an encoder evaluation (0) and
+            # refresh z_g (8), and at once when a foot lifts or lands (its next foothold is
+            # then a step further).
             stride = self.window.history_stride
             if (self._ticks % stride == stride // 2 or self._decoded_xy is None
                     or self._stance_changed):
@@ -308,7 +309,7 @@ class GaitorPolicy(Policy):
 
     def _encode(self) -> np.ndarray:
         """The posterior mean of z_r: an evaluation spread over ``encoder_stages`` ticks, the
-        next one starting on the history of the tick the last one ends."""
+        next one starting on the history of the tick after the last one ends."""
         if not self.encoder.busy:
             self.encoder.start(self._history())
         out = self.encoder.step()

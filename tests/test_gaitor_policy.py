@@ -100,7 +100,8 @@ def test_decode_gives_the_model_s_states_and_contacts(policy):
 
     vae, rng = policy.bundle.vae, np.random.default_rng(0)
     c = vae.config
-    z, z_g = (rng.standard_normal((1, n)).astype(np.float32) for n in (c.latent_dim, c.terrain_latent_dim))
+    z, z_g = (rng.standard_normal((1, n)).astype(np.float32)
+              for n in (c.latent_dim, c.terrain_latent_dim))
     context = rng.standard_normal((1, 4)).astype(np.float32)
     state, feet, contacts = policy._decode(z[0], z_g[0], context[0])
     t = [torch.from_numpy(v) for v in (z, z_g, context[:, :3], context[:, 3:])]
@@ -113,6 +114,31 @@ def test_decode_gives_the_model_s_states_and_contacts(policy):
     np.testing.assert_allclose(feet.reshape(DECODED_STEPS, -1),
                                states[:DECODED_STEPS, STATE_SLICES["ee"]], rtol=1e-4, atol=1e-4)
     np.testing.assert_allclose(contacts, probabilities, rtol=1e-4, atol=1e-5)
+
+
+def test_history_ring_gives_the_last_ticks_oldest_first():
+    """After more ticks than the ring holds, the encoder's input is the 50 Hz samples of the
+    last lookback + 1 ticks, oldest first, with the pose relative to the oldest."""
+    from gaitor.state import relative_pose
+    from gaitor_env.rotations import so3_exp
+
+    policy = GaitorPolicy.load()
+    env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(), command={"vx": 0.4})
+    obs, _ = env.reset(seed=0)
+    policy.predict(obs, episode_start=np.array([True]))
+    rng, size = np.random.default_rng(1), len(policy._pos)
+    pushed = [(rng.standard_normal(policy._instant.shape[1]).astype(np.float32),
+               rng.standard_normal(3), so3_exp(0.3 * rng.standard_normal(3)))
+              for _ in range(size + 37)]
+    for tick in pushed:
+        policy._push(*tick)
+    w = policy.window
+    kept = pushed[-size:][::w.history_stride]
+    assert len(kept) == w.lookback // w.history_stride + 1
+    instant, pos, rot = (np.array([t[i] for t in kept]) for i in range(3))
+    pose = relative_pose(pos, rot, pos[0], rot[0]).astype(np.float32)
+    expected = policy._norm("encoder", np.concatenate([instant, pose], axis=-1)).reshape(-1)
+    np.testing.assert_allclose(policy._history(), expected, rtol=1e-5, atol=1e-6)
 
 
 def test_staged_encoder_walks_like_the_per_tick_one():
@@ -129,8 +155,9 @@ def test_staged_encoder_walks_like_the_per_tick_one():
         assert not fell and obs["base_pos"][0] > 0.4
         assert metrics.phase_lags(contacts)[1] == pytest.approx(0.5, abs=0.15)
         ends.append(obs["base_pos"])
-    # z0, z1 come from the planner every tick; the other eight dimensions change slowly, so
-    # encoding at 25 Hz leaves the walk where it was (1.1 mm apart after 2 s when measured).
+    # z0, z1 come from the planner every tick; the other eight dimensions and z_g change
+    # slowly, so encoding both at 25 Hz leaves the walk where it was (1.1 mm apart after 2 s
+    # when measured; encoder_stages=1 evaluates both encoders at every tick).
     assert np.linalg.norm(ends[0] - ends[1]) < 0.02
 
 
@@ -194,7 +221,7 @@ def test_foothold_source_is_checked():
 
 
 def test_radius_table_matches_the_planner(policy):
-    """The per-tick radius, interpolated in the table made at 50 Hz, is the planner's own
+    """The per-tick radius, interpolated in the table made with each z_g, is the planner's own
     (measured: within 0.0073 of it, the radius 1.14 on average and 0.39 from low to high)."""
     env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(),
                    command={"vx": 0.4, "gait": 1.0})
