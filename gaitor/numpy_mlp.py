@@ -25,8 +25,15 @@ class NumpyMLP:
                         m.bias.detach().numpy().astype(np.float32))
                        for m in module if isinstance(m, torch.nn.Linear)]
         if outputs is not None:
-            w, b = self.layers[-1]
-            self.layers[-1] = (np.ascontiguousarray(w[:, outputs]), b[outputs].copy())
+            self.layers = self.select(outputs).layers
+
+    def select(self, outputs: slice | np.ndarray) -> "NumpyMLP":
+        """The same network keeping only ``outputs`` of its last layer; the other layers'
+        weights are shared, not copied."""
+        out = object.__new__(NumpyMLP)
+        w, b = self.layers[-1]
+        out.layers = self.layers[:-1] + [(np.ascontiguousarray(w[:, outputs]), b[outputs].copy())]
+        return out
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         for i, (w, b) in enumerate(self.layers):

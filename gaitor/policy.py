@@ -133,12 +133,17 @@ class GaitorPolicy(Policy):
         self.encoder = StagedMLP(encoder, config.encoder_stages)
         self.terrain_encoder = NumpyMLP(vae.terrain_encoder)
         c = vae.config
-        self.decoder = NumpyMLP(vae.decoder, decoded_outputs(c.state_dim))
+        decoder = NumpyMLP(vae.decoder)
+        self.decoder = decoder.select(decoded_outputs(c.state_dim))
         self.predictor = NumpyMLP(vae.performance_predictor)
-        self.foot_decoder = NumpyMLP(vae.decoder, STATE_SLICES["ee"])  # the feet of tick 1
+        self.foot_decoder = decoder.select(STATE_SLICES["ee"])  # the feet of tick 1
         self._fit = parabola_fit(DECODED_STEPS)
         self.planner = NumpyMLP(bundle.planner.net)
         self.bins = bundle.planner.bins.numpy().astype(np.float32)
+        phases = 2 * np.pi * np.arange(RADIUS_TABLE) / RADIUS_TABLE
+        self._table_input = np.zeros((RADIUS_TABLE, 2 + vae.config.terrain_latent_dim),
+                                     dtype=np.float32)  # (sin, cos, z_g) of each table phase
+        self._table_input[:, 0], self._table_input[:, 1] = np.sin(phases), np.cos(phases)
         self.stats = {k: (m.astype(np.float32), s.astype(np.float32))
                       for k, (m, s) in bundle.normalizer.stats.items()}
         feet = STATE_SLICES["ee"]
@@ -321,10 +326,8 @@ class GaitorPolicy(Policy):
         """z_g from the terrain history, and the planner's radius for it at RADIUS_TABLE
         phases round the circle (one batched evaluation; :meth:`_radius_at` interpolates)."""
         self._z_g = self.terrain_encoder(self._norm("terrain", self._terrain).reshape(1, -1))[0]
-        phases = 2 * np.pi * np.arange(RADIUS_TABLE) / RADIUS_TABLE
-        x = np.column_stack([np.sin(phases), np.cos(phases),
-                             np.tile(self._z_g, (RADIUS_TABLE, 1))]).astype(np.float32)
-        logits = self.planner(x)
+        self._table_input[:, 2:] = self._z_g
+        logits = self.planner(self._table_input)
         p = np.exp(logits - logits.max(axis=1, keepdims=True))
         self._radius_table = ((p / p.sum(axis=1, keepdims=True)) @ self.bins).tolist()
 
