@@ -5,6 +5,7 @@
     python scripts/evaluate.py --controller expert gaitor --gait trot --episodes 100 \\
         --json outputs/compare.json --markdown outputs/compare.md
     python scripts/evaluate.py --controller gaitor --experiment transition --episodes 10
+    python scripts/evaluate.py --controller gaitor --seeds 1,2,4  # chosen courses
 
 Courses are drawn from the seeds (``--terrain FILE.json`` for a fixed one, ``--terrain flat``
 for flat ground); the command defaults to the gait's evaluation speed (trot 0.5, crawl 0.15,
@@ -37,6 +38,8 @@ def parse_args():
     p.add_argument("--checkpoint", default=None, help="Gaitor weights (default: shipped)")
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=0, help="first seed; episodes use seed .. seed+N-1")
+    p.add_argument("--seeds", type=seed_list, default=None,
+                   help="comma-separated seeds, e.g. 1,2,4 (instead of --seed and --episodes)")
     p.add_argument("--terrain", default=None, help="course JSON, 'flat', or omit for random")
     p.add_argument("--command", default=None, help='JSON, e.g. \'{"vx": 0.4, "gait": 1}\'')
     p.add_argument("--max-seconds", type=float, default=None,
@@ -49,6 +52,23 @@ def parse_args():
     p.add_argument("--figures", type=Path, default=Path("outputs/transition"),
                    help="transition experiment: where the figures go")
     return p.parse_args()
+
+
+def seed_list(text: str) -> list[int]:
+    """``--seeds``: "1,2,4" -> [1, 2, 4]."""
+    try:
+        seeds = [int(part) for part in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated integers such as 1,2,4, got {text!r}") from None
+    if any(seed < 0 for seed in seeds):
+        raise argparse.ArgumentTypeError(f"seeds must be non-negative, got {text!r}")
+    return seeds
+
+
+def seeds_of(args) -> list[int]:
+    return args.seeds if args.seeds is not None else list(range(args.seed,
+                                                                args.seed + args.episodes))
 
 
 def policy_factory(name: str, args):
@@ -93,14 +113,14 @@ def courses(args) -> None:
     report = {}
     for name in args.controller:
         make_policy, label = policy_factory(name, args)
-        results = evaluate(make_policy, range(args.seed, args.seed + args.episodes),
+        results = evaluate(make_policy, seeds_of(args),
                            env_kwargs=env_kwargs, terrain=terrain, command=command,
                            max_seconds=args.max_seconds, workers=args.workers)
         summary = summarize(results)
         summary["config"] = {"controller": label, "gait": args.gait, "command": command,
                              "terrain": args.terrain or "random", "friction": args.friction,
-                             "added_mass_kg": args.added_mass, "first_seed": args.seed}
-        print(format_table(summary, f"{label} / {args.gait} / {args.episodes} episodes"))
+                             "added_mass_kg": args.added_mass, "seeds": seeds_of(args)}
+        print(format_table(summary, f"{label} / {args.gait} / {len(results)} episodes"))
         report[label] = summary
     if len(report) > 1:
         print(side_by_side(report))
@@ -115,14 +135,14 @@ def transition(args) -> None:
     from gaitor_env.plotting import save_figure
 
     make_policy, label = policy_factory(args.controller[0], args)
-    runs = run_transitions(make_policy, range(args.seed, args.seed + args.episodes),
+    runs = run_transitions(make_policy, seeds_of(args),
                            workers=args.workers)
     by_label = [by_gait_label(r) for r in runs]
     report = {"controller": label, "episodes": len(runs),
               "falls": int(sum(r.fell for r in runs)),
               "runs": [{"seed": r.seed, "fell": r.fell, "seconds": round(r.seconds, 2),
                         "lag_monotone": lag_monotone(t), **t} for r, t in zip(runs, by_label)]}
-    tables = {f"closed loop, seed {args.seed}": report["runs"][0]}
+    tables = {f"closed loop, seed {runs[0].seed}": report["runs"][0]}
     if args.controller[0] == "gaitor":  # also the decoder's own gaits, open loop
         from gaitor.analysis import intermediate_gaits
 
