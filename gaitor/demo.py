@@ -67,7 +67,7 @@ def _write_gif(env, snapshots: list, path: Path) -> Path | None:
 
 
 # The default course, the first of the evaluation's 100 (pallets up to 8.4 cm). Gaitor crossed it
-# in all seven 100-course runs in the README, which cross 78-85 % of the courses.
+# in all eight 100-course runs in the README, which cross 78-85 % of the courses.
 DEMO_SEED = 0
 
 
