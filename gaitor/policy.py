@@ -260,7 +260,6 @@ class GaitorPolicy(Policy):
     def _footholds(self, obs, robot: RobotState, command):
         """(4, 3) next footholds (``config.footholds``) at their sensed heights."""
         gait = nearest_gait(float(command[3]))
-        yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         if self.config.footholds == "decoded" and self.phi is not None:
             # Decoded at the history's 50 Hz (the terrain filter is slow), with the default
             # 16 encoder stages between the ticks that start an encoder evaluation (0) and
@@ -269,16 +268,16 @@ class GaitorPolicy(Policy):
             stride = self.window.history_stride
             if (self._ticks % stride == stride // 2 or self._decoded_xy is None
                     or self._stance_changed):
-                self._decoded_xy = self._decoded_footholds(robot, gait, yaw, command)
+                self._decoded_xy = self._decoded_footholds(robot, gait, command)
             xy = self._decoded_xy
         else:  # (the first tick has no phase yet)
-            fs = FootstepState(robot, yaw, np.zeros((NUM_LEGS, 3)), gait, self.clock.phi,
+            fs = FootstepState(robot, float(roll_pitch_yaw(robot.base_quat)[2]), np.zeros((NUM_LEGS, 3)), gait, self.clock.phi,
                                1.0 / float(command[4]), self.foot_radius, gait.base_height_m)
             xy = nominal_footholds(fs, command.astype(float))
         heights = self._maps.get(obs).height_at(xy)
         return np.column_stack([xy, heights + self.foot_radius])
 
-    def _decoded_footholds(self, robot: RobotState, gait, yaw: float, command) -> np.ndarray:
+    def _decoded_footholds(self, robot: RobotState, gait, command) -> np.ndarray:
         """(4, 2) where Gaitor puts each foot at its next touchdown: the decoded foot at the
         latent phase of that touchdown (timed by the gait clock, with the planner's radius
         there and the last tick's other latents), the base moved on by the command meanwhile
@@ -299,6 +298,7 @@ class GaitorPolicy(Policy):
         mean, std = self._foot_stats
         own = self.foot_decoder(x).reshape(NUM_LEGS, NUM_LEGS, 3)[legs, legs, :2] * std + mean
         # the rotations to each foot's heading at its touchdown, and to the base's now
+        yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         rot = rot2d(np.append(yaw + float(command[2]) * t, yaw))
         moved = robot.base_pos[:2] + np.outer(t, rot[-1] @ command[:2])
         return moved + (rot[:-1] @ own[:, :, None])[:, :, 0]
