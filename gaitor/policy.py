@@ -101,6 +101,37 @@ class GaitorPolicyConfig:
             raise ValueError(f"footholds must be one of {FOOTHOLD_SOURCES}, "
                              f"got {self.footholds!r}")
 
+    def with_overrides(self, overrides: dict) -> "GaitorPolicyConfig":
+        """A copy with ``overrides`` (plain values, e.g. parsed JSON) in place of the fields
+        they name; a nested config (``wbc``, ``terrain_filter``, ``base``) takes a dict of its
+        own fields, e.g. ``{"stance_threshold": 0.6, "wbc": {"swing_weight": 10.0}}``."""
+        return _with_overrides(self, overrides, "GaitorPolicyConfig")
+
+
+def _with_overrides(config, overrides, where: str):
+    if not isinstance(overrides, dict):
+        raise TypeError(f"{where}: expected a dict of field overrides, "
+                        f"got {type(overrides).__name__}")
+    fields = {f.name for f in dataclasses.fields(config)}
+    unknown = sorted(set(overrides) - fields)
+    if unknown:
+        raise ValueError(f"{where}: unknown field(s) {unknown}; expected some of "
+                         f"{sorted(fields)}")
+    changes = {}
+    for name, value in overrides.items():
+        current = getattr(config, name)
+        if dataclasses.is_dataclass(current):
+            value = _with_overrides(current, value, f"{where}.{name}")
+        elif isinstance(current, tuple) and isinstance(value, list):
+            value = tuple(value)
+        elif isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if not isinstance(value, type(current)):
+            raise TypeError(f"{where}.{name}: expected {type(current).__name__} like "
+                            f"{current!r}, got {value!r}")
+        changes[name] = value
+    return dataclasses.replace(config, **changes)
+
 
 @dataclasses.dataclass(frozen=True)
 class GaitorTick:

@@ -6,6 +6,7 @@
         --json outputs/compare.json --markdown outputs/compare.md
     python scripts/evaluate.py --controller gaitor --experiment transition --episodes 10
     python scripts/evaluate.py --controller gaitor --seeds 1,2,4  # chosen courses
+    python scripts/evaluate.py --controller gaitor --policy-config '{"stance_threshold": 0.6}'
 
 Courses are drawn from the seeds (``--terrain FILE.json`` for a fixed one, ``--terrain flat``
 for flat ground); the command defaults to the gait's evaluation speed (trot 0.5, crawl 0.15,
@@ -36,6 +37,9 @@ def parse_args():
     p.add_argument("--planner", choices=PLANNER_NAMES, default="auto",
                    help="footstep planner of the expert (auto: rl when its weights are shipped)")
     p.add_argument("--checkpoint", default=None, help="Gaitor weights (default: shipped)")
+    p.add_argument("--policy-config", type=json_dict, default=None,
+                   help='Gaitor: JSON overrides of GaitorPolicyConfig fields, e.g. '
+                        '\'{"stance_threshold": 0.6, "wbc": {"swing_weight": 10}}\'')
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=0, help="first seed; episodes use seed .. seed+N-1")
     p.add_argument("--seeds", type=seed_list, default=None,
@@ -51,7 +55,17 @@ def parse_args():
     p.add_argument("--markdown", type=Path, default=None, help="write a Markdown table here")
     p.add_argument("--figures", type=Path, default=Path("outputs/transition"),
                    help="transition experiment: where the figures go")
-    return p.parse_args()
+    args = p.parse_args()
+    if args.policy_config is not None:
+        if "gaitor" not in args.controller:
+            p.error("--policy-config configures Gaitor; add gaitor to --controller")
+        from gaitor.policy import GaitorPolicyConfig
+
+        try:
+            GaitorPolicyConfig().with_overrides(args.policy_config)
+        except (TypeError, ValueError) as err:
+            p.error(f"--policy-config: {err}")
+    return args
 
 
 def seed_list(text: str) -> list[int]:
@@ -66,6 +80,17 @@ def seed_list(text: str) -> list[int]:
     return seeds
 
 
+def json_dict(text: str) -> dict:
+    """``--policy-config``: a JSON object."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise argparse.ArgumentTypeError(f"expected a JSON object, got {text!r} ({err})") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"expected a JSON object, got {text!r}")
+    return value
+
+
 def seeds_of(args) -> list[int]:
     return args.seeds if args.seeds is not None else list(range(args.seed,
                                                                 args.seed + args.episodes))
@@ -73,9 +98,10 @@ def seeds_of(args) -> list[int]:
 
 def policy_factory(name: str, args):
     if name == "gaitor":
-        from gaitor.policy import GaitorPolicy
+        from gaitor.policy import GaitorPolicy, GaitorPolicyConfig
 
-        return functools.partial(GaitorPolicy.load, args.checkpoint), "gaitor"
+        config = GaitorPolicyConfig().with_overrides(args.policy_config or {})
+        return functools.partial(GaitorPolicy.load, args.checkpoint, config), "gaitor"
     planner = args.planner
     if planner == "auto":
         planner = "rl" if RLFootstepPlanner.available() else "heuristic"
@@ -120,6 +146,9 @@ def courses(args) -> None:
         summary["config"] = {"controller": label, "gait": args.gait, "command": command,
                              "terrain": args.terrain or "random", "friction": args.friction,
                              "added_mass_kg": args.added_mass, "seeds": seeds_of(args)}
+        if name == "gaitor":
+            summary["config"].update(checkpoint=args.checkpoint or "shipped",
+                                     policy_config=args.policy_config or {})
         print(format_table(summary, f"{label} / {args.gait} / {len(results)} episodes"))
         report[label] = summary
     if len(report) > 1:
@@ -142,6 +171,9 @@ def transition(args) -> None:
               "falls": int(sum(r.fell for r in runs)),
               "runs": [{"seed": r.seed, "fell": r.fell, "seconds": round(r.seconds, 2),
                         "lag_monotone": lag_monotone(t), **t} for r, t in zip(runs, by_label)]}
+    if args.controller[0] == "gaitor":
+        report.update(checkpoint=args.checkpoint or "shipped",
+                      policy_config=args.policy_config or {})
     tables = {f"closed loop, seed {runs[0].seed}": report["runs"][0]}
     if args.controller[0] == "gaitor":  # also the decoder's own gaits, open loop
         from gaitor.analysis import intermediate_gaits

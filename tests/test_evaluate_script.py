@@ -26,3 +26,25 @@ def test_seeds_override_first_seed_and_episodes():
     assert evaluate_script.seeds_of(args) == [5, 6, 7]
     args.seeds = [9, 2]
     assert evaluate_script.seeds_of(args) == [9, 2]
+
+
+def test_policy_config_json_is_parsed_and_bad_input_rejected():
+    assert evaluate_script.json_dict('{"stance_threshold": 0.6}') == {"stance_threshold": 0.6}
+    with pytest.raises(argparse.ArgumentTypeError, match="JSON object"):
+        evaluate_script.json_dict("{stance_threshold: 0.6}")
+    with pytest.raises(argparse.ArgumentTypeError, match="JSON object"):
+        evaluate_script.json_dict("[0.6]")
+
+
+def test_policy_config_reaches_the_gaitor_policy():
+    args = argparse.Namespace(checkpoint=None, policy_config={
+        "stance_threshold": 0.6, "encoder_stages": 8, "wbc": {"swing_weight": 10}})
+    make_policy, label = evaluate_script.policy_factory("gaitor", args)
+    policy = make_policy()
+    assert label == "gaitor"
+    assert policy.config.stance_threshold == 0.6
+    assert policy.config.encoder_stages == 8
+    assert policy.config.wbc.swing_weight == 10.0
+    # the fields not named keep the shipped settings
+    assert policy.config.wbc.dynamic_com_kd_xy == 12.0
+    assert policy.config.unload_s == 0.04

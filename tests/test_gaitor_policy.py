@@ -7,7 +7,7 @@ import torch
 
 import gaitor_env  # noqa: F401
 from expert import metrics
-from gaitor.policy import DEFAULT_WEIGHTS, GaitorPolicy
+from gaitor.policy import DEFAULT_WEIGHTS, GaitorPolicy, GaitorPolicyConfig
 from gaitor_env.terrain import TerrainSpec
 
 
@@ -235,3 +235,21 @@ def test_radius_table_matches_the_planner(policy):
     assert np.ptp(exact) > 0.05  # the radius does change round the circle
     table = np.array([policy._radius_at(p) for p in phi])
     assert np.abs(table - exact).max() < 0.01 * exact.mean()
+
+
+def test_config_overrides_nested_fields_and_reject_bad_ones():
+    base = GaitorPolicyConfig()
+    changed = base.with_overrides({"unload_s": 0.08, "wbc": {"com_kp": [1, 2, 3]}})
+    assert changed.unload_s == 0.08 and base.unload_s == 0.04
+    assert changed.wbc.com_kp == (1, 2, 3)
+    assert changed.wbc.swing_weight == base.wbc.swing_weight
+    with pytest.raises(ValueError, match="unknown field.*stance_treshold"):
+        base.with_overrides({"stance_treshold": 0.6})
+    with pytest.raises(ValueError, match=r"GaitorPolicyConfig\.wbc: unknown field"):
+        base.with_overrides({"wbc": {"swing": 1.0}})
+    with pytest.raises(TypeError, match="stance_threshold: expected float"):
+        base.with_overrides({"stance_threshold": "high"})
+    with pytest.raises(TypeError, match="expected a dict"):
+        base.with_overrides({"wbc": 3.0})
+    with pytest.raises(ValueError, match="footholds must be one of"):
+        base.with_overrides({"footholds": "raibert"})
