@@ -171,13 +171,12 @@ def transition(args) -> None:
               "falls": int(sum(r.fell for r in runs)),
               "runs": [{"seed": r.seed, "fell": r.fell, "seconds": round(r.seconds, 2),
                         "lag_monotone": lag_monotone(t), **t} for r, t in zip(runs, by_label)]}
-    if args.controller[0] == "gaitor":
-        report.update(checkpoint=args.checkpoint or "shipped",
-                      policy_config=args.policy_config or {})
     tables = {f"closed loop, seed {runs[0].seed}": report["runs"][0]}
     if args.controller[0] == "gaitor":  # also the decoder's own gaits, open loop
         from gaitor.analysis import intermediate_gaits
 
+        report.update(checkpoint=args.checkpoint or "shipped",
+                      policy_config=args.policy_config or {})
         decoded = intermediate_gaits(make_policy().bundle)
         report["decoded"] = {"lag_monotone": lag_monotone(decoded), **decoded}
         tables["decoded, open loop"] = report["decoded"]
