@@ -302,7 +302,8 @@ class GaitorPolicy(Policy):
                 self._decoded_xy = self._decoded_footholds(robot, gait, command)
             xy = self._decoded_xy
         else:  # (the first tick has no phase yet)
-            fs = FootstepState(robot, float(roll_pitch_yaw(robot.base_quat)[2]), np.zeros((NUM_LEGS, 3)), gait, self.clock.phi,
+            yaw = float(roll_pitch_yaw(robot.base_quat)[2])
+            fs = FootstepState(robot, yaw, np.zeros((NUM_LEGS, 3)), gait, self.clock.phi,
                                1.0 / float(command[4]), self.foot_radius, gait.base_height_m)
             xy = nominal_footholds(fs, command.astype(float))
         heights = self._maps.get(obs).height_at(xy)
