@@ -95,6 +95,10 @@ class GaitorPolicyConfig:
     # "decoded", where the decoder puts each foot at the latent phase of its next touchdown
     # (the paper's "next predicted footholds"), or "nominal", the expert's Raibert rule.
     footholds: str = "decoded"
+    # A swing foot stepping up that is still below the riser ahead of it is held where it is
+    # horizontally and lifted above the riser's top (0 turns this off).
+    riser_clearance_m: float = 0.0
+    riser_lookahead_m: float = 0.02
 
     def __post_init__(self) -> None:
         if self.footholds not in FOOTHOLD_SOURCES:
@@ -219,7 +223,8 @@ class GaitorPolicy(Policy):
         contact = contacts[0]
         q_des, qd_des, tau, failed, stance = self._whole_body(robot, rot, state, feet, contacts,
                                                               footholds, gait,
-                                                              command.astype(float))
+                                                              command.astype(float),
+                                                              self._maps.get(obs))
         self._stance_changed = self.last_tick is not None and bool(
             (stance != self.last_tick.stance).any())
         self._sync_clock(contacts > self.config.stance_threshold, float(command[3]),
@@ -403,7 +408,7 @@ class GaitorPolicy(Policy):
                 1.0 / (1.0 + np.exp(-logits.reshape(c.horizon, c.contacts))))
 
     def _whole_body(self, robot: RobotState, rot, state, feet_base, contacts, footholds, gait,
-                    command):
+                    command, height_map):
         """Track the decoded motion with the expert's WBC."""
         cfg, s = self.config, STATE_SLICES
         dyn = self.robot.dynamics(robot)
@@ -436,6 +441,9 @@ class GaitorPolicy(Policy):
         ticks = np.arange(len(ee))[:, None, None]  # the base moves on with the command
         feet = base_pos + np.einsum("ij,ktj->kti", base_rot, ee) + lin * CONTROL_DT_S * ticks
         foot_pos, foot_vel, foot_acc = np.einsum("dk,kfi->dfi", fit, feet)
+        if cfg.riser_clearance_m > 0:
+            self._guard_risers(height_map, dyn.foot_pos, stance, footholds, foot_pos, foot_vel,
+                               foot_acc)
         com_offset = dyn.com - robot.base_pos
         ref = WBCReference(
             stance=stance, com_pos=base_pos + com_offset, com_vel=lin, com_acc=np.zeros(3),
@@ -444,6 +452,31 @@ class GaitorPolicy(Policy):
             joint_pos=state[s["q"]].astype(float), max_normal_force=caps,
             com_xy_stiff=False, friction_coefficient=blended(float(gait), "friction_coefficient"))
         return (*self._guard.command(dyn, ref, robot.joint_pos), stance)
+
+    def _guard_risers(self, height_map, feet, stance, footholds, pos, vel, acc) -> None:
+        """Lift before travel (in place): a swing foot whose next foothold is higher than the
+        ground under it, and whose sphere, moved on towards that foothold by the look-ahead,
+        would be below the terrain there, is held where it is horizontally and its reference
+        raised to that terrain's top plus ``riser_clearance_m``."""
+        cfg, r = self.config, self.foot_radius
+        swing = np.flatnonzero(~stance)
+        if not len(swing):
+            return
+        now = feet[swing]
+        under = height_map.height_at(now[:, :2])
+        goal = footholds[swing]
+        up = goal[:, 2] - r > under + 0.02
+        toward = goal[:, :2] - now[:, :2]
+        dist = np.linalg.norm(toward, axis=1, keepdims=True)
+        ahead = now[:, :2] + toward / np.maximum(dist, 1e-6) * np.minimum(dist, cfg.riser_lookahead_m)
+        top = height_map.local_span_at(ahead, r)[1]
+        blocked = up & (now[:, 2] - r < top) & (top > under + 0.02)
+        for leg, keep, h in zip(swing[blocked], now[blocked], top[blocked]):
+            pos[leg, :2] = keep[:2]
+            pos[leg, 2] = max(pos[leg, 2], h + r + cfg.riser_clearance_m)
+            vel[leg, :2] = 0.0
+            vel[leg, 2] = max(vel[leg, 2], 0.0)
+            acc[leg] = 0.0
 
 
 __all__ = ["DEFAULT_WEIGHTS", "GaitorPolicy", "GaitorPolicyConfig", "GaitorTick"]

@@ -253,3 +253,38 @@ def test_config_overrides_nested_fields_and_reject_bad_ones():
         base.with_overrides({"wbc": 3.0})
     with pytest.raises(ValueError, match="footholds must be one of"):
         base.with_overrides({"footholds": "raibert"})
+
+
+def test_riser_guard_lifts_a_swing_foot_before_it_travels_into_a_step(policy):
+    """A swing foot below the top of the riser ahead, with its next foothold on top, is held
+    horizontally and lifted to the top plus the clearance; a foot already above the top, a
+    foot stepping on flat ground and a stance foot keep their references."""
+    import dataclasses
+
+    from gaitor_env.height_map import HeightMap, HeightMapConfig
+
+    grid = HeightMapConfig()
+    step = np.where(grid.local_points()[..., 0] > 0.30, 0.12, 0.0)  # a 12 cm riser at x = 0.3
+    height_map = HeightMap(step, np.zeros(2), 0.0, grid)
+    config = dataclasses.replace(policy.config, riser_clearance_m=0.03, riser_lookahead_m=0.04)
+    guarded = GaitorPolicy(policy.bundle, config)
+    r = guarded.foot_radius
+    feet = np.array([[0.27, 0.2, r + 0.05],  # below the top, 3 cm before the riser
+                     [0.27, -0.2, 0.12 + r + 0.01],  # already above the top
+                     [-0.3, 0.2, r + 0.05],  # stepping on flat ground
+                     [0.27, -0.2, r + 0.05]])  # like the first, but in stance
+    footholds = np.array([[0.40, 0.2, 0.12 + r], [0.40, -0.2, 0.12 + r],
+                          [-0.1, 0.2, r], [0.40, -0.2, 0.12 + r]])
+    stance = np.array([False, False, False, True])
+    pos = feet + np.array([0.05, 0.0, -0.01])  # the decoded references: forward and down
+    vel = np.tile([0.5, 0.0, -0.1], (4, 1))
+    acc = np.ones((4, 3))
+    new = [pos.copy(), vel.copy(), acc.copy()]
+    guarded._guard_risers(height_map, feet, stance, footholds, *new)
+    np.testing.assert_allclose(new[0][0], [0.27, 0.2, 0.12 + r + 0.03])
+    np.testing.assert_allclose(new[1][0], 0.0)
+    np.testing.assert_allclose(new[2][0], 0.0)
+    for leg in (1, 2, 3):
+        np.testing.assert_array_equal(new[0][leg], pos[leg])
+        np.testing.assert_array_equal(new[1][leg], vel[leg])
+        np.testing.assert_array_equal(new[2][leg], acc[leg])
