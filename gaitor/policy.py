@@ -27,7 +27,11 @@ from the performance predictor which feet carry load, with the load handed over 
 predicted lift-off. Three references come from outside the decoder, because the decoded ones
 drift in closed loop (measured; see the README): the horizontal base velocity is the
 operator's command, the base yaw is the heading its yaw rate integrates to, and the base
-height is the gait's nominal height over the loaded feet.
+height is the gait's nominal height over the loaded feet. One guard comes from outside the
+model, the expert swing's "lift before travel": a swing foot stepping up that would run into
+the riser ahead of it is held horizontally and lifted above the riser's top first (the
+decoded swing, which knows the step's height but not where the riser is, touched risers
+near their edges often before a fall; measured: see the README).
 """
 
 from __future__ import annotations
@@ -60,6 +64,7 @@ from gaitor_env.state import RobotState
 DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "gaitor.pt"
 FOOTHOLD_SOURCES = ("decoded", "nominal")
 RADIUS_TABLE = 64  # phases at which the planner's radius is evaluated for each z_g
+RISER_M = 0.02  # a rise of the terrain above this is a step for the riser guard
 DECODED_STEPS = 8  # decoded states (20 ms) fitted by a parabola: position, velocity, acceleration
 
 
@@ -95,10 +100,11 @@ class GaitorPolicyConfig:
     # "decoded", where the decoder puts each foot at the latent phase of its next touchdown
     # (the paper's "next predicted footholds"), or "nominal", the expert's Raibert rule.
     footholds: str = "decoded"
-    # A swing foot stepping up that is still below the riser ahead of it is held where it is
-    # horizontally and lifted above the riser's top (0 turns this off).
-    riser_clearance_m: float = 0.0
-    riser_lookahead_m: float = 0.02
+    # Lift before travel: a swing foot stepping up that would run into the riser ahead of it
+    # is held where it is horizontally and lifted this far above the riser's top (0 turns
+    # this off); "ahead" is this far on towards its next foothold.
+    riser_clearance_m: float = 0.04
+    riser_lookahead_m: float = 0.06
 
     def __post_init__(self) -> None:
         if self.footholds not in FOOTHOLD_SOURCES:
@@ -465,12 +471,12 @@ class GaitorPolicy(Policy):
         now = feet[swing]
         under = height_map.height_at(now[:, :2])
         goal = footholds[swing]
-        up = goal[:, 2] - r > under + 0.02
         toward = goal[:, :2] - now[:, :2]
         dist = np.linalg.norm(toward, axis=1, keepdims=True)
-        ahead = now[:, :2] + toward / np.maximum(dist, 1e-6) * np.minimum(dist, cfg.riser_lookahead_m)
-        top = height_map.local_span_at(ahead, r)[1]
-        blocked = up & (now[:, 2] - r < top) & (top > under + 0.02)
+        step = np.minimum(dist, cfg.riser_lookahead_m) / np.maximum(dist, 1e-6)
+        top = height_map.local_span_at(now[:, :2] + step * toward, r)[1]  # highest there
+        blocked = ((goal[:, 2] - r > under + RISER_M) & (top > under + RISER_M)
+                   & (now[:, 2] - r < top))
         for leg, keep, h in zip(swing[blocked], now[blocked], top[blocked]):
             pos[leg, :2] = keep[:2]
             pos[leg, 2] = max(pos[leg, 2], h + r + cfg.riser_clearance_m)
