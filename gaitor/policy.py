@@ -110,6 +110,9 @@ class GaitorPolicyConfig:
         if self.footholds not in FOOTHOLD_SOURCES:
             raise ValueError(f"footholds must be one of {FOOTHOLD_SOURCES}, "
                              f"got {self.footholds!r}")
+        if not (self.riser_clearance_m >= 0 and self.riser_lookahead_m > 0):
+            raise ValueError(f"riser_clearance_m must be >= 0 and riser_lookahead_m > 0, got "
+                             f"{self.riser_clearance_m} and {self.riser_lookahead_m}")
 
     def with_overrides(self, overrides: dict) -> "GaitorPolicyConfig":
         """A copy with ``overrides`` (plain values, e.g. parsed JSON) in place of the fields
