@@ -27,11 +27,13 @@ from the performance predictor which feet carry load, with the load handed over 
 predicted lift-off. Three references come from outside the decoder, because the decoded ones
 drift in closed loop (measured; see the README): the horizontal base velocity is the
 operator's command, the base yaw is the heading its yaw rate integrates to, and the base
-height is the gait's nominal height over the loaded feet. One guard comes from outside the
-model, the expert swing's "lift before travel": a swing foot stepping up that would run into
-the riser ahead of it is held horizontally and lifted above the riser's top first (the
-decoded swing, which knows the step's height but not where the riser is, touched risers
-near their edges often before a fall; measured: see the README).
+height is the gait's nominal height over the loaded feet. Two guards on the swing feet come
+from the height map, as the expert's swing does, because the decoded swing knows how high
+the next step is but not where the riser is or how far down the ground lies (measured: see
+the README): lift before travel, a swing foot stepping up that would run into the riser
+ahead of it is held horizontally and lifted above the riser's top first; and land on the
+sensed ground, in the last ticks before the predictor lands a swing foot its reference is
+brought down to the terrain it will land on.
 """
 
 from __future__ import annotations
@@ -105,6 +107,11 @@ class GaitorPolicyConfig:
     # this off); "ahead" is this far on towards its next foothold.
     riser_clearance_m: float = 0.04
     riser_lookahead_m: float = 0.06
+    # Land on the sensed ground: in the last ticks before the predictor lands a swing foot,
+    # its reference stays under a ceiling that comes down at this speed to landing_depth_m
+    # below the highest sensed terrain within its radius (0 turns this off).
+    landing_speed_mps: float = 1.0
+    landing_depth_m: float = 0.02
 
     def __post_init__(self) -> None:
         if self.footholds not in FOOTHOLD_SOURCES:
@@ -113,6 +120,9 @@ class GaitorPolicyConfig:
         if not (self.riser_clearance_m >= 0 and self.riser_lookahead_m > 0):
             raise ValueError(f"riser_clearance_m must be >= 0 and riser_lookahead_m > 0, got "
                              f"{self.riser_clearance_m} and {self.riser_lookahead_m}")
+        if not (self.landing_speed_mps >= 0 and self.landing_depth_m >= 0):
+            raise ValueError(f"landing_speed_mps and landing_depth_m must be >= 0, got "
+                             f"{self.landing_speed_mps} and {self.landing_depth_m}")
 
     def with_overrides(self, overrides: dict) -> "GaitorPolicyConfig":
         """A copy with ``overrides`` (plain values, e.g. parsed JSON) in place of the fields
@@ -450,9 +460,12 @@ class GaitorPolicy(Policy):
         ticks = np.arange(len(ee))[:, None, None]  # the base moves on with the command
         feet = base_pos + np.einsum("ij,ktj->kti", base_rot, ee) + lin * CONTROL_DT_S * ticks
         foot_pos, foot_vel, foot_acc = np.einsum("dk,kfi->dfi", fit, feet)
+        blocked = np.zeros(NUM_LEGS, dtype=bool)
         if cfg.riser_clearance_m > 0:
-            self._guard_risers(height_map, dyn.foot_pos, stance, footholds, foot_pos, foot_vel,
-                               foot_acc)
+            blocked = self._guard_risers(height_map, dyn.foot_pos, stance, footholds, foot_pos,
+                                         foot_vel, foot_acc)
+        if cfg.landing_speed_mps > 0:
+            self._land(height_map, loaded, ~stance & ~blocked, foot_pos, foot_vel, foot_acc)
         com_offset = dyn.com - robot.base_pos
         ref = WBCReference(
             stance=stance, com_pos=base_pos + com_offset, com_vel=lin, com_acc=np.zeros(3),
@@ -462,15 +475,16 @@ class GaitorPolicy(Policy):
             com_xy_stiff=False, friction_coefficient=blended(float(gait), "friction_coefficient"))
         return (*self._guard.command(dyn, ref, robot.joint_pos), stance)
 
-    def _guard_risers(self, height_map, feet, stance, footholds, pos, vel, acc) -> None:
+    def _guard_risers(self, height_map, feet, stance, footholds, pos, vel, acc) -> np.ndarray:
         """Lift before travel (in place): a swing foot whose next foothold is higher than the
         ground under it, and whose sphere, moved on towards that foothold by the look-ahead,
         would be below the terrain there, is held where it is horizontally and its reference
-        raised to that terrain's top plus ``riser_clearance_m``."""
+        raised to that terrain's top plus ``riser_clearance_m``. Returns (4,) the feet held."""
         cfg, r = self.config, self.foot_radius
         swing = np.flatnonzero(~stance)
+        out = np.zeros(NUM_LEGS, dtype=bool)
         if not len(swing):
-            return
+            return out
         now = feet[swing]
         under = height_map.height_at(now[:, :2])
         goal = footholds[swing]
@@ -486,6 +500,26 @@ class GaitorPolicy(Policy):
             vel[leg, :2] = 0.0
             vel[leg, 2] = max(vel[leg, 2], 0.0)
             acc[leg] = 0.0
+        out[swing[blocked]] = True
+        return out
+
+    def _land(self, height_map, loaded, swinging, pos, vel, acc) -> None:
+        """Land on the sensed ground (in place): a swing foot the predictor lands in k ticks
+        (within its horizon) stays under a ceiling ``landing_speed_mps * k * dt`` above its
+        touchdown height, ``landing_depth_m`` below the highest sensed terrain within its
+        radius of its reference; where it was above, it comes down at that speed."""
+        cfg, r = self.config, self.foot_radius
+        legs = np.flatnonzero(swinging & loaded.any(axis=0))
+        if not len(legs):
+            return
+        ticks = np.argmax(loaded[:, legs], axis=0)
+        touchdown = height_map.local_span_at(pos[legs, :2], r)[1] + r - cfg.landing_depth_m
+        ceiling = touchdown + cfg.landing_speed_mps * ticks * CONTROL_DT_S
+        above = pos[legs, 2] > ceiling
+        legs, ceiling = legs[above], ceiling[above]
+        pos[legs, 2] = ceiling
+        vel[legs, 2] = np.minimum(vel[legs, 2], -cfg.landing_speed_mps)
+        acc[legs, 2] = 0.0
 
 
 __all__ = ["DEFAULT_WEIGHTS", "GaitorPolicy", "GaitorPolicyConfig", "GaitorTick"]

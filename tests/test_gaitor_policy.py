@@ -290,3 +290,39 @@ def test_riser_guard_lifts_a_swing_foot_before_it_travels_into_a_step(policy):
         np.testing.assert_array_equal(new[0][leg], pos[leg])
         np.testing.assert_array_equal(new[1][leg], vel[leg])
         np.testing.assert_array_equal(new[2][leg], acc[leg])
+
+
+def test_landing_brings_a_swing_foot_down_to_the_sensed_ground(policy):
+    """A swing foot the predictor lands in k ticks is kept under a ceiling landing_speed * k
+    ticks above the sensed touchdown height (the highest terrain within its radius, less the
+    landing depth), and comes down at that speed; a foot already below it, a foot not landing
+    within the horizon and a stance foot keep their references."""
+    import dataclasses
+
+    from gaitor_env.constants import CONTROL_DT_S as dt
+    from gaitor_env.height_map import HeightMap, HeightMapConfig
+
+    grid = HeightMapConfig()
+    pallet = np.where(grid.local_points()[..., 0] > 0.30, 0.12, 0.0)  # 12 cm from x = 0.3 on
+    height_map = HeightMap(pallet, np.zeros(2), 0.0, grid)
+    config = dataclasses.replace(policy.config, landing_speed_mps=1.0, landing_depth_m=0.02)
+    landing = GaitorPolicy(policy.bundle, config)
+    r = landing.foot_radius
+    pos = np.array([[-0.2, 0.2, 0.15],  # 15 cm up over the ground, landing in 5 ticks
+                    [0.5, -0.2, 0.12 + r - 0.01],  # over the pallet, already low enough
+                    [-0.2, -0.2, 0.15],  # not landing within the horizon
+                    [0.5, 0.2, 0.30]])  # in stance
+    vel = np.tile([0.3, 0.0, -0.2], (4, 1))
+    acc = np.ones((4, 3))
+    loaded = np.zeros((20, 4), dtype=bool)
+    loaded[5:, 0] = loaded[5:, 1] = True
+    loaded[:, 3] = True
+    new = [pos.copy(), vel.copy(), acc.copy()]
+    landing._land(height_map, loaded, ~loaded[0], *new)
+    assert new[0][0, 2] == pytest.approx(r - 0.02 + 1.0 * 5 * dt)
+    assert new[1][0, 2] == -1.0 and new[2][0, 2] == 0.0
+    np.testing.assert_array_equal(new[0][0, :2], pos[0, :2])  # only the height changes
+    for leg in (1, 2, 3):
+        np.testing.assert_array_equal(new[0][leg], pos[leg])
+        np.testing.assert_array_equal(new[1][leg], vel[leg])
+        np.testing.assert_array_equal(new[2][leg], acc[leg])
