@@ -33,7 +33,8 @@ the next step is but not where the riser is or how far down the ground lies (mea
 the README): lift before travel, a swing foot stepping up that would run into the riser
 ahead of it is held horizontally and lifted above the riser's top first; and land on the
 sensed ground, in the last ticks before the predictor lands a swing foot its reference is
-brought down to the terrain it will land on.
+brought down to the terrain it will land on, where the feet stand or land on different
+heights.
 """
 
 from __future__ import annotations
@@ -464,7 +465,10 @@ class GaitorPolicy(Policy):
         if cfg.riser_clearance_m > 0:
             blocked = self._guard_risers(height_map, dyn.foot_pos, stance, footholds, foot_pos,
                                          foot_vel, foot_acc)
-        if cfg.landing_speed_mps > 0:
+        if cfg.landing_speed_mps > 0 and np.ptp(height_map.height_at(
+                np.concatenate([dyn.foot_pos[:, :2], footholds[:, :2]]))) > RISER_M:
+            # (only where the feet stand or land on different heights: on level ground the
+            # decoded landing is the data's own, and the guard cost the gait transition falls)
             self._land(height_map, loaded, ~stance & ~blocked, foot_pos, foot_vel, foot_acc)
         com_offset = dyn.com - robot.base_pos
         ref = WBCReference(
