@@ -66,9 +66,10 @@ def _write_gif(env, snapshots: list, path: Path) -> Path | None:
     return path
 
 
-# The default course, the first of the evaluation's 100 (pallets up to 8.4 cm). Gaitor crossed it
-# in all eight 100-course runs in the README, which cross 78-85 % of the courses.
-DEMO_SEED = 0
+# The default course, the second of the evaluation's 100 (two pallets up to 10.7 cm). The first,
+# seed 0, Gaitor crossed in all eleven 100-course runs before its landing guard, and fell on it
+# in the one run with it (see the README).
+DEMO_SEED = 1
 
 
 def run_demo(seed: int = DEMO_SEED, out_dir: str | Path = "outputs/demo",
