@@ -255,6 +255,8 @@ def test_config_overrides_nested_fields_and_reject_bad_ones():
         base.with_overrides({"footholds": "raibert"})
     with pytest.raises(ValueError, match="riser_clearance_m must be >= 0"):
         base.with_overrides({"riser_lookahead_m": 0.0})
+    with pytest.raises(ValueError, match="landing_speed_mps and landing_depth_m must be >= 0"):
+        base.with_overrides({"landing_depth_m": -0.01})
 
 
 def test_riser_guard_lifts_a_swing_foot_before_it_travels_into_a_step(policy):
