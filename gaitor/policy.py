@@ -34,7 +34,7 @@ the README): lift before travel, a swing foot stepping up that would run into th
 ahead of it is held horizontally and lifted above the riser's top first; and land on the
 sensed ground, in the last ticks before the predictor lands a swing foot its reference is
 brought down to the terrain it will land on, where the feet stand or land on different
-heights.
+heights (:mod:`gaitor.swing_guards`).
 """
 
 from __future__ import annotations
@@ -56,6 +56,7 @@ from expert.wbc import WBCConfig, WBCReference, WholeBodyController
 from expert.wbc.guarded import GuardedWBC
 from gaitor.numpy_mlp import NumpyMLP, StagedMLP
 from gaitor.state import STATE_SLICES, instant_features, relative_pose
+from gaitor.swing_guards import RISER_M, land_on_sensed_ground, lift_before_travel
 from gaitor.training import GaitorBundle, load_checkpoint
 from gaitor_env.action import encode_action
 from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
@@ -67,7 +68,6 @@ from gaitor_env.state import RobotState
 DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "gaitor.pt"
 FOOTHOLD_SOURCES = ("decoded", "nominal")
 RADIUS_TABLE = 64  # phases at which the planner's radius is evaluated for each z_g
-RISER_M = 0.02  # a rise of the terrain above this is a step for the riser guard
 DECODED_STEPS = 8  # decoded states (20 ms) fitted by a parabola: position, velocity, acceleration
 
 
@@ -461,15 +461,21 @@ class GaitorPolicy(Policy):
         ticks = np.arange(len(ee))[:, None, None]  # the base moves on with the command
         feet = base_pos + np.einsum("ij,ktj->kti", base_rot, ee) + lin * CONTROL_DT_S * ticks
         foot_pos, foot_vel, foot_acc = np.einsum("dk,kfi->dfi", fit, feet)
-        blocked = np.zeros(NUM_LEGS, dtype=bool)
+        r = self.foot_radius
+        ground = height_map.height_at(dyn.foot_pos[:, :2])  # (4,) under the feet
+        held = np.zeros(NUM_LEGS, dtype=bool)
         if cfg.riser_clearance_m > 0:
-            blocked = self._guard_risers(height_map, dyn.foot_pos, stance, footholds, foot_pos,
-                                         foot_vel, foot_acc)
-        if cfg.landing_speed_mps > 0 and np.ptp(height_map.height_at(
-                np.concatenate([dyn.foot_pos[:, :2], footholds[:, :2]]))) > RISER_M:
+            held = lift_before_travel(height_map, dyn.foot_pos, ground, ~stance, footholds,
+                                      foot_pos, foot_vel, foot_acc, radius=r,
+                                      clearance=cfg.riser_clearance_m,
+                                      lookahead=cfg.riser_lookahead_m)
+        if cfg.landing_speed_mps > 0 and np.ptp(
+                np.concatenate([ground, footholds[:, 2] - r])) > RISER_M:
             # (only where the feet stand or land on different heights: on level ground the
             # decoded landing is the data's own, and the guard cost the gait transition falls)
-            self._land(height_map, loaded, ~stance & ~blocked, foot_pos, foot_vel, foot_acc)
+            land_on_sensed_ground(height_map, loaded, ~stance & ~held, foot_pos, foot_vel,
+                                  foot_acc, radius=r, speed=cfg.landing_speed_mps,
+                                  depth=cfg.landing_depth_m)
         com_offset = dyn.com - robot.base_pos
         ref = WBCReference(
             stance=stance, com_pos=base_pos + com_offset, com_vel=lin, com_acc=np.zeros(3),
@@ -478,52 +484,6 @@ class GaitorPolicy(Policy):
             joint_pos=state[s["q"]].astype(float), max_normal_force=caps,
             com_xy_stiff=False, friction_coefficient=blended(float(gait), "friction_coefficient"))
         return (*self._guard.command(dyn, ref, robot.joint_pos), stance)
-
-    def _guard_risers(self, height_map, feet, stance, footholds, pos, vel, acc) -> np.ndarray:
-        """Lift before travel (in place): a swing foot whose next foothold is higher than the
-        ground under it, and whose sphere, moved on towards that foothold by the look-ahead,
-        would be below the terrain there, is held where it is horizontally and its reference
-        raised to that terrain's top plus ``riser_clearance_m``. Returns (4,) the feet held."""
-        cfg, r = self.config, self.foot_radius
-        swing = np.flatnonzero(~stance)
-        out = np.zeros(NUM_LEGS, dtype=bool)
-        if not len(swing):
-            return out
-        now = feet[swing]
-        under = height_map.height_at(now[:, :2])
-        goal = footholds[swing]
-        toward = goal[:, :2] - now[:, :2]
-        dist = np.linalg.norm(toward, axis=1, keepdims=True)
-        step = np.minimum(dist, cfg.riser_lookahead_m) / np.maximum(dist, 1e-6)
-        top = height_map.local_span_at(now[:, :2] + step * toward, r)[1]  # highest there
-        blocked = ((goal[:, 2] - r > under + RISER_M) & (top > under + RISER_M)
-                   & (now[:, 2] - r < top))
-        for leg, keep, h in zip(swing[blocked], now[blocked], top[blocked]):
-            pos[leg, :2] = keep[:2]
-            pos[leg, 2] = max(pos[leg, 2], h + r + cfg.riser_clearance_m)
-            vel[leg, :2] = 0.0
-            vel[leg, 2] = max(vel[leg, 2], 0.0)
-            acc[leg] = 0.0
-        out[swing[blocked]] = True
-        return out
-
-    def _land(self, height_map, loaded, swinging, pos, vel, acc) -> None:
-        """Land on the sensed ground (in place): a swing foot the predictor lands in k ticks
-        (within its horizon) stays under a ceiling ``landing_speed_mps * k * dt`` above its
-        touchdown height, ``landing_depth_m`` below the highest sensed terrain within its
-        radius of its reference; where it was above, it comes down at that speed."""
-        cfg, r = self.config, self.foot_radius
-        legs = np.flatnonzero(swinging & loaded.any(axis=0))
-        if not len(legs):
-            return
-        ticks = np.argmax(loaded[:, legs], axis=0)
-        touchdown = height_map.local_span_at(pos[legs, :2], r)[1] + r - cfg.landing_depth_m
-        ceiling = touchdown + cfg.landing_speed_mps * ticks * CONTROL_DT_S
-        above = pos[legs, 2] > ceiling
-        legs, ceiling = legs[above], ceiling[above]
-        pos[legs, 2] = ceiling
-        vel[legs, 2] = np.minimum(vel[legs, 2], -cfg.landing_speed_mps)
-        acc[legs, 2] = 0.0
 
 
 __all__ = ["DEFAULT_WEIGHTS", "GaitorPolicy", "GaitorPolicyConfig", "GaitorTick"]
