@@ -126,3 +126,18 @@ def test_inverse_kinematics_reaches_the_targets(robot, rng):
     target = robot.foot_positions(base, rot, C.NOMINAL_JOINT_POS + rng.uniform(-0.2, 0.2, 12))
     joints = robot.inverse_kinematics(base, rot, target, C.NOMINAL_JOINT_POS, iterations=8)
     assert np.abs(robot.foot_positions(base, rot, joints) - target).max() < 1e-6
+
+
+def test_fresh_solves_of_one_problem_give_the_same_bits(robot):
+    # proxsuite's AVX builds vary in the last bits with where their buffers lie in memory;
+    # expert.wbc loads the baseline build, which does not.
+    dyn = robot.dynamics(standing_state())
+    ref = dataclasses.replace(reference(dyn, (True, False, False, True)),
+                              com_vel=np.array([0.3, 0.1, 0.0]))
+    problem = WholeBodyController(robot).problem(dyn, ref)
+    solutions, ballast = [], []
+    for k in range(60):
+        ballast.append(np.ones(1 + 977 * k % 6000))  # moves where the solver's buffers lie
+        solutions.append(QPSolver().solve(problem))
+    spread = np.abs(np.array(solutions) - solutions[0]).max()
+    assert spread == 0.0

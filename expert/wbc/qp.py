@@ -5,17 +5,53 @@
 inequalities), which is what a failure carries and what the ``"qpsolvers"`` backend solves.
 The default backend keeps one warm-started ``proxsuite.proxqp.dense.QP`` per problem shape: the
 same solver qpsolvers calls "proxqp", without rebuilding it every tick (5x faster).
+
+proxsuite ships three builds and, on import, takes the AVX-512 or AVX2 one where the CPU has
+it. Those give solutions that differ in the last bits between solves of the same problem,
+depending on where their buffers happen to lie in memory, and a closed loop amplifies that
+into different runs. This module loads the baseline build, which gives the same bits every
+time at the same speed on the WBC's small problems (see docs/experiments.md#deterministic-qp).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import sys
+import types
+import warnings
 
 import numpy as np
-import proxsuite
-import qpsolvers
 
 from expert.errors import WBCInfeasible
+
+BASELINE_BUILD = "proxsuite_pywrap"  # proxsuite's build without AVX2 / AVX-512 kernels
+
+
+def _import_baseline_proxsuite() -> types.ModuleType:
+    """``proxsuite`` with its baseline build: its build chooser is told the CPU has no AVX2
+    or AVX-512 while the package loads. Only the first import in a process can choose (two
+    builds cannot live in one process); a later one gets what was loaded, with a warning."""
+    if "proxsuite" not in sys.modules:
+        chooser = types.ModuleType("proxsuite.instructionset")
+        chooser.has_AVX512F = chooser.has_AVX2 = lambda: False
+        sys.modules[chooser.__name__] = chooser
+        try:
+            import proxsuite
+        finally:
+            del sys.modules[chooser.__name__]
+    import proxsuite
+
+    build = getattr(getattr(proxsuite, "_submodule", None), "__name__", "").rsplit(".", 1)[-1]
+    if build != BASELINE_BUILD:
+        warnings.warn(f"proxsuite was imported before expert.wbc and loaded its {build!r} "
+                      "build, whose solutions vary in the last bits from run to run; import "
+                      "expert before proxsuite or qpsolvers for reproducible runs",
+                      RuntimeWarning, stacklevel=2)
+    return proxsuite
+
+
+proxsuite = _import_baseline_proxsuite()
+import qpsolvers  # noqa: E402  (after proxsuite: qpsolvers imports it too)
 
 _INF = 1e20
 
