@@ -27,6 +27,7 @@ import numpy as np
 from expert.gaits import Gait
 from expert.swing import quintic_to
 from gaitor_env.constants import LEG_IS_FRONT, LEG_IS_LEFT, NUM_LEGS
+from gaitor_env.rotations import rotation_yaw_pitch
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,13 +77,7 @@ class BaseReference:
     # commanded velocity (the pace's lateral orbit; zero for trot and crawl)
 
 
-def rotation_yaw_pitch(yaw: float, pitch: float) -> np.ndarray:
-    """Rz(yaw) @ Ry(pitch): a level-roll base turned by yaw and pitched (nose down > 0)."""
-    cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
-    return np.array([[cy * cp, -sy, cy * sp], [sy * cp, cy, sy * sp], [-sp, 0.0, cp]])
-
-
-def control_pitch(footholds: np.ndarray, foot_radius_m: float) -> float:
+def foothold_pitch(footholds: np.ndarray, foot_radius_m: float) -> float:
     """[rad] nose-up angle of the line from hind to front foothold heights (paper, Fig. 3)."""
     front, hind = footholds[LEG_IS_FRONT], footholds[~LEG_IS_FRONT]
     rise = front[:, 2].mean() - hind[:, 2].mean()
@@ -112,7 +107,7 @@ class SupportTerrain:
         support = np.where(stance[:, None], feet, footholds)
         terrain = support[:, 2].mean() - foot_radius_m
         self.terrain_z += dt / (c.height_time_constant_s + dt) * (terrain - self.terrain_z)
-        pitch_c = control_pitch(support, foot_radius_m)
+        pitch_c = foothold_pitch(support, foot_radius_m)
         self.pitch += dt / (c.pitch_time_constant_s + dt) * (-pitch_c - self.pitch)
         return support, pitch_c
 

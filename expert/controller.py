@@ -1,7 +1,7 @@
 """`ExpertController`: footstep planner -> gait schedule, swing and base motion -> whole-body QP.
 
 It sees only the env's observation and follows the stable-baselines3 policy protocol
-(:class:`expert.policy.Policy`), so
+(:class:`gaitor_env.policy.Policy`), so
 ``stable_baselines3.common.evaluation.evaluate_policy`` runs it. After every tick,
 :attr:`ExpertController.last_tick` says what it decided (planned joints, commanded joints,
 footholds, contact schedule, ...): the dataset and the metrics read it.
@@ -19,8 +19,8 @@ from expert.rl_footstep import planner_by_name
 from expert.gaits import Gait, GaitClock, gait_by_name, nearest_gait
 from expert.kinematics import RobotModel
 from expert.swing import SwingConfig, swing_apex, swing_reference
-from expert.policy import Policy
-from expert.wbc import WBCConfig, WBCReference, WholeBodyController
+from gaitor_env.policy import Policy, TickRecord
+from expert.wbc import WBCConfig, WBCReference, WholeBodyController, unloading_caps
 from expert.wbc.guarded import GuardedWBC
 from gaitor_env.action import encode_action
 from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
@@ -57,7 +57,7 @@ class ExpertConfig:
 
 
 @dataclasses.dataclass(frozen=True)
-class ExpertTick:
+class ExpertTick(TickRecord):
     """What the expert decided at one control tick."""
 
     phase: float  # gait phase in [0, 1)
@@ -68,26 +68,8 @@ class ExpertTick:
     footholds: np.ndarray  # (4, 3) [m] next touchdown of each foot centre, world
     foothold_terrain: np.ndarray  # (4,) [m] sensed terrain height under the footholds
     control_pitch: float  # [rad]
-    planned_joint_pos: np.ndarray  # (12,) [rad] joints of the motion plan (IK)
-    commanded_joint_pos: np.ndarray  # (12,) [rad] the WBC's joint command
     commanded_joint_vel: np.ndarray  # (12,) [rad/s]
     torques: np.ndarray  # (12,) [N·m] feed-forward
-    qp_failed: bool
-    qp_failures: int  # failures since the episode started
-    gave_up: bool
-
-
-def unloading_caps(stance: np.ndarray, to_liftoff_s: np.ndarray, unload_s: float,
-                   wbc: WBCConfig) -> np.ndarray | None:
-    """(4,) [N] normal-force caps of the WBC that ramp a stance foot's load down over the last
-    ``unload_s`` before its lift-off, so the others take it over smoothly; None when no foot
-    is unloading or fewer than two would keep their full load."""
-    unloading = stance & (to_liftoff_s < unload_s)
-    if not unloading.any() or (stance & ~unloading).sum() < 2:
-        return None
-    ramp = np.clip(to_liftoff_s / unload_s, 0.0, 1.0)
-    caps = wbc.min_normal_force_n + (wbc.max_normal_force_n - wbc.min_normal_force_n) * ramp
-    return np.where(unloading, caps, wbc.max_normal_force_n)
 
 
 class ExpertController(Policy):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from gaitor_env.errors import DatasetError  # noqa: F401  (the dataset's error, re-exported)
+
 
 class ExpertError(RuntimeError):
     """Base class of the expert's errors."""
@@ -17,7 +19,3 @@ class WBCInfeasible(ExpertError):
 
 class ControllerGaveUp(ExpertError):
     """The whole-body QP failed too many ticks in a row; the controller stops commanding."""
-
-
-class DatasetError(ExpertError, ValueError):
-    """A dataset is missing, truncated, corrupt or does not follow the schema."""

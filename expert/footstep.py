@@ -19,6 +19,7 @@ import numpy as np
 
 from expert.gaits import Gait
 from gaitor_env.constants import GRAVITY_MPS2, LEG_IS_FRONT, LEG_IS_LEFT, NUM_LEGS
+from gaitor_env.rotations import rot2d
 from gaitor_env.state import RobotState
 
 HeightFn = Callable[[np.ndarray], np.ndarray]
@@ -64,12 +65,6 @@ class FootstepState:
 class FootstepPlanner(Protocol):
     def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
         """(4, 3) [m] world foot-centre positions at each leg's next touchdown."""
-
-
-def rot2d(yaw: np.ndarray) -> np.ndarray:
-    """(..., 2, 2) planar rotations by ``yaw`` (...) [rad]."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
 
 
 def neutral_points(state: FootstepState, command: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -29,9 +29,10 @@ import numpy as np
 from gymnasium import spaces
 
 from expert.footstep import (FootstepState, HeuristicFootstepPlanner, nominal_foot_xy,
-                             nominal_footholds, rot2d)
+                             nominal_footholds)
 from expert.gaits import CRAWL, TROT, Gait
 from gaitor_env.constants import NOMINAL_JOINT_POS, NUM_LEGS
+from gaitor_env.rotations import rot2d
 from gaitor_env.height_map import HeightMap, HeightMapSensor
 from gaitor_env.rotations import quat_from_yaw
 from gaitor_env.state import RobotState

@@ -16,7 +16,7 @@ import math
 import numpy as np
 import torch
 
-from expert import metrics
+from gaitor_env import metrics
 from gaitor.data import EpisodeArrays, build_windows, window_ends
 from gaitor.state import STATE_SLICES
 from gaitor.training import GaitorBundle

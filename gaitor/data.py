@@ -64,7 +64,7 @@ class EpisodeArrays:
 
 
 def episode_arrays(episodes) -> EpisodeArrays:
-    """Concatenate dataset episodes (dicts of :class:`expert.dataset.DatasetReader`)."""
+    """Concatenate dataset episodes (dicts of :class:`gaitor_env.dataset.DatasetReader`)."""
     parts: dict[str, list] = {k: [] for k in ("instant", "pos", "rot", "step_delta", "contact",
                                               "terrain", "command", "gait", "phase", "episode")}
     lengths = []
@@ -93,7 +93,7 @@ INFO_KEYS = ("stance", "terrain_signal", "gait_label", "gait_phase")
 
 def load_dataset(path: str | Path) -> EpisodeArrays:
     """The training arrays of a dataset folder (reads only what x_k and the targets need)."""
-    from expert.dataset import DatasetReader
+    from gaitor_env.dataset import DatasetReader
 
     reader = DatasetReader(path)
     return episode_arrays(reader.iter_episodes(observations=OBS_KEYS + ("command",),

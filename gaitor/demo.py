@@ -13,7 +13,7 @@ from pathlib import Path
 import gymnasium as gym
 
 from expert import ExpertController
-from expert.evaluation import run_episode, side_by_side, summarize
+from gaitor_env.evaluation import run_episode, side_by_side, summarize
 from gaitor.policy import GaitorPolicy
 from gaitor.transition import (by_gait_label, format_by_gait_label, lag_monotone,
                                plot_transition, run_transition)

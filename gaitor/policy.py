@@ -45,14 +45,13 @@ from pathlib import Path
 
 import numpy as np
 
-from expert.base_motion import BaseMotionConfig, SupportTerrain, rotation_yaw_pitch
-from expert.controller import unloading_caps
-from expert.footstep import FootstepState, nominal_footholds, rot2d
+from expert.base_motion import BaseMotionConfig, SupportTerrain
+from expert.footstep import FootstepState, nominal_footholds
 from expert.gaits import GaitClock, blended, nearest_gait
 from expert.kinematics import RobotModel
 from expert.terrain_signal import TerrainFilter, TerrainFilterConfig, control_pitch
-from expert.policy import Policy
-from expert.wbc import WBCConfig, WBCReference, WholeBodyController
+from gaitor_env.policy import Policy, TickRecord
+from expert.wbc import WBCConfig, WBCReference, WholeBodyController, unloading_caps
 from expert.wbc.guarded import GuardedWBC
 from gaitor.numpy_mlp import NumpyMLP, StagedMLP
 from gaitor.state import STATE_SLICES, instant_features, relative_pose
@@ -62,7 +61,7 @@ from gaitor_env.action import encode_action
 from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
 from gaitor_env.height_map import HeightMapCache
 from gaitor_env.robot import urdf_facts
-from gaitor_env.rotations import quat_to_matrix, roll_pitch_yaw, so3_exp
+from gaitor_env.rotations import quat_to_matrix, roll_pitch_yaw, rot2d, rotation_yaw_pitch, so3_exp
 from gaitor_env.state import RobotState
 
 DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "gaitor.pt"
@@ -158,7 +157,7 @@ def _with_overrides(config, overrides, where: str):
 
 
 @dataclasses.dataclass(frozen=True)
-class GaitorTick:
+class GaitorTick(TickRecord):
     """What Gaitor decided at one tick (the same fields the evaluation reads of the expert)."""
 
     phase: float  # latent phase phi [rad]
@@ -168,11 +167,6 @@ class GaitorTick:
     stance: np.ndarray  # (4,) bool
     footholds: np.ndarray  # (4, 3) predicted next footholds (terrain input)
     terrain_signal: np.ndarray  # (2,) X_g
-    planned_joint_pos: np.ndarray  # (12,) decoded joints of the next tick
-    commanded_joint_pos: np.ndarray  # (12,) the WBC's joint command
-    qp_failed: bool
-    qp_failures: int
-    gave_up: bool
 
 
 class GaitorPolicy(Policy):

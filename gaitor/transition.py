@@ -13,9 +13,10 @@ import dataclasses
 import gymnasium as gym
 import numpy as np
 
-from expert import metrics
+from gaitor_env import metrics
 from gaitor_env.commands import Command, CommandSchedule
 from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.policy import last_tick
 from gaitor_env.terrain import TerrainSpec
 
 # (time [s], vx [m/s], gait label): keyframes of the linear schedule.
@@ -55,8 +56,8 @@ def run_transition(policy, seed: int, keyframes=TRANSITION_KEYFRAMES) -> Transit
         action, _ = policy.predict(obs, episode_start=np.array([start]))
         start = False
         obs, _, terminated, _, info = env.step(action)
-        tick = getattr(policy, "last_tick", None)
-        latent = getattr(tick, "latent", None)
+        tick = last_tick(policy)
+        latent = getattr(tick, "latent", None)  # Gaitor's record has its latent
         dims = getattr(getattr(policy, "bundle", None), "latent_dims", (0, 1))
         rows.append((obs["time"][0], obs["command"][3], obs["foot_contact"].copy(),
                      np.asarray(latent)[list(dims)] if latent is not None else np.zeros(2)))
@@ -77,7 +78,7 @@ def run_transitions(make_policy, seeds, workers: int = 1,
                     keyframes=TRANSITION_KEYFRAMES) -> list[TransitionRun]:
     """Transition episodes of a fresh policy from ``make_policy`` (picklable) over ``seeds``,
     in ``workers`` processes, in seed order."""
-    from expert.evaluation import map_seeds
+    from gaitor_env.evaluation import map_seeds
 
     runs = map_seeds(lambda part: (make_policy, part, keyframes), _transition_worker, seeds,
                      workers)

@@ -119,3 +119,15 @@ def so3_exp(vec: np.ndarray) -> np.ndarray:
     a = np.where(small, 1.0, np.sin(angle) / np.where(small, 1.0, angle))
     b = np.where(small, 0.5, (1 - np.cos(angle)) / np.where(small, 1.0, angle**2))
     return np.eye(3) + a * hat + b * (hat @ hat)
+
+
+def rotation_yaw_pitch(yaw: float, pitch: float) -> np.ndarray:
+    """Rz(yaw) @ Ry(pitch): a level-roll base turned by yaw and pitched (nose down > 0)."""
+    cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+    return np.array([[cy * cp, -sy, cy * sp], [sy * cp, cy, sy * sp], [-sp, 0.0, cp]])
+
+
+def rot2d(yaw: np.ndarray) -> np.ndarray:
+    """(..., 2, 2) planar rotations by ``yaw`` (...) [rad]."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)

@@ -4,7 +4,7 @@
         --workers 2 --seed 0 [--resume]
 
 The output folder follows Minari's layout: with MINARI_DATASETS_PATH=outputs/datasets,
-``minari.load_dataset("gaitor/pallets-v0")`` reads it; ``expert.dataset.DatasetReader(out)``
+``minari.load_dataset("gaitor/pallets-v0")`` reads it; ``gaitor_env.dataset.DatasetReader(out)``
 gives numpy arrays per episode. Kill it at any time; ``--resume`` continues the run.
 """
 
@@ -14,7 +14,7 @@ import os
 import sys
 
 from expert.dataset import GenerationConfig, generate
-from expert.errors import DatasetError
+from gaitor_env.errors import DatasetError
 
 
 def main() -> None:

@@ -10,8 +10,8 @@ import sys
 import gymnasium as gym
 
 import gaitor_env  # noqa: F401
-from expert.dataset import validate
-from expert.errors import DatasetError
+from gaitor_env.dataset import validate
+from gaitor_env.errors import DatasetError
 
 
 def main() -> None:

@@ -1,8 +1,6 @@
-"""The expert dataset: generation, storage in Minari's HDF5 layout, reading and validation."""
+"""The expert dataset's generation: episodes of the expert over seeded courses, written in the
+format of :mod:`gaitor_env.dataset` (crash-safe, resumable)."""
 
 from expert.dataset.generation import EpisodeTask, GenerationConfig, generate, make_task
-from expert.dataset.schema import DATASET_ID, INFO_FIELDS
-from expert.dataset.storage import DatasetReader, ValidationReport, validate
 
-__all__ = ["DATASET_ID", "DatasetReader", "EpisodeTask", "GenerationConfig", "INFO_FIELDS",
-           "ValidationReport", "generate", "make_task", "validate"]
+__all__ = ["EpisodeTask", "GenerationConfig", "generate", "make_task"]

@@ -9,7 +9,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from expert.dataset.schema import INFO_FIELDS
+from gaitor_env.dataset.schema import INFO_FIELDS
 from expert.terrain_signal import TerrainFilter, control_pitch
 
 CHUNK_ROWS = 400  # one second of data per chunk

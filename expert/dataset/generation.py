@@ -20,11 +20,11 @@ from pathlib import Path
 import numpy as np
 
 from expert.dataset.episode import EpisodeRecorder, write_episode_file
-from expert.dataset.schema import FORMAT
-from expert.dataset.storage import (EPISODES_DIR, assemble, episode_file_name,
+from gaitor_env.dataset.schema import FORMAT
+from gaitor_env.dataset.storage import (EPISODES_DIR, assemble, episode_file_name,
                                     finished_episode_files, parse_episode_file_name)
-from expert.errors import DatasetError
-from expert.evaluation import single_threaded_children
+from gaitor_env.errors import DatasetError
+from gaitor_env.evaluation import single_threaded_children
 from gaitor_env.constants import CONTROL_DT_S, GAIT_LABELS
 from gaitor_env.terrain import RandomCourseConfig, TerrainSpec
 

@@ -2,6 +2,7 @@
 
 from expert.wbc.controller import WBCCommand, WBCConfig, WBCReference, WholeBodyController
 from expert.wbc.qp import QPSolver, WBCProblem
+from expert.wbc.unloading import unloading_caps
 
 __all__ = ["QPSolver", "WBCCommand", "WBCConfig", "WBCProblem", "WBCReference",
-           "WholeBodyController"]
+           "WholeBodyController", "unloading_caps"]

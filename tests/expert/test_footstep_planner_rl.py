@@ -67,7 +67,7 @@ def test_shipped_weights_drive_a_short_course():
 
     import gaitor_env  # noqa: F401
     from expert import ExpertController
-    from expert.evaluation import run_episode
+    from gaitor_env.evaluation import run_episode
     from expert.rl_footstep import DEFAULT_WEIGHTS
     from gaitor_env.terrain import Pallet, TerrainSpec
 

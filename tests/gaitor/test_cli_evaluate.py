@@ -1,15 +1,10 @@
-"""scripts/evaluate.py's command line: the seeds it runs."""
+"""scripts/evaluate.py's command line (:mod:`gaitor.cli.evaluate`): the seeds it runs."""
 
 import argparse
-import importlib.util
-from pathlib import Path
 
 import pytest
 
-_SPEC = importlib.util.spec_from_file_location(
-    "evaluate_script", Path(__file__).parents[1] / "scripts" / "evaluate.py")
-evaluate_script = importlib.util.module_from_spec(_SPEC)
-_SPEC.loader.exec_module(evaluate_script)
+from gaitor.cli import evaluate as evaluate_script
 
 
 def test_seed_list_parses_and_rejects_bad_input():

@@ -6,7 +6,7 @@ import pytest
 import torch
 
 import gaitor_env  # noqa: F401
-from expert import metrics
+from gaitor_env import metrics
 from gaitor.policy import DEFAULT_WEIGHTS, GaitorPolicy, GaitorPolicyConfig
 from gaitor_env.terrain import TerrainSpec
 

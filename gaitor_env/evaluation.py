@@ -1,8 +1,8 @@
 """Closed-loop evaluation: run a policy over seeded courses, log every tick, summarise.
 
-A policy is anything with the stable-baselines3 ``predict`` protocol; if it also exposes
-``last_tick`` (``planned_joint_pos``, ``commanded_joint_pos``, ``qp_failures``), tracking
-RMSE and QP failures are measured too. The expert and Gaitor are evaluated by this one module.
+A policy is anything with the stable-baselines3 ``predict`` protocol; for a
+:class:`~gaitor_env.policy.Policy`, whose ``last_tick`` says what it planned and commanded,
+tracking RMSE and QP failures are measured too. The expert and Gaitor are evaluated by this one module.
 """
 
 from __future__ import annotations
@@ -18,8 +18,9 @@ from typing import Any, Callable
 import gymnasium as gym
 import numpy as np
 
-from expert import metrics
+from gaitor_env import metrics
 from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.policy import TickRecord, last_tick
 from gaitor_env.rotations import quat_to_matrix
 from gaitor_env.terrain import TerrainSpec
 
@@ -61,7 +62,7 @@ class EpisodeLog:
         self.rows: dict[str, list] = {k: [] for k in (
             "base_pos", "foot_world", "foot_base", "contact", "planned", "commanded")}
 
-    def add(self, obs: dict, tick) -> None:
+    def add(self, obs: dict, tick: TickRecord | None) -> None:
         rot = quat_to_matrix(obs["base_quat"])
         self.rows["base_pos"].append(obs["base_pos"].copy())
         self.rows["foot_base"].append(obs["foot_pos_base"].copy())
@@ -99,7 +100,7 @@ def run_episode(env: gym.Env, policy, seed: int, *, terrain=None, command=None,
         policy_s += time.perf_counter() - tic
         start = False
         obs, _, terminated, _, info = env.step(action)
-        log.add(obs, getattr(policy, "last_tick", None))
+        log.add(obs, last_tick(policy))
         clipped += info["torque_clipped"]
         if terminated:
             break
@@ -124,7 +125,7 @@ def _result(seed, course, cmd0, log, info, terminated, clipped, policy,
                                                 contact)
     touchdowns = metrics.touchdown_points(log.array("foot_world"), contact)
     edges = course.edge_distance(touchdowns) if len(touchdowns) else np.zeros(0)
-    tick = getattr(policy, "last_tick", None)
+    tick = last_tick(policy)
     rmse = (metrics.tracking_rmse(log.array("planned"), log.array("commanded"))
             if log.rows["planned"] else float("nan"))
     return EpisodeResult(
@@ -133,7 +134,7 @@ def _result(seed, course, cmd0, log, info, terminated, clipped, policy,
         mean_speed_mps=distance / seconds if seconds else 0.0,
         commanded_speed_mps=float(cmd0[0]), tracking_rmse_rad=rmse,
         swing_heights_m=heights.tolist(), swing_lengths_m=lengths.tolist(),
-        torque_clipped=int(clipped), qp_failures=int(getattr(tick, "qp_failures", 0)),
+        torque_clipped=int(clipped), qp_failures=tick.qp_failures if tick is not None else 0,
         edge_clearances_m=edges[edges < 0.3].tolist(),
         duty_factors=metrics.duty_factors(contact).tolist() if len(contact) else [],
         phase_lags=metrics.phase_lags(contact).tolist() if len(contact) else [],

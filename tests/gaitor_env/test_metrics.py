@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from expert import metrics
+from gaitor_env import metrics
 
 
 def gait_contacts(offsets, duty, cycles=6, ticks_per_cycle=288):

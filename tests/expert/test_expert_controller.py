@@ -7,7 +7,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 
 import gaitor_env  # noqa: F401
 from expert import ExpertController
-from expert.evaluation import run_episode, summarize
+from gaitor_env.evaluation import run_episode, summarize
 from gaitor_env.terrain import Pallet, TerrainSpec
 
 FLAT = TerrainSpec.flat()

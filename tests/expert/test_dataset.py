@@ -15,11 +15,12 @@ import numpy as np
 import pytest
 
 import gaitor_env  # noqa: F401
-from expert.dataset import DatasetReader, GenerationConfig, make_task, validate
-from expert.dataset.storage import finished_episode_files, parse_episode_file_name
-from expert.errors import DatasetError
+from expert.dataset import GenerationConfig, make_task
+from gaitor_env.dataset import DatasetReader, validate
+from gaitor_env.dataset.storage import finished_episode_files, parse_episode_file_name
+from gaitor_env.errors import DatasetError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SPACE = gym.make("GaitorPallet-v0").observation_space
 
 

@@ -1,4 +1,4 @@
-"""Assembling, reading and validating a dataset directory (layout: :mod:`expert.dataset.schema`).
+"""Assembling, reading and validating a dataset directory (layout: :mod:`gaitor_env.dataset.schema`).
 
 Generation writes each finished episode to ``<dir>/episodes/`` as its own file, atomically;
 :func:`assemble` then builds ``<dir>/data/main_data.hdf5`` and ``metadata.json`` from them, again
@@ -17,8 +17,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from expert.dataset.schema import INFO_FIELDS, STEP_KEYS, gait_name, minari_metadata
-from expert.errors import DatasetError
+from gaitor_env.dataset.schema import INFO_FIELDS, STEP_KEYS, gait_name, minari_metadata
+from gaitor_env.errors import DatasetError
 from gaitor_env.constants import CONTROL_DT_S
 
 EPISODES_DIR = "episodes"

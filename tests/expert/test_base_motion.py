@@ -3,9 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from expert.base_motion import (BaseMotionPlanner, SupportTerrain, control_pitch, pace_sway,
-                                rotation_yaw_pitch)
+from expert.base_motion import BaseMotionPlanner, SupportTerrain, foothold_pitch, pace_sway
 from expert.gaits import TROT
+from gaitor_env.rotations import rotation_yaw_pitch
 
 
 def test_pace_sway_is_a_periodic_orbit():
@@ -20,10 +20,10 @@ def test_pace_sway_is_a_periodic_orbit():
     assert yr == pytest.approx(-pace_sway(0.05, swing, d, h, True)[0])
 
 
-def test_control_pitch_and_rotation_signs():
+def test_foothold_pitch_and_rotation_signs():
     feet = np.array([[0.45, 0.3, 0.155], [-0.45, 0.3, 0.03], [0.45, -0.3, 0.155],
                      [-0.45, -0.3, 0.03]])
-    pitch_c = control_pitch(feet, 0.03)
+    pitch_c = foothold_pitch(feet, 0.03)
     assert pitch_c == pytest.approx(math.atan2(0.125, 0.9))  # front higher: nose up
     rot = rotation_yaw_pitch(0.0, -pitch_c)
     assert (rot @ [1, 0, 0])[2] > 0  # the nose points up

@@ -1,0 +1,199 @@
+"""Evaluate controllers in GaitorPallet-v0 over seeded episodes.
+
+    python scripts/evaluate.py --controller expert --gait trot --episodes 100 --seed 0 \\
+        --json outputs/expert_trot.json
+    python scripts/evaluate.py --controller expert gaitor --gait trot --episodes 100 \\
+        --json outputs/compare.json --markdown outputs/compare.md
+    python scripts/evaluate.py --controller gaitor --experiment transition --episodes 10
+    python scripts/evaluate.py --controller gaitor --seeds 1,2,4  # chosen courses
+    python scripts/evaluate.py --controller gaitor --policy-config '{"stance_threshold": 0.6}'
+
+Courses are drawn from the seeds (``--terrain FILE.json`` for a fixed one, ``--terrain flat``
+for flat ground); the command defaults to the gait's evaluation speed (trot 0.5, crawl 0.15,
+pace 0.3 m/s). Several controllers run on the same seeds; the report (JSON, and Markdown with
+``--markdown``) puts them side by side.
+"""
+
+import argparse
+import functools
+import json
+import os
+from pathlib import Path
+
+from expert.controller import ExpertController
+from gaitor_env.evaluation import evaluate, format_table, side_by_side, summarize
+from expert.rl_footstep import PLANNER_NAMES, RLFootstepPlanner
+from gaitor_env.terrain import RandomCourseConfig, TerrainSpec
+
+DEFAULT_SPEED = {"trot": 0.5, "crawl": 0.15, "pace": 0.3}
+GAIT_LABEL = {"trot": 1.0, "crawl": 0.0, "pace": -1.0}
+
+
+def parse_args():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--controller", nargs="+", choices=["expert", "gaitor"], default=["expert"])
+    p.add_argument("--experiment", choices=["courses", "transition"], default="courses")
+    p.add_argument("--gait", choices=sorted(DEFAULT_SPEED), default="trot")
+    p.add_argument("--planner", choices=PLANNER_NAMES, default="auto",
+                   help="footstep planner of the expert (auto: rl when its weights are shipped)")
+    p.add_argument("--checkpoint", default=None, help="Gaitor weights (default: shipped)")
+    p.add_argument("--policy-config", type=json_dict, default=None,
+                   help='Gaitor: JSON overrides of GaitorPolicyConfig fields, e.g. '
+                        '\'{"stance_threshold": 0.6, "wbc": {"swing_weight": 10}}\'')
+    p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--seed", type=int, default=0, help="first seed; episodes use seed .. seed+N-1")
+    p.add_argument("--seeds", type=seed_list, default=None,
+                   help="comma-separated seeds, e.g. 1,2,4 (instead of --seed and --episodes)")
+    p.add_argument("--terrain", default=None, help="course JSON, 'flat', or omit for random")
+    p.add_argument("--command", default=None, help='JSON, e.g. \'{"vx": 0.4, "gait": 1}\'')
+    p.add_argument("--max-seconds", type=float, default=None,
+                   help="episode length; default 20 s on flat ground, 1.5x the course time")
+    p.add_argument("--friction", type=float, default=None, help="override the ground friction")
+    p.add_argument("--added-mass", type=float, default=0.0, help="payload on the base [kg]")
+    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    p.add_argument("--json", type=Path, default=None, help="write the report here")
+    p.add_argument("--markdown", type=Path, default=None, help="write a Markdown table here")
+    p.add_argument("--figures", type=Path, default=Path("outputs/transition"),
+                   help="transition experiment: where the figures go")
+    args = p.parse_args()
+    if args.policy_config is not None:
+        if "gaitor" not in args.controller:
+            p.error("--policy-config configures Gaitor; add gaitor to --controller")
+        from gaitor.policy import GaitorPolicyConfig
+
+        try:
+            GaitorPolicyConfig().with_overrides(args.policy_config)
+        except (TypeError, ValueError) as err:
+            p.error(f"--policy-config: {err}")
+    return args
+
+
+def seed_list(text: str) -> list[int]:
+    """``--seeds``: "1,2,4" -> [1, 2, 4]."""
+    try:
+        seeds = [int(part) for part in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated integers such as 1,2,4, got {text!r}") from None
+    if any(seed < 0 for seed in seeds):
+        raise argparse.ArgumentTypeError(f"seeds must be non-negative, got {text!r}")
+    return seeds
+
+
+def json_dict(text: str) -> dict:
+    """``--policy-config``: a JSON object."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise argparse.ArgumentTypeError(f"expected a JSON object, got {text!r} ({err})") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"expected a JSON object, got {text!r}")
+    return value
+
+
+def seeds_of(args) -> list[int]:
+    return args.seeds if args.seeds is not None else list(range(args.seed,
+                                                                args.seed + args.episodes))
+
+
+def policy_factory(name: str, args):
+    if name == "gaitor":
+        from gaitor.policy import GaitorPolicy, GaitorPolicyConfig
+
+        config = GaitorPolicyConfig().with_overrides(args.policy_config or {})
+        return functools.partial(GaitorPolicy.load, args.checkpoint, config), "gaitor"
+    planner = args.planner
+    if planner == "auto":
+        planner = "rl" if RLFootstepPlanner.available() else "heuristic"
+    return (functools.partial(ExpertController, gait=args.gait, planner=planner),
+            f"expert ({planner} footsteps)")
+
+
+def course_override(args):
+    if args.terrain is None:
+        return None
+    spec = TerrainSpec.flat() if args.terrain == "flat" else TerrainSpec.from_json(args.terrain)
+    data = spec.to_dict()
+    if args.friction is not None:
+        data["friction"] = args.friction
+    return data
+
+
+def write(path: Path | None, text: str) -> None:
+    if path is None:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+    print(f"written: {path}")
+
+
+def courses(args) -> None:
+    command = (json.loads(args.command) if args.command
+               else {"vx": DEFAULT_SPEED[args.gait], "gait": GAIT_LABEL[args.gait]})
+    terrain = course_override(args)
+    env_kwargs = {"added_base_mass_kg": args.added_mass}
+    if args.friction is not None and terrain is None:
+        env_kwargs["random_course"] = RandomCourseConfig(friction=args.friction)
+    report = {}
+    for name in args.controller:
+        make_policy, label = policy_factory(name, args)
+        results = evaluate(make_policy, seeds_of(args),
+                           env_kwargs=env_kwargs, terrain=terrain, command=command,
+                           max_seconds=args.max_seconds, workers=args.workers)
+        summary = summarize(results)
+        summary["config"] = {"controller": label, "gait": args.gait, "command": command,
+                             "terrain": args.terrain or "random", "friction": args.friction,
+                             "added_mass_kg": args.added_mass, "seeds": seeds_of(args)}
+        if name == "gaitor":
+            summary["config"].update(checkpoint=args.checkpoint or "shipped",
+                                     policy_config=args.policy_config or {})
+        print(format_table(summary, f"{label} / {args.gait} / {len(results)} episodes"))
+        report[label] = summary
+    if len(report) > 1:
+        print(side_by_side(report))
+        write(args.markdown, side_by_side(report) + "\n")
+    write(args.json, json.dumps(report if len(report) > 1 else next(iter(report.values())),
+                                indent=2))
+
+
+def transition(args) -> None:
+    from gaitor.transition import (by_gait_label, format_by_gait_label, lag_monotone,
+                                   plot_transition, run_transitions)
+    from gaitor_env.plotting import save_figure
+
+    make_policy, label = policy_factory(args.controller[0], args)
+    runs = run_transitions(make_policy, seeds_of(args),
+                           workers=args.workers)
+    by_label = [by_gait_label(r) for r in runs]
+    report = {"controller": label, "episodes": len(runs),
+              "falls": int(sum(r.fell for r in runs)),
+              "runs": [{"seed": r.seed, "fell": r.fell, "seconds": round(r.seconds, 2),
+                        "lag_monotone": lag_monotone(t), **t} for r, t in zip(runs, by_label)]}
+    tables = {f"closed loop, seed {runs[0].seed}": report["runs"][0]}
+    if args.controller[0] == "gaitor":  # also the decoder's own gaits, open loop
+        from gaitor.analysis import intermediate_gaits
+
+        report.update(checkpoint=args.checkpoint or "shipped",
+                      policy_config=args.policy_config or {})
+        decoded = intermediate_gaits(make_policy().bundle)
+        report["decoded"] = {"lag_monotone": lag_monotone(decoded), **decoded}
+        tables["decoded, open loop"] = report["decoded"]
+    save_figure(plot_transition(runs[0]), args.figures / "transition_seed{}.png".format(runs[0].seed))
+    print(json.dumps({k: report[k] for k in ("controller", "episodes", "falls")}, indent=2))
+    print("lag monotone in g:", sum(r["lag_monotone"] for r in report["runs"]), "of",
+          len(runs), "runs")
+    for name, table in tables.items():
+        print(f"{name}: lag monotone {table['lag_monotone']}")
+        print(format_by_gait_label(table))
+    write(args.json, json.dumps(report, indent=2))
+
+
+def main() -> None:
+    args = parse_args()
+    (transition if args.experiment == "transition" else courses)(args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,9 @@
+"""The dataset format: its schema (Minari's HDF5 layout), assembling, reading, validation.
+
+The expert writes datasets (:mod:`expert.dataset`); Gaitor and the scripts read them here.
+"""
+
+from gaitor_env.dataset.schema import DATASET_ID, INFO_FIELDS
+from gaitor_env.dataset.storage import DatasetReader, ValidationReport, validate
+
+__all__ = ["DATASET_ID", "DatasetReader", "INFO_FIELDS", "ValidationReport", "validate"]
