@@ -4,13 +4,38 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+
+import gaitor_env  # noqa: E402
+from gaitor_env.evaluation import run_episode  # noqa: E402
+from gaitor_env.terrain import TerrainSpec  # noqa: E402
 
 
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+@pytest.fixture
+def make_env():
+    """``make_env(terrain=flat, **kwargs)``: an unwrapped GaitorPallet-v0 (no time limit)."""
+    def make(terrain=None, **kwargs) -> gaitor_env.GaitorPalletEnv:
+        terrain = TerrainSpec.flat() if terrain is None else terrain
+        return gym.make(gaitor_env.ENV_ID, terrain=terrain, **kwargs).unwrapped
+    return make
+
+
+@pytest.fixture
+def run_controller(make_env):
+    """``run_controller(policy, command, seconds=None, terrain=flat, seed=0, **env_kwargs)``:
+    one episode through the evaluation's own loop; returns (EpisodeResult, EpisodeLog)."""
+    def run(policy, command: dict, seconds: float | None = None, terrain=None, seed: int = 0,
+            **env_kwargs):
+        return run_episode(make_env(terrain, **env_kwargs), policy, seed, command=command,
+                           max_seconds=seconds)
+    return run
 
 
 TINY_DATASET = {"gait_mix": ("pace",), "pace_seconds": 5.0}  # 2 episodes of 5 s

@@ -7,23 +7,21 @@ from stable_baselines3.common.evaluation import evaluate_policy
 
 import gaitor_env  # noqa: F401
 from expert import ExpertController
-from gaitor_env.evaluation import run_episode, summarize
+from expert.gaits import gait_by_name
+from gaitor_env.evaluation import summarize
 from gaitor_env.terrain import Pallet, TerrainSpec
 
 FLAT = TerrainSpec.flat()
 CLIMB = TerrainSpec(pallets=(Pallet((1.6, 0.0), (1.2, 1.6), 0.10),), goal_x=3.0)
 
 
-def flat_run(gait, vx, seconds):
-    env = gym.make("GaitorPallet-v0", terrain=FLAT).unwrapped
-    label = {"trot": 1.0, "crawl": 0.0, "pace": -1.0}[gait]
-    result, log = run_episode(env, ExpertController(gait=gait), 0,
-                              command={"vx": vx, "gait": label}, max_seconds=seconds)
-    return result, log
+def flat_run(run_controller, gait, vx, seconds):
+    command = {"vx": vx, "gait": gait_by_name(gait).label}
+    return run_controller(ExpertController(gait=gait), command, seconds)
 
 
-def test_trots_three_seconds_on_flat_ground():
-    result, log = flat_run("trot", 0.5, 3.0)
+def test_trots_three_seconds_on_flat_ground(run_controller):
+    result, log = flat_run(run_controller, "trot", 0.5, 3.0)
     assert not result.fell and result.seconds == pytest.approx(3.0)
     assert result.distance_m > 0.8  # about 0.45 m/s after the start
     assert 0.06 < np.mean(result.swing_heights_m) < 0.12
@@ -34,15 +32,14 @@ def test_trots_three_seconds_on_flat_ground():
 
 
 @pytest.mark.parametrize("gait, vx", [("crawl", 0.15), ("pace", 0.3)])
-def test_crawls_and_paces_on_flat_ground(gait, vx):
-    result, _ = flat_run(gait, vx, 3.0)
+def test_crawls_and_paces_on_flat_ground(run_controller, gait, vx):
+    result, _ = flat_run(run_controller, gait, vx, 3.0)
     assert not result.fell and result.distance_m > 0.25 * vx * 3.0
 
 
-def test_climbs_a_ten_centimetre_pallet():
-    env = gym.make("GaitorPallet-v0", terrain=CLIMB).unwrapped
-    result, log = run_episode(env, ExpertController(gait="trot"), 0,
-                              command={"vx": 0.5, "gait": 1.0})
+def test_climbs_a_ten_centimetre_pallet(run_controller):
+    result, log = run_controller(ExpertController(gait="trot"), {"vx": 0.5, "gait": 1.0},
+                                 terrain=CLIMB)
     assert result.success and not result.fell
     feet_z = log.array("foot_world")[:, :, 2]
     assert feet_z.max() > 0.10 + 0.03  # the feet really went up onto the pallet
