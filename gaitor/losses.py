@@ -12,9 +12,9 @@ import torch.nn.functional as F
 @dataclasses.dataclass(frozen=True)
 class LossConfig:
     contact_weight: float = 1.0  # gamma of the BCE term
-    # GECO's tolerance on the normalised MSE. At 0.4, eight of the ten latent dimensions
-    # collapse to the prior and the phase runs round the other two, as in the paper; at 0.1
-    # all ten stay in use and no dimension pair carries the phase (measured, see the README).
+    # GECO's tolerance on the normalised MSE: loose enough that most latent dimensions
+    # collapse to the prior and the gait phase runs round the other two, as in the paper
+    # (docs/experiments.md#geco-tolerance).
     reconstruction_target: float = 0.4
     beta_init: float = 1e-3
     beta_min: float = 1e-6
@@ -22,7 +22,7 @@ class LossConfig:
     geco_step: float = 0.05  # step size of log(beta)
     geco_smoothing: float = 0.99  # moving average of the constraint
     # Weight of the phase-consistency term of the fine-tuning stage (beyond the paper; see
-    # :func:`phase_rotation_loss`); 0 leaves it out.
+    # :func:`phase_rotation_loss` and docs/experiments.md#phase-stage); 0 leaves it out.
     phase_weight: float = 1.0
 
 
