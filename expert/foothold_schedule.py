@@ -1,0 +1,63 @@
+"""When the expert re-plans its footholds, and which of the new ones it takes.
+
+The footstep planner runs at every lift-off and every ``replan_ticks`` ticks (50 Hz). A
+swinging foot's foothold is frozen late in its swing, and from mid-swing on a new foothold must
+keep the old one's height: the base has no time left to adapt to another.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from expert.footstep import FootstepPlanner, FootstepState
+from expert.legs import LegStates
+from gaitor_env.height_map import HeightMap
+
+
+class FootholdScheduler:
+    """Re-plans the footholds of :class:`~expert.legs.LegStates`; :meth:`reset` at every
+    episode start.
+
+    Args:
+        planner: the footstep planner.
+        replan_ticks: re-plan every this many ticks (and at every lift-off).
+        freeze_progress: a swing's foothold is fixed from this swing progress on.
+        height_lock_progress: from this swing progress on, a new foothold must keep the
+            current one's height ...
+        height_lock_tol_m: [m] ... within this.
+    """
+
+    def __init__(self, planner: FootstepPlanner, replan_ticks: int, freeze_progress: float,
+                 height_lock_progress: float, height_lock_tol_m: float) -> None:
+        self.planner = planner
+        self.replan_ticks = replan_ticks
+        self.freeze_progress = freeze_progress
+        self.height_lock_progress = height_lock_progress
+        self.height_lock_tol_m = height_lock_tol_m
+        self.reset()
+
+    def reset(self) -> None:
+        """Restart the tick count."""
+        self.ticks = 0  # ticks since the episode started
+
+    def due(self, lifted: np.ndarray) -> bool:
+        """Count this tick; whether to re-plan now (a leg in ``lifted`` (4,) bool lifted off
+        this tick, or the re-planning period is up)."""
+        self.ticks += 1
+        return bool(lifted.any() or self.ticks % self.replan_ticks == 0)
+
+    def replan(self, state: FootstepState, command: np.ndarray, height_map: HeightMap,
+               legs: LegStates) -> None:
+        """Plan footholds for ``state`` and ``command`` (5,) over ``height_map`` and move
+        those of ``legs`` that may still move."""
+        plan = self.planner.plan(state, command, height_map)  # (4, 3) [m] world
+        legs.retarget(plan, self.movable(plan, legs), height_map.height_at,
+                      state.gait.swing_height_m)
+
+    def movable(self, plan: np.ndarray, legs: LegStates) -> np.ndarray:
+        """(4,) bool: the legs whose foothold may move to ``plan`` (4, 3) [m]: stance legs,
+        and swinging legs before the freeze whose new foothold keeps the height once the
+        height lock is on."""
+        locked = legs.swinging & (legs.progress >= self.height_lock_progress) & (
+            np.abs(plan[:, 2] - legs.footholds[:, 2]) > self.height_lock_tol_m)
+        return (~legs.swinging | (legs.progress < self.freeze_progress)) & ~locked

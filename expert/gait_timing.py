@@ -1,0 +1,107 @@
+"""The expert's gait timing: the start delay, then the gait clock, which waits for a late foot.
+
+:class:`GaitTimer` is the stateful part (reset at every episode start); each tick it returns a
+:class:`GaitTiming`, the value the other parts read: gait, phase, cycle period, scheduled
+stance and how far the start delay has gone.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+
+import numpy as np
+
+from expert.gaits import TROT, Gait, GaitClock
+from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
+
+LateFootTest = Callable[[np.ndarray], bool]
+"""Next tick's scheduled stance (4,) bool -> whether a lift-off into it must wait for a late
+foot (see :meth:`expert.legs.LegStates.waits_for_late_foot`)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class GaitTiming:
+    """The gait timing of one tick."""
+
+    gait: Gait
+    phase: float  # gait phase phi in [0, 1)
+    period_s: float  # [s] gait cycle duration, 1 / commanded cadence
+    elapsed_s: float  # [s] since the episode started
+    start_delay_s: float  # [s] standing (pace: swaying) before the first step
+    schedule: np.ndarray  # (4,) bool scheduled stance; all True while standing
+
+    @property
+    def standing(self) -> bool:
+        """Still in the start delay: every foot is scheduled down."""
+        return self.elapsed_s <= self.start_delay_s
+
+    @property
+    def start_progress(self) -> float | None:
+        """Fraction of the start delay gone by; None once stepping."""
+        return self.elapsed_s / self.start_delay_s if self.standing else None
+
+    @property
+    def swing_duration_s(self) -> float:
+        """[s] duration of a scheduled swing."""
+        return (1.0 - self.gait.duty_factor) * self.period_s
+
+    def time_to_liftoff(self) -> np.ndarray:
+        """(4,) [s] until each leg's next scheduled lift-off. While standing, the legs that
+        swing first lift off when the start delay ends, and the others a cycle later than
+        the gait clock says."""
+        to_liftoff = self.gait.time_to_liftoff(self.phase, self.period_s)
+        if self.standing:
+            first = ~self.gait.in_stance(self.phase)
+            to_liftoff = np.where(first, self.start_delay_s - self.elapsed_s, to_liftoff + 1.0)
+        return to_liftoff
+
+
+class GaitTimer:
+    """Stands for ``start_delay_s``, then advances the gait phase by the commanded cadence;
+    it holds the phase (at most ``max_wait_s`` in a row) where advancing would lift a foot
+    off while a foot that should be down by then is still in the air, so the legs that would
+    lift next keep carrying the robot.
+
+    Args:
+        start_delay_s: [s] standing before the first step.
+        max_wait_s: [s] longest the clock waits for a late foot.
+    """
+
+    def __init__(self, start_delay_s: float, max_wait_s: float) -> None:
+        self.start_delay_s = start_delay_s
+        self.max_wait_s = max_wait_s
+        self.reset(TROT)
+
+    def reset(self, gait: Gait) -> None:
+        """Start an episode in ``gait``: phase 0, standing."""
+        self.gait = gait
+        self.clock = GaitClock(0.0)
+        self.elapsed_s = 0.0  # [s] since the episode started
+        self._waited_s = 0.0  # [s] the clock has held the phase for a late foot, in a row
+
+    @property
+    def stepping(self) -> bool:
+        """The start delay was over at the last tick."""
+        return self.elapsed_s >= self.start_delay_s
+
+    def advance(self, cadence_hz: float, waits_for_late_foot: LateFootTest) -> GaitTiming:
+        """One tick at ``cadence_hz`` [1/s]: the timing of this tick."""
+        period_s = 1.0 / cadence_hz
+        self.elapsed_s += CONTROL_DT_S
+        standing = self.elapsed_s <= self.start_delay_s
+        if not standing:
+            self._advance_clock(cadence_hz, waits_for_late_foot)
+        phase = self.clock.phi
+        schedule = np.ones(NUM_LEGS, dtype=bool) if standing else self.gait.in_stance(phase)
+        return GaitTiming(gait=self.gait, phase=phase, period_s=period_s,
+                          elapsed_s=self.elapsed_s, start_delay_s=self.start_delay_s,
+                          schedule=schedule)
+
+    def _advance_clock(self, cadence_hz: float, waits_for_late_foot: LateFootTest) -> None:
+        nxt = (self.clock.phi + cadence_hz * CONTROL_DT_S) % 1.0
+        if waits_for_late_foot(self.gait.in_stance(nxt)) and self._waited_s < self.max_wait_s:
+            self._waited_s += CONTROL_DT_S
+            return
+        self._waited_s = 0.0
+        self.clock.phi = nxt

@@ -1,0 +1,119 @@
+"""Each leg's swing/stance state, and the foot references that follow from it.
+
+A leg lifts off where its schedule turns from stance to swing, swings from its lift-off
+position to its foothold over an apex, and is in stance again when it touches the ground late
+enough in the swing; a foot in stance holds where it landed. All positions are foot-sphere
+centres in the world frame [m].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from expert.footstep import HeightFn
+from expert.gait_timing import GaitTiming
+from expert.swing import SwingConfig, swing_apex, swing_reference
+from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
+
+Vectors3 = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+class LegStates:
+    """Swing and stance of the four legs; :meth:`reset` at every episode start.
+
+    Args:
+        early_touchdown_progress: a contact from this swing progress on ends the swing.
+        foot_radius_m: [m] radius of the foot sphere.
+        swing: shape of the swing trajectories.
+    """
+
+    def __init__(self, early_touchdown_progress: float, foot_radius_m: float,
+                 swing: SwingConfig) -> None:
+        self.early_touchdown_progress = early_touchdown_progress
+        self.foot_radius_m = foot_radius_m
+        self.swing = swing
+        self.reset(np.zeros((NUM_LEGS, 3)))
+
+    def reset(self, feet: np.ndarray) -> None:
+        """All four feet in stance at ``feet`` (4, 3) [m], world; their footholds there."""
+        self.swinging = np.zeros(NUM_LEGS, dtype=bool)  # (4,)
+        self._schedule = np.ones(NUM_LEGS, dtype=bool)  # (4,) last tick's scheduled stance
+        self.progress = np.zeros(NUM_LEGS)  # (4,) swing progress (may exceed 1 when late)
+        self.swing_start = feet.copy()  # (4, 3) [m] where each swing lifted off
+        self.swing_duration = np.ones(NUM_LEGS)  # (4,) [s] of each leg's current swing
+        self.apex = feet[:, 2].copy()  # (4,) [m] apex height of each swing, world z
+        self.footholds = feet.copy()  # (4, 3) [m] next touchdown of each foot
+        self.stance_pos = feet.copy()  # (4, 3) [m] where each stance foot landed
+
+    @property
+    def stance(self) -> np.ndarray:
+        """(4,) bool: legs in stance (a fresh array)."""
+        return ~self.swinging
+
+    @property
+    def swing_progress(self) -> np.ndarray:
+        """(4,) swing progress of each leg, 0 in stance."""
+        return np.where(self.swinging, self.progress, 0.0)
+
+    def waits_for_late_foot(self, next_schedule: np.ndarray) -> bool:
+        """Whether moving to ``next_schedule`` (4,) bool would lift a stance foot off while
+        a foot scheduled down by then is still swinging late in its swing."""
+        lifting = ~self.swinging & self._schedule & ~next_schedule
+        late = self.swinging & next_schedule & (self.progress >= self.early_touchdown_progress)
+        return bool(lifting.any() and late.any())
+
+    def update(self, timing: GaitTiming, contact: np.ndarray, feet: np.ndarray) -> np.ndarray:
+        """Advance one tick: lift-offs where the schedule turns to swing, swing progress,
+        touchdowns where a late-enough swing foot has contact.
+
+        Args:
+            timing: this tick's gait timing.
+            contact: (4,) bool measured foot contact.
+            feet: (4, 3) [m] measured foot centres, world.
+
+        Returns:
+            (4,) bool: the legs that lifted off this tick.
+        """
+        # Lift-off happens where the schedule turns from stance to swing, not wherever it says
+        # swing: a foot that landed early stays down until its next scheduled swing.
+        lifted = ~self.swinging & self._schedule & ~timing.schedule
+        self._schedule = timing.schedule
+        if lifted.any():
+            self.swinging |= lifted
+            self.progress[lifted] = 0.0
+            self.swing_start[lifted] = feet[lifted]
+            self.swing_duration[lifted] = timing.swing_duration_s
+        self.progress[self.swinging] += CONTROL_DT_S / self.swing_duration[self.swinging]
+        # A late foot keeps lowering (swing_reference) until it finds the ground.
+        landed = (self.swinging & ~lifted & contact
+                  & (self.progress >= self.early_touchdown_progress))
+        if landed.any():
+            self.swinging &= ~landed
+            self.stance_pos[landed] = feet[landed]
+        return lifted
+
+    def retarget(self, footholds: np.ndarray, legs: np.ndarray, height_at: HeightFn,
+                 nominal_height_m: float) -> None:
+        """Move the footholds of ``legs`` (4,) bool to ``footholds`` (4, 3) [m], world, and
+        re-plan the apex of those that are swinging over the terrain of ``height_at``
+        (world points (..., 2) -> heights (...)), ``nominal_height_m`` above their ends."""
+        self.footholds[legs] = footholds[legs]
+        swinging = self.swinging & legs
+        if swinging.any():
+            self.apex[swinging] = swing_apex(self.swing_start[swinging], self.footholds[swinging],
+                                             nominal_height_m, height_at, self.foot_radius_m,
+                                             self.swing)
+
+    def reference(self, feet: np.ndarray) -> Vectors3:
+        """Reference positions [m], velocities [m/s] and accelerations [m/s^2], each (4, 3),
+        world, of all feet: stance feet hold where they landed, swing feet follow their
+        swing; ``feet`` (4, 3) [m] are the measured ones."""
+        pos, vel, acc = feet.copy(), np.zeros((NUM_LEGS, 3)), np.zeros((NUM_LEGS, 3))
+        pos[~self.swinging] = self.stance_pos[~self.swinging]
+        legs = np.flatnonzero(self.swinging)
+        if len(legs):
+            p, v, a = swing_reference(self.swing_start[legs], self.footholds[legs],
+                                      self.apex[legs], self.progress[legs],
+                                      self.swing_duration[legs], self.swing)
+            pos[legs], vel[legs], acc[legs] = p, v, a
+        return pos, vel, acc

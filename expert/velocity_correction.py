@@ -1,0 +1,52 @@
+"""The leaky integral of the base-velocity error that corrects the command the planners see.
+
+Raibert stepping leaves a steady-state velocity error (friction, impacts): the integral of
+that error, leaking back to zero and clipped, is added to the commanded velocity. See
+docs/experiments.md#velocity-integral.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gaitor_env.constants import CONTROL_DT_S
+
+
+class VelocityCorrection:
+    """Corrects ``command[:2]`` (v_x, v_y [m/s], base frame) by a leaky, clipped integral of
+    the velocity error; :meth:`reset` at every episode start.
+
+    Args:
+        gain: [1/s] integral gain on the velocity error.
+        leak_s: [s] time constant with which the integral leaks back to zero.
+        limit_mps: [m/s] bound of each component of the correction.
+    """
+
+    def __init__(self, gain: float, leak_s: float, limit_mps: float) -> None:
+        self.gain = gain
+        self.leak_s = leak_s
+        self.limit_mps = limit_mps
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the integral."""
+        self.integral = np.zeros(2)  # (2,) [m/s] base frame, the correction now
+
+    def corrected(self, command: np.ndarray, base_lin_vel: np.ndarray,
+                  active: bool) -> np.ndarray:
+        """The (5,) command with the correction added to its (v_x, v_y); unchanged (and the
+        integral left alone) while not ``active``.
+
+        Args:
+            command: (5,) env command (v_x, v_y, yaw rate, gait label, cadence).
+            base_lin_vel: (3,) [m/s] measured base velocity, base frame.
+            active: whether the robot is stepping (the start delay is over).
+        """
+        if not active:
+            return command
+        error = command[:2] - base_lin_vel[:2]
+        self.integral += CONTROL_DT_S * (self.gain * error - self.integral / self.leak_s)
+        self.integral = np.clip(self.integral, -self.limit_mps, self.limit_mps)
+        corrected = command.copy()
+        corrected[:2] += self.integral
+        return corrected
