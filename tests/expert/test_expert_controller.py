@@ -53,3 +53,36 @@ def test_stable_baselines3_evaluate_policy_runs_the_expert():
     mean_reward, _ = evaluate_policy(ExpertController(gait="trot"), env, n_eval_episodes=1,
                                      warn=False)
     assert mean_reward > 0.5 * 400  # alive and roughly tracking for the whole second
+
+
+def test_gait_none_takes_the_nearest_gait_at_each_episode_start(make_env):
+    env = make_env(command={"vx": 0.1, "gait": 0.2})
+    ctrl = ExpertController(gait=None, planner="heuristic")
+    obs, _ = env.reset(seed=0)
+    ctrl.predict(obs, episode_start=np.array([True]))
+    assert ctrl.gait.name == "crawl" and ctrl.last_tick.gait_label == 0.0
+    obs, _ = env.reset(seed=0, options={"command": {"vx": 0.1, "gait": -0.7}})
+    ctrl.predict(obs, episode_start=np.array([True]))
+    assert ctrl.gait.name == "pace"
+
+
+def test_an_episode_starts_standing_and_reset_starts_it_again(make_env):
+    from expert.footstep import HeuristicFootstepPlanner
+
+    env = make_env(command={"vx": 0.5, "gait": 1.0})
+    ctrl = ExpertController(gait="trot", planner="heuristic")
+    assert isinstance(ctrl.planner, HeuristicFootstepPlanner)
+    obs, _ = env.reset(seed=0)
+    for tick in range(200):  # 0.5 s: the 0.4 s start delay, then stepping
+        action, _ = ctrl.predict(obs)
+        if tick == 0:
+            first = ctrl.last_tick
+        obs, *_ = env.step(action)
+    assert first.phase == 0.0 and first.contact_schedule.all() and first.stance.all()
+    assert not first.swing_progress.any()
+    assert ctrl.last_tick.phase > 0.05 and not ctrl.last_tick.stance.all()
+    ctrl.reset()
+    obs, _ = env.reset(seed=0)
+    ctrl.predict(obs)
+    assert ctrl.last_tick.phase == 0.0 and ctrl.last_tick.stance.all()
+    np.testing.assert_array_equal(ctrl.last_tick.footholds, first.footholds)
