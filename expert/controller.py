@@ -130,6 +130,7 @@ class ExpertController(Policy):
     # --- one tick ----------------------------------------------------------------------------
 
     def act(self, obs: dict) -> np.ndarray:
+        """One control tick: the (36,) action (see :mod:`gaitor_env.action`) for ``obs``."""
         measured = Measured.from_observation(obs, self.robot)
         command = np.asarray(obs["command"], dtype=float)  # (5,) see gaitor_env.commands
         if not self._started:
@@ -159,10 +160,10 @@ class ExpertController(Policy):
         self._started = True
 
     def _record(self, timing: GaitTiming, motion: PlannedMotion,
-                wbc: tuple[np.ndarray, np.ndarray, np.ndarray, bool]) -> ExpertTick:
+                wbc_command: tuple[np.ndarray, np.ndarray, np.ndarray, bool]) -> ExpertTick:
         """The tick's record from its timing, its planned motion and the guarded WBC's
-        (q_des, qd_des, tau_ff, failed)."""
-        q_des, qd_des, tau, failed = wbc
+        command (q_des, qd_des, tau_ff, failed)."""
+        q_des, qd_des, tau, failed = wbc_command
         legs = self._legs
         return ExpertTick(
             phase=timing.phase, gait_label=timing.gait.label, contact_schedule=timing.schedule,
