@@ -21,7 +21,7 @@ import sys  # noqa: E402
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
-import gaitor_env  # noqa: E402,F401
+import gaitor_env  # noqa: E402  (registers the env)
 from expert import ExpertController  # noqa: E402
 from gaitor import GaitorPolicy  # noqa: E402
 from gaitor_env.constants import CONTROL_DT_S  # noqa: E402
@@ -38,7 +38,7 @@ RUNS = {  # name -> (make the controller, command, course: None for the seed's r
 
 def actions(make_policy, command: dict, course, seed: int, seconds: float) -> np.ndarray:
     """(ticks, 36) the actions of a fresh policy from ``seed`` (fewer ticks if it falls)."""
-    env = gym.make("GaitorPallet-v0").unwrapped
+    env = gym.make(gaitor_env.ENV_ID).unwrapped
     options = {"command": command}
     if course == "flat":
         options["terrain"] = TerrainSpec.flat()

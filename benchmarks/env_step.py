@@ -14,7 +14,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-import gaitor_env  # noqa: F401
+import gaitor_env  # registers the env
 from gaitor_env import constants as C
 from gaitor_env.action import encode_action
 
@@ -25,7 +25,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
 
-    env = gym.make("GaitorPallet-v0").unwrapped
+    env = gym.make(gaitor_env.ENV_ID).unwrapped
     env.reset(seed=args.seed)
     action = encode_action(C.NOMINAL_JOINT_POS, np.zeros(12), np.zeros(12))
     start = time.perf_counter()

@@ -12,23 +12,22 @@ import time
 
 import gymnasium as gym
 
-import gaitor_env  # noqa: F401
+import gaitor_env  # registers the env
 from expert import ExpertController
-from gaitor_env.constants import CONTROL_DT_S, GAIT_LABELS
+from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.gaits import GAIT_TABLE
 from gaitor_env.terrain import TerrainSpec
 from stopwatch import Stopwatch  # benchmarks/, the script's folder
-
-SPEED = {"trot": 0.5, "crawl": 0.15, "pace": 0.3}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ticks", type=int, default=2000)
-    parser.add_argument("--gait", choices=sorted(SPEED), default="trot")
+    parser.add_argument("--gait", choices=sorted(GAIT_TABLE), default="trot")
     args = parser.parse_args()
+    spec = GAIT_TABLE[args.gait]
 
-    env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(),
-                   command={"vx": SPEED[args.gait], "gait": GAIT_LABELS[args.gait]},
+    env = gym.make(gaitor_env.ENV_ID, terrain=TerrainSpec.flat(), command=spec.evaluation_command,
                    max_episode_steps=args.ticks + 1).unwrapped
     expert = ExpertController(gait=args.gait)
     qp = expert.wbc.solve = Stopwatch(expert.wbc.solve)
@@ -40,7 +39,7 @@ def main() -> None:
         obs, *_ = step(act(obs))
     loop = (time.perf_counter() - start) / args.ticks
 
-    print(f"gait                      {args.gait} at {SPEED[args.gait]} m/s, flat ground")
+    print(f"gait                      {args.gait} at {spec.evaluation_speed_mps} m/s, flat ground")
     print(f"WBC solve (QP + assembly) {qp.per_call_us():8.1f} us per tick")
     print(f"expert tick (all of it)   {act.per_call_us():8.1f} us")
     print(f"env step                  {step.per_call_us():8.1f} us")

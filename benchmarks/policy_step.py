@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 
 import gymnasium as gym  # noqa: E402
 
-import gaitor_env  # noqa: E402,F401
+import gaitor_env  # noqa: E402  (registers the env)
 from expert import ExpertController  # noqa: E402
 from gaitor.policy import GaitorPolicy, GaitorPolicyConfig  # noqa: E402
 from gaitor_env.constants import CONTROL_DT_S  # noqa: E402
@@ -34,7 +34,7 @@ from stopwatch import Stopwatch  # noqa: E402  (benchmarks/, the script's folder
 
 
 def loop(policy, ticks: int):
-    env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(),
+    env = gym.make(gaitor_env.ENV_ID, terrain=TerrainSpec.flat(),
                    command={"vx": 0.4, "gait": 1.0}, max_episode_steps=ticks + 1).unwrapped
     act, step = Stopwatch(policy.act), Stopwatch(env.step)
     obs, _ = env.reset(seed=0)

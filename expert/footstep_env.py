@@ -30,11 +30,11 @@ from gymnasium import spaces
 
 from expert.footstep import (FootstepState, HeuristicFootstepPlanner, nominal_foot_xy,
                              nominal_footholds)
-from expert.gaits import CRAWL, TROT, Gait
-from gaitor_env.constants import NOMINAL_JOINT_POS, NUM_LEGS
-from gaitor_env.rotations import rot2d
+from expert.gaits import Gait, gait_by_name
+from gaitor_env.constants import NOMINAL_JOINT_POS, NUM_JOINTS, NUM_LEGS
+from gaitor_env.gaits import PALLET_GAITS, gait_spec, speed_ranges
 from gaitor_env.height_map import HeightMap, HeightMapSensor
-from gaitor_env.rotations import quat_from_yaw
+from gaitor_env.rotations import quat_from_yaw, rot2d
 from gaitor_env.state import RobotState
 from gaitor_env.terrain import RandomCourseConfig
 
@@ -56,7 +56,8 @@ class FootholdEnvConfig:
     reach_penalty: float = 2.0
     correction_cost: float = 0.3
     scenarios_per_course: int = 16  # courses are reused: drawing one costs more than a step
-    speeds: tuple[tuple[str, float, float], ...] = (("trot", 0.3, 0.6), ("crawl", 0.1, 0.2))
+    # (gait, low, high) [m/s]: the pallet gaits' commanded speed ranges of the gait table
+    speeds: tuple[tuple[str, float, float], ...] = speed_ranges(PALLET_GAITS)
 
     @property
     def patch_shape(self) -> tuple[int, int]:
@@ -137,9 +138,9 @@ class FootholdEnv(gym.Env):
             self.terrain, self._uses = self.course.sample(rng), 0
         self._uses += 1
         name, low, high = self.config.speeds[int(rng.integers(len(self.config.speeds)))]
-        gait = {"trot": TROT, "crawl": CRAWL}[name]
+        gait = gait_by_name(name)
         self.command = np.array([rng.uniform(low, high), 0.0, 0.0, gait.label, 0.0])
-        self.command[4] = {"trot": 1 / 0.72, "crawl": 0.5}[name]
+        self.command[4] = gait_spec(name).cadence_hz
         self.leg = int(rng.integers(NUM_LEGS))
         self.state = self._scenario(rng, gait)
         self.height_map = self._sense()
@@ -160,7 +161,7 @@ class FootholdEnv(gym.Env):
         ground = float(self.terrain.height_at(base_xy))
         robot = RobotState(np.array([base_xy[0], base_xy[1], ground + gait.base_height_m]),
                            quat_from_yaw(yaw), velocity, np.zeros(3), NOMINAL_JOINT_POS.copy(),
-                           np.zeros(12))
+                           np.zeros(NUM_JOINTS))
         return FootstepState(robot, yaw, np.zeros((NUM_LEGS, 3)), gait, phase, period, 0.03,
                              gait.base_height_m)
 

@@ -16,13 +16,17 @@ import dataclasses
 
 import numpy as np
 
-from gaitor_env.commands import between_gaits
-from gaitor_env.constants import GAIT_LABELS, LEGS
+from gaitor_env.constants import LEGS
+from gaitor_env.gaits import GaitName, between_gaits, gait_spec
 
 
 @dataclasses.dataclass(frozen=True)
 class Gait:
-    """A periodic contact schedule."""
+    """A periodic contact schedule.
+
+    ``name`` and ``label`` of the demonstrated gaits come from :data:`gaitor_env.gaits.GAIT_TABLE`
+    (:func:`scheduled` builds them so); the defaults of cadence and speeds live there too.
+    """
 
     name: str
     label: float  # the paper's gait label g
@@ -66,20 +70,33 @@ class Gait:
         return np.mod(self.duty_factor - self.leg_phases(phi), 1.0) * period_s
 
 
-TROT = Gait("trot", GAIT_LABELS["trot"], 0.5, (0.0, 0.5, 0.5, 0.0), 0.50, 0.085)
+def scheduled(name: GaitName, duty_factor: float, offsets: tuple[float, float, float, float],
+              base_height_m: float, swing_height_m: float, **options: float) -> Gait:
+    """The contact schedule of a demonstrated gait, labelled as in the gait table; ``options``
+    are the other :class:`Gait` fields."""
+    return Gait(name, gait_spec(name).label, duty_factor, offsets, base_height_m, swing_height_m,
+                **options)
+
+
+TROT = scheduled("trot", 0.5, (0.0, 0.5, 0.5, 0.0), 0.50, 0.085)
 # Crawl: after each front touchdown the four-leg phase is long (0.08 of the cycle), because the
 # COM has to cross a support diagonal there; after each hind touchdown it is short (0.02).
-CRAWL = Gait("crawl", GAIT_LABELS["crawl"], 0.8, (0.0, 0.78, 0.5, 0.28), 0.48, 0.06)
+CRAWL = scheduled("crawl", 0.8, (0.0, 0.78, 0.5, 0.28), 0.48, 0.06)
 # Pace: on a lateral pair the leg force must point from the feet through the COM, sideways by
 # (half stance width) / (COM height): 0.45 with the narrow stance, 0.67 on the first step from
 # the nominal one. The pace therefore needs ground friction of at least 0.75 (its data are on
 # flat ground with friction 1).
-PACE = Gait("pace", GAIT_LABELS["pace"], 0.5, (0.0, 0.0, 0.5, 0.5), 0.52, 0.05, foot_y_m=0.20,
-            friction_coefficient=0.75)
-GAITS = {g.name: g for g in (TROT, CRAWL, PACE)}
+PACE = scheduled("pace", 0.5, (0.0, 0.0, 0.5, 0.5), 0.52, 0.05, foot_y_m=0.20,
+                 friction_coefficient=0.75)
+GAITS: dict[GaitName, Gait] = {g.name: g for g in (TROT, CRAWL, PACE)}
 
 
 def gait_by_name(name: str) -> Gait:
+    """The contact schedule of a demonstrated gait.
+
+    Raises:
+        ValueError: if ``name`` is not one of the demonstrated gaits.
+    """
     if name not in GAITS:
         raise ValueError(f"unknown gait {name!r}; choose one of {sorted(GAITS)}")
     return GAITS[name]
@@ -103,5 +120,6 @@ class GaitClock:
     phi: float = 0.0
 
     def advance(self, cadence_hz: float, dt_s: float) -> float:
+        """Move phi on by ``cadence_hz * dt_s`` cycles; returns the new phi."""
         self.phi = (self.phi + cadence_hz * dt_s) % 1.0
         return self.phi

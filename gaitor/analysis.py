@@ -16,14 +16,17 @@ import math
 import numpy as np
 import torch
 
-from gaitor_env import metrics
 from gaitor.data import EpisodeArrays, build_windows, window_ends
 from gaitor.state import STATE_SLICES
 from gaitor.training import GaitorBundle
-from gaitor_env.commands import between_gaits, default_cadence
-from gaitor_env.constants import CONTROL_DT_S, GAIT_LABELS
+from gaitor_env import metrics
+from gaitor_env.commands import default_cadence
+from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.gaits import GAIT_LABELS, GAIT_TABLE, GaitName, between_gaits
 
-ANALYSIS_SPEED = {"trot": 0.4, "crawl": 0.15, "pace": 0.25}
+ANALYSIS_SPEED: dict[GaitName, float] = {
+    name: spec.analysis_speed_mps for name, spec in GAIT_TABLE.items()}
+"""Forward speed [m/s] at which each gait is decoded (the gait table's analysis speed)."""
 
 
 @torch.no_grad()
@@ -75,7 +78,8 @@ def revolutions_per_cycle(z: np.ndarray, dims: tuple[int, int], episode: np.ndar
     return turns / cycles if cycles else float("nan")
 
 
-def gait_context(bundle: GaitorBundle, gait: str | float, encoded: dict | None = None) -> dict:
+def gait_context(bundle: GaitorBundle, gait: GaitName | float,
+                 encoded: dict | None = None) -> dict:
     """Decoding context of a gait (a name, or any label in [-1, 1]): command, label,
     flat-ground z_g and the mean of the other latent dimensions over that gait's windows
     (zeros without data). Between the named gaits the speed is interpolated."""

@@ -12,32 +12,24 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, Sequence
+from typing import Any, Literal, Sequence, get_args
 
 import numpy as np
 
-from gaitor_env.constants import GAIT_LABELS
-
-GAIT_CADENCE_HZ: dict[str, float] = {"trot": 1 / 0.72, "crawl": 1 / 2.0, "pace": 1 / 0.4}
-"""Default cadence per gait: trot swings 0.36 s at duty factor 0.5 (paper); the crawl's cycle
-of 2 s swings each leg for 0.4 s; the pace swings 0.2 s, which keeps its lateral sway small."""
+from gaitor_env.gaits import GAIT_TABLE, between_gaits
 
 # Limits of the command entries, also the bounds of the observation's "command" Box.
 COMMAND_LOW = np.array([-1.0, -0.5, -1.0, -1.0, 0.2])  # vx, vy, yaw_rate, gait, cadence
 COMMAND_HIGH = np.array([1.0, 0.5, 1.0, 1.0, 3.0])
 COMMAND_KEYS = ("vx", "vy", "yaw_rate", "gait", "cadence")
 
-
-def between_gaits(label: float, values: dict[str, float]) -> float:
-    """A per-gait value ``{"trot": .., "crawl": .., "pace": ..}`` at a continuous gait label,
-    piecewise-linear between pace (-1), crawl (0) and trot (1)."""
-    names = ("pace", "crawl", "trot")
-    return float(np.interp(label, [GAIT_LABELS[g] for g in names], [values[g] for g in names]))
+Interpolation = Literal["hold", "linear"]
+"""How a :class:`CommandSchedule` moves from one keyframe to the next."""
 
 
 def default_cadence(gait: float) -> float:
     """Cadence [Hz] for a gait label, piecewise-linear between pace (-1), crawl (0), trot (1)."""
-    return between_gaits(gait, GAIT_CADENCE_HZ)
+    return between_gaits(gait, {name: spec.cadence_hz for name, spec in GAIT_TABLE.items()})
 
 
 @dataclasses.dataclass(frozen=True)
@@ -47,7 +39,7 @@ class Command:
     vx: float = 0.0  # [m/s], base frame, forward
     vy: float = 0.0  # [m/s], base frame, left
     yaw_rate: float = 0.0  # [rad/s]
-    gait: float = 1.0  # continuous gait label: trot 1, crawl 0, pace -1
+    gait: float = GAIT_TABLE["trot"].label  # continuous gait label: trot 1, crawl 0, pace -1
     cadence: float | None = None  # [Hz] gait cycles per second; None: default for the gait
 
     def __post_init__(self) -> None:
@@ -91,7 +83,7 @@ class CommandSchedule:
 
     times: tuple[float, ...]
     commands: tuple[Command, ...]
-    interpolation: str = "hold"
+    interpolation: Interpolation = "hold"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "times", tuple(float(t) for t in self.times))
@@ -102,8 +94,8 @@ class CommandSchedule:
             raise ValueError(f"the first command must start at t=0, got t={self.times[0]}")
         if any(b <= a for a, b in zip(self.times, self.times[1:])):
             raise ValueError(f"command start times must increase, got {list(self.times)}")
-        if self.interpolation not in ("hold", "linear"):
-            raise ValueError(f"interpolation must be 'hold' or 'linear', got "
+        if self.interpolation not in get_args(Interpolation):
+            raise ValueError(f"interpolation must be one of {get_args(Interpolation)}, got "
                              f"{self.interpolation!r}")
         table = np.stack([c.as_array() for c in self.commands])  # (K, 5)
         object.__setattr__(self, "_table", table)
@@ -150,7 +142,7 @@ class CommandSchedule:
 
 
 def random_command(rng: np.random.Generator) -> Command:
-    """Trot at 0.3-0.6 m/s or crawl at 0.1-0.2 m/s straight ahead, as the pallet courses need."""
-    if rng.random() < 0.5:
-        return Command(vx=float(rng.uniform(0.3, 0.6)), gait=GAIT_LABELS["trot"])
-    return Command(vx=float(rng.uniform(0.1, 0.2)), gait=GAIT_LABELS["crawl"])
+    """Trot or crawl (equally likely) straight ahead, at a speed drawn uniformly from the gait's
+    range in :data:`~gaitor_env.gaits.GAIT_TABLE`, as the pallet courses need."""
+    spec = GAIT_TABLE["trot"] if rng.random() < 0.5 else GAIT_TABLE["crawl"]
+    return Command(vx=float(rng.uniform(*spec.speed_range_mps)), gait=spec.label)

@@ -1,7 +1,8 @@
-"""Names and fixed numbers of the ANYmal C model, defined once for the whole project.
+"""Names and fixed numbers of the ANYmal C model and its env, defined once for the whole project.
 
 Every other module takes leg, joint, frame, body and site names from here; nobody else writes
 those string literals. Leg order everywhere is the URDF's (and pinocchio's): LF, LH, RF, RH.
+The per-gait numbers (labels, cadences, speeds) live in :mod:`gaitor_env.gaits`.
 """
 
 from __future__ import annotations
@@ -61,10 +62,17 @@ LEG_IS_LEFT = np.array([True, True, False, False])  # (4,) per leg in LEGS order
 LEG_IS_FRONT.setflags(write=False)
 LEG_IS_LEFT.setflags(write=False)
 
+ENV_ID = "GaitorPallet-v0"
+"""The Gymnasium id under which importing :mod:`gaitor_env` registers the env."""
+
 CONTROL_DT_S = 0.0025
 """Control period: 400 Hz, the paper's rate."""
 
-GRAVITY_MPS2 = 9.81
+PHYSICS_DT_S = 0.0005
+"""Default MuJoCo time step: five physics steps per control tick."""
 
-GAIT_LABELS: dict[str, float] = {"trot": 1.0, "crawl": 0.0, "pace": -1.0}
-"""The paper's continuous gait label g for the three demonstrated gaits."""
+DEFAULT_EPISODE_SECONDS = 20.0
+"""Episode length of the registered env's ``TimeLimit``."""
+
+GRAVITY_MPS2 = 9.81
+"""Magnitude of gravity, as MuJoCo's and pinocchio's defaults have it."""

@@ -19,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 from gaitor_env import metrics
-from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.constants import CONTROL_DT_S, ENV_ID
 from gaitor_env.policy import TickRecord, last_tick
 from gaitor_env.rotations import quat_to_matrix
 from gaitor_env.terrain import TerrainSpec
@@ -143,9 +143,9 @@ def _result(seed, course, cmd0, log, info, terminated, clipped, policy,
 
 def _worker(args) -> list[EpisodeResult]:
     make_policy, seeds, env_kwargs, terrain, command, max_seconds = args
-    import gaitor_env  # noqa: F401  (registration in the worker process)
+    import gaitor_env  # noqa: F401  (registers the env in the worker process)
 
-    env = gym.make("GaitorPallet-v0", **env_kwargs).unwrapped
+    env = gym.make(ENV_ID, **env_kwargs).unwrapped
     policy = make_policy()
     return [run_episode(env, policy, s, terrain=terrain, command=command,
                         max_seconds=max_seconds)[0] for s in seeds]

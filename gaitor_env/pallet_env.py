@@ -35,13 +35,13 @@ def _display_available() -> bool:
 class EnvConfig:
     """Everything that defines a ``GaitorPallet-v0`` episode besides terrain and command."""
 
-    physics_dt_s: float = 0.0005
+    physics_dt_s: float = C.PHYSICS_DT_S
     control_dt_s: float = C.CONTROL_DT_S
     kp_nm_per_rad: float = 300.0  # drive PD stiffness
     kd_nms_per_rad: float = 8.0  # drive PD damping
     torque_limit_nm: float | None = None  # None: the URDF's effort limit (80 N·m)
     added_base_mass_kg: float = 0.0  # payload on the base (robustness studies)
-    episode_seconds: float = 20.0  # used by the registration's TimeLimit
+    episode_seconds: float = C.DEFAULT_EPISODE_SECONDS  # the registration's TimeLimit
     min_base_height_m: float = 0.28  # fall: base this close to the terrain below it
     max_tilt_rad: float = 0.8  # fall: |roll| or |pitch| beyond this
     terminate_on_success: bool = True

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
+from gaitor_env.io import atomic_path
 from gaitor_env.terrain import MAX_PALLET_HEIGHT_M, TerrainSpec
 
 
@@ -64,8 +64,6 @@ def plot_course(terrain: TerrainSpec, path: str | Path, trajectory: np.ndarray |
 def save_figure(fig, path: str | Path) -> Path:
     """Write a matplotlib figure as PNG atomically (a partial file never appears at ``path``)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    fig.savefig(tmp, format="png", bbox_inches="tight")
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", bbox_inches="tight")
     return path

@@ -13,6 +13,7 @@ import numpy as np
 from gaitor import analysis
 from gaitor.data import load_dataset, split_episodes
 from gaitor.training import load_checkpoint
+from gaitor_env.gaits import GAIT_LABELS, GAIT_NAMES
 from gaitor_env.plotting import save_figure
 
 
@@ -35,8 +36,8 @@ def main() -> None:
     radius = float(np.median(np.hypot(encoded["z"][:, bundle.latent_dims[0]],
                                       encoded["z"][:, bundle.latent_dims[1]])))
     amplitudes = np.linspace(0.3, 1.7, args.grid) * max(radius, 1e-3)
-    for gait in ("trot", "crawl", "pace"):
-        sel = encoded["gait"] == analysis.GAIT_LABELS[gait]
+    for gait in GAIT_NAMES:
+        sel = encoded["gait"] == GAIT_LABELS[gait]
         if not sel.any():
             continue
         report["phase_monotone_fraction"][gait] = analysis.phase_monotonicity(

@@ -9,7 +9,7 @@ import sys
 
 import gymnasium as gym
 
-import gaitor_env  # noqa: F401
+import gaitor_env  # registers the env
 from gaitor_env.dataset import validate
 from gaitor_env.errors import DatasetError
 
@@ -18,7 +18,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("path", help="dataset folder (or its data/ folder or main_data.hdf5)")
     args = p.parse_args()
-    space = gym.make("GaitorPallet-v0").observation_space
+    space = gym.make(gaitor_env.ENV_ID).observation_space
     try:
         report = validate(args.path, space)
     except (DatasetError, FileNotFoundError) as err:

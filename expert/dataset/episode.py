@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from gaitor_env.dataset.schema import INFO_FIELDS
 from expert.terrain_signal import TerrainFilter, control_pitch
+from gaitor_env.action import ACTION_DIM
+from gaitor_env.dataset.schema import INFO_FIELDS
+from gaitor_env.io import atomic_path
 
 CHUNK_ROWS = 400  # one second of data per chunk
 _COMPRESSION = {"compression": "gzip", "compression_opts": 4, "shuffle": True, "fletcher32": True}
@@ -26,7 +27,7 @@ class EpisodeRecorder:
     def __init__(self, observation_space, max_steps: int):
         self._obs = {k: np.empty((max_steps + 1,) + s.shape, dtype=s.dtype)
                      for k, s in observation_space.items()}
-        self._actions = np.empty((max_steps, 36), dtype=np.float32)
+        self._actions = np.empty((max_steps, ACTION_DIM), dtype=np.float32)
         self._rewards = np.empty(max_steps, dtype=np.float64)
         self._terms = np.empty(max_steps, dtype=bool)
         self._truncs = np.empty(max_steps, dtype=bool)
@@ -104,13 +105,9 @@ def write_episode_file(path: str | Path, arrays: dict, attrs: dict) -> Path:
     Attribute values that are dicts or lists are stored as JSON strings.
     """
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    with h5py.File(tmp, "w") as f:
+    with atomic_path(path, fsync=True) as tmp, h5py.File(tmp, "w") as f:
         group = f.create_group("episode")
         _write_group(group, arrays)
         for key, value in attrs.items():
             group.attrs[key] = json.dumps(value) if isinstance(value, (dict, list)) else value
-    with open(tmp, "rb") as handle:
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
     return path

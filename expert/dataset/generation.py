@@ -23,10 +23,12 @@ from expert.dataset.episode import EpisodeRecorder, write_episode_file
 from gaitor_env.dataset.schema import FORMAT
 from gaitor_env.dataset.storage import (EPISODES_DIR, assemble, episode_file_name,
                                     finished_episode_files, parse_episode_file_name)
+from gaitor_env.constants import CONTROL_DT_S
 from gaitor_env.errors import DatasetError
 from gaitor_env.evaluation import single_threaded_children
-from gaitor_env.constants import CONTROL_DT_S, GAIT_LABELS
-from gaitor_env.terrain import RandomCourseConfig, TerrainSpec
+from gaitor_env.gaits import GAIT_LABELS, GAIT_TABLE, GaitName, speed_ranges
+from gaitor_env.io import TMP_SUFFIX, atomic_write_text
+from gaitor_env.terrain import TerrainSpec
 
 REJECTED_LOG = "rejected.jsonl"
 CONFIG_FILE = "generation.json"
@@ -40,9 +42,9 @@ class GenerationConfig:
     minutes: float = 30.0
     seed: int = 0
     planner: str = "rl"  # the expert's footstep planner (the paper's data: an RL planner)
-    gait_mix: tuple[str, ...] = ("trot", "crawl", "trot", "crawl", "pace")
-    speeds: tuple[tuple[str, float, float], ...] = (
-        ("trot", 0.3, 0.6), ("crawl", 0.1, 0.2), ("pace", 0.1, 0.3))
+    gait_mix: tuple[GaitName, ...] = ("trot", "crawl", "trot", "crawl", "pace")
+    # (gait, low, high) [m/s]: every gait's commanded speed range of the gait table
+    speeds: tuple[tuple[str, float, float], ...] = speed_ranges()
     segment_s: tuple[float, float] = (2.0, 4.0)  # command segments
     lateral_probability: float = 0.2
     lateral_mps: tuple[float, float] = (0.05, 0.12)
@@ -67,7 +69,7 @@ class GenerationConfig:
 class EpisodeTask:
     index: int
     seed: int
-    gait: str
+    gait: GaitName
     terrain: dict
     commands: list  # schedule: dicts with "t"
     seconds: float  # time budget
@@ -82,7 +84,7 @@ def make_task(config: GenerationConfig, index: int) -> EpisodeTask:
     rng = np.random.default_rng(seed)
     low, high = next((lo, hi) for name, lo, hi in config.speeds if name == gait)
     speed = float(rng.uniform(low, high))
-    if gait == "pace":
+    if not GAIT_TABLE[gait].on_pallets:
         terrain, seconds = TerrainSpec.flat(goal_x=1000.0), config.pace_seconds
     else:
         length = config.trot_course_length_m if gait == "trot" else config.crawl_course_length_m
@@ -109,7 +111,7 @@ def _pushes(config: GenerationConfig, rng, seconds: float) -> list:
     return pushes
 
 
-def _schedule(config: GenerationConfig, rng, gait: str, speed: float, seconds: float) -> list:
+def _schedule(config: GenerationConfig, rng, gait: GaitName, speed: float, seconds: float) -> list:
     label = GAIT_LABELS[gait]
     commands, t, pending_yaw = [], 0.0, None
     while t < seconds:
@@ -136,9 +138,9 @@ _WORKER: dict = {}
 def _worker_init() -> None:
     import gymnasium as gym
 
-    import gaitor_env  # noqa: F401  (registration)
+    import gaitor_env  # registers the env
 
-    env = gym.make("GaitorPallet-v0").unwrapped
+    env = gym.make(gaitor_env.ENV_ID).unwrapped
     _WORKER["env"] = env
     _WORKER["experts"] = {}  # (gait, planner) -> ExpertController, made on first use
 
@@ -220,11 +222,9 @@ def _prepare(out: Path, config: GenerationConfig, resume: bool) -> tuple[set, li
             raise DatasetError(f"--resume with a different configuration than the run in {out} "
                                f"(saved: {saved})")
     episodes.mkdir(parents=True, exist_ok=True)
-    for stale in episodes.glob("*.tmp"):  # episodes in flight when the last run was killed
+    for stale in episodes.glob(f"*{TMP_SUFFIX}"):  # episodes in flight when the last run was killed
         stale.unlink()
-    tmp = config_file.with_name(CONFIG_FILE + ".tmp")
-    tmp.write_text(json.dumps(config.to_dict(), indent=2))
-    os.replace(tmp, config_file)
+    atomic_write_text(config_file, json.dumps(config.to_dict(), indent=2))
     done = {parse_episode_file_name(p.name)[0] for p in finished_episode_files(out)}
     rejected = []
     log = episodes / REJECTED_LOG
@@ -243,7 +243,7 @@ def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
     import gymnasium as gym
     from tqdm import tqdm
 
-    import gaitor_env  # noqa: F401
+    import gaitor_env  # registers the env
 
     out = Path(out)
     done, rejected = _prepare(out, config, resume)
@@ -300,7 +300,7 @@ def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
         if pool is not None:
             pool.terminate()
     wall = time.time() - started
-    env = gym.make("GaitorPallet-v0")
+    env = gym.make(gaitor_env.ENV_ID)
     extra = {"format": FORMAT, "generation": config.to_dict(), "versions": _versions()}
     assemble(out, observation_space=env.observation_space, action_space=env.action_space,
              env_spec_json=env.spec.to_json(), extra=extra)

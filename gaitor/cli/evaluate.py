@@ -9,31 +9,41 @@
     python scripts/evaluate.py --controller gaitor --policy-config '{"stance_threshold": 0.6}'
 
 Courses are drawn from the seeds (``--terrain FILE.json`` for a fixed one, ``--terrain flat``
-for flat ground); the command defaults to the gait's evaluation speed (trot 0.5, crawl 0.15,
-pace 0.3 m/s). Several controllers run on the same seeds; the report (JSON, and Markdown with
-``--markdown``) puts them side by side.
+for flat ground); the command defaults to the gait's evaluation speed
+(:data:`gaitor_env.gaits.GAIT_TABLE`). Several controllers run on the same seeds; the report
+(JSON, and Markdown with ``--markdown``) puts them side by side.
 """
+
+from __future__ import annotations
 
 import argparse
 import functools
 import json
 import os
 from pathlib import Path
+from typing import Callable, Literal, get_args
 
 from expert.controller import ExpertController
-from gaitor_env.evaluation import evaluate, format_table, side_by_side, summarize
 from expert.rl_footstep import PLANNER_NAMES, RLFootstepPlanner
+from gaitor_env.evaluation import evaluate, format_table, side_by_side, summarize
+from gaitor_env.gaits import GAIT_NAMES, GAIT_TABLE
+from gaitor_env.io import atomic_write_text
+from gaitor_env.policy import Policy
 from gaitor_env.terrain import RandomCourseConfig, TerrainSpec
 
-DEFAULT_SPEED = {"trot": 0.5, "crawl": 0.15, "pace": 0.3}
-GAIT_LABEL = {"trot": 1.0, "crawl": 0.0, "pace": -1.0}
+ControllerName = Literal["expert", "gaitor"]
+Experiment = Literal["courses", "transition"]
+FLAT_TERRAIN = "flat"
+"""``--terrain flat``: flat ground instead of a course."""
 
 
-def parse_args():
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    """The command line's options (``argv``: default ``sys.argv[1:]``)."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--controller", nargs="+", choices=["expert", "gaitor"], default=["expert"])
-    p.add_argument("--experiment", choices=["courses", "transition"], default="courses")
-    p.add_argument("--gait", choices=sorted(DEFAULT_SPEED), default="trot")
+    p.add_argument("--controller", nargs="+", choices=get_args(ControllerName),
+                   default=["expert"])
+    p.add_argument("--experiment", choices=get_args(Experiment), default="courses")
+    p.add_argument("--gait", choices=sorted(GAIT_NAMES), default="trot")
     p.add_argument("--planner", choices=PLANNER_NAMES, default="auto",
                    help="footstep planner of the expert (auto: rl when its weights are shipped)")
     p.add_argument("--checkpoint", default=None, help="Gaitor weights (default: shipped)")
@@ -44,7 +54,8 @@ def parse_args():
     p.add_argument("--seed", type=int, default=0, help="first seed; episodes use seed .. seed+N-1")
     p.add_argument("--seeds", type=seed_list, default=None,
                    help="comma-separated seeds, e.g. 1,2,4 (instead of --seed and --episodes)")
-    p.add_argument("--terrain", default=None, help="course JSON, 'flat', or omit for random")
+    p.add_argument("--terrain", default=None,
+                   help=f"course JSON, '{FLAT_TERRAIN}', or omit for random")
     p.add_argument("--command", default=None, help='JSON, e.g. \'{"vx": 0.4, "gait": 1}\'')
     p.add_argument("--max-seconds", type=float, default=None,
                    help="episode length; default 20 s on flat ground, 1.5x the course time")
@@ -55,7 +66,7 @@ def parse_args():
     p.add_argument("--markdown", type=Path, default=None, help="write a Markdown table here")
     p.add_argument("--figures", type=Path, default=Path("outputs/transition"),
                    help="transition experiment: where the figures go")
-    args = p.parse_args()
+    args = p.parse_args(argv)
     if args.policy_config is not None:
         if "gaitor" not in args.controller:
             p.error("--policy-config configures Gaitor; add gaitor to --controller")
@@ -91,12 +102,15 @@ def json_dict(text: str) -> dict:
     return value
 
 
-def seeds_of(args) -> list[int]:
+def seeds_of(args: argparse.Namespace) -> list[int]:
+    """The episodes' seeds: ``--seeds``, else ``--seed`` .. ``--seed + --episodes - 1``."""
     return args.seeds if args.seeds is not None else list(range(args.seed,
                                                                 args.seed + args.episodes))
 
 
-def policy_factory(name: str, args):
+def policy_factory(name: ControllerName,
+                   args: argparse.Namespace) -> tuple[Callable[[], Policy], str]:
+    """A picklable factory of the named controller, and the report's label for it."""
     if name == "gaitor":
         from gaitor.policy import GaitorPolicy, GaitorPolicyConfig
 
@@ -109,10 +123,12 @@ def policy_factory(name: str, args):
             f"expert ({planner} footsteps)")
 
 
-def course_override(args):
+def course_override(args: argparse.Namespace) -> dict | None:
+    """The fixed course of ``--terrain`` (with ``--friction``) as a dict; None: random ones."""
     if args.terrain is None:
         return None
-    spec = TerrainSpec.flat() if args.terrain == "flat" else TerrainSpec.from_json(args.terrain)
+    spec = (TerrainSpec.flat() if args.terrain == FLAT_TERRAIN
+            else TerrainSpec.from_json(args.terrain))
     data = spec.to_dict()
     if args.friction is not None:
         data["friction"] = args.friction
@@ -120,18 +136,17 @@ def course_override(args):
 
 
 def write(path: Path | None, text: str) -> None:
+    """Write ``text`` to ``path`` atomically and say so; nothing without a path."""
     if path is None:
         return
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    atomic_write_text(path, text)
     print(f"written: {path}")
 
 
-def courses(args) -> None:
+def courses(args: argparse.Namespace) -> None:
+    """The course experiment: every controller over the same seeds, a table each."""
     command = (json.loads(args.command) if args.command
-               else {"vx": DEFAULT_SPEED[args.gait], "gait": GAIT_LABEL[args.gait]})
+               else GAIT_TABLE[args.gait].evaluation_command)
     terrain = course_override(args)
     env_kwargs = {"added_base_mass_kg": args.added_mass}
     if args.friction is not None and terrain is None:
@@ -158,7 +173,8 @@ def courses(args) -> None:
                                 indent=2))
 
 
-def transition(args) -> None:
+def transition(args: argparse.Namespace) -> None:
+    """The transition experiment: trot -> crawl -> pace in closed loop (and decoded)."""
     from gaitor.transition import (by_gait_label, format_by_gait_label, lag_monotone,
                                    plot_transition, run_transitions)
     from gaitor_env.plotting import save_figure
@@ -190,8 +206,9 @@ def transition(args) -> None:
     write(args.json, json.dumps(report, indent=2))
 
 
-def main() -> None:
-    args = parse_args()
+def main(argv: list[str] | None = None) -> None:
+    """Run the experiment the command line asks for."""
+    args = parse_args(argv)
     (transition if args.experiment == "transition" else courses)(args)
 
 

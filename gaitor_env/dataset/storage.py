@@ -11,15 +11,15 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 from pathlib import Path
 
 import h5py
 import numpy as np
 
 from gaitor_env.dataset.schema import INFO_FIELDS, STEP_KEYS, gait_name, minari_metadata
-from gaitor_env.errors import DatasetError
 from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.errors import DatasetError
+from gaitor_env.io import atomic_path, atomic_write_text
 
 EPISODES_DIR = "episodes"
 DATA_DIR = "data"
@@ -45,20 +45,15 @@ def finished_episode_files(root: str | Path) -> list[Path]:
     return sorted(p for p in folder.glob("task-*.h5"))
 
 
-def _fsync(path: Path) -> None:
-    with open(path, "rb") as handle:
-        os.fsync(handle.fileno())
-
-
 def assemble(root: str | Path, *, observation_space, action_space, env_spec_json: str,
              extra: dict) -> Path:
     """Build ``data/main_data.hdf5`` and ``data/metadata.json`` from the episode files."""
     root = Path(root)
     data = root / DATA_DIR
     data.mkdir(parents=True, exist_ok=True)
-    main, tmp = data / MAIN_FILE, data / (MAIN_FILE + ".tmp")
     total_steps, seeds = 0, []
-    with h5py.File(tmp, "w", track_order=True) as dst:
+    with atomic_path(data / MAIN_FILE, fsync=True) as tmp, \
+            h5py.File(tmp, "w", track_order=True) as dst:
         for i, path in enumerate(finished_episode_files(root)):
             with h5py.File(path, "r") as src:
                 src.copy(src["episode"], dst, name=f"episode_{i}")
@@ -67,15 +62,10 @@ def assemble(root: str | Path, *, observation_space, action_space, env_spec_json
             total_steps += int(group.attrs["total_steps"])
             seeds.append(int(group.attrs["seed"]))
         total_episodes = len(dst.keys())
-    _fsync(tmp)
-    os.replace(tmp, main)
     meta = minari_metadata(observation_space=observation_space, action_space=action_space,
                            env_spec_json=env_spec_json, total_episodes=total_episodes,
                            total_steps=total_steps, extra={**extra, "episode_seeds": seeds})
-    meta_tmp = data / (METADATA_FILE + ".tmp")
-    meta_tmp.write_text(json.dumps(meta))
-    _fsync(meta_tmp)
-    os.replace(meta_tmp, data / METADATA_FILE)
+    atomic_write_text(data / METADATA_FILE, json.dumps(meta), fsync=True)
     return data
 
 

@@ -14,14 +14,14 @@ import h5py
 import numpy as np
 import pytest
 
-import gaitor_env  # noqa: F401
+import gaitor_env  # registers the env
 from expert.dataset import GenerationConfig, make_task
 from gaitor_env.dataset import DatasetReader, validate
 from gaitor_env.dataset.storage import finished_episode_files, parse_episode_file_name
 from gaitor_env.errors import DatasetError
 
 ROOT = Path(__file__).resolve().parents[2]
-SPACE = gym.make("GaitorPallet-v0").observation_space
+SPACE = gym.make(gaitor_env.ENV_ID).observation_space
 
 
 def test_round_trip_through_our_reader(tiny_dataset):

@@ -65,7 +65,7 @@ def test_weights_of_another_observation_layout_are_refused():
 def test_shipped_weights_drive_a_short_course():
     import gymnasium as gym
 
-    import gaitor_env  # noqa: F401
+    import gaitor_env  # registers the env
     from expert import ExpertController
     from gaitor_env.evaluation import run_episode
     from expert.rl_footstep import DEFAULT_WEIGHTS
@@ -76,7 +76,7 @@ def test_shipped_weights_drive_a_short_course():
     assert torch.load(DEFAULT_WEIGHTS, weights_only=True)["format"] == "gaitor.footstep_planner/1"
     planner = RLFootstepPlanner.load()
     course = TerrainSpec(pallets=(Pallet((1.6, 0.0), (1.2, 1.6), 0.08),), goal_x=3.0)
-    env = gym.make("GaitorPallet-v0", terrain=course).unwrapped
+    env = gym.make(gaitor_env.ENV_ID, terrain=course).unwrapped
     result, _ = run_episode(env, ExpertController(gait="trot", planner=planner), 0,
                             command={"vx": 0.5, "gait": 1.0})
     assert result.success

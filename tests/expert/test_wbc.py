@@ -88,9 +88,9 @@ def test_backends_agree(robot):
 def test_controller_falls_back_and_gives_up(robot):
     import gymnasium as gym
 
-    import gaitor_env  # noqa: F401
+    import gaitor_env  # registers the env
 
-    env = gym.make("GaitorPallet-v0", terrain=gaitor_env.TerrainSpec.flat(),
+    env = gym.make(gaitor_env.ENV_ID, terrain=gaitor_env.TerrainSpec.flat(),
                    command={"vx": 0.0, "gait": 1.0})
     config = ExpertConfig(wbc=WBCConfig(torque_limit_nm=0.5), max_qp_failures=10)
     ctrl = ExpertController(gait="trot", config=config)

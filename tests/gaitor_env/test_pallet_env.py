@@ -8,7 +8,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-import gaitor_env  # noqa: F401  (registers the env)
+import gaitor_env  # registers the env
 from gaitor_env import constants as C
 from gaitor_env.action import encode_action
 from gaitor_env.terrain import Pallet, TerrainSpec
@@ -18,7 +18,7 @@ STEP_COURSE = TerrainSpec(pallets=(Pallet((1.6, 0.0), (1.0, 1.5), 0.1),), goal_x
 
 
 def make(**kwargs):
-    return gym.make("GaitorPallet-v0", **kwargs)
+    return gym.make(gaitor_env.ENV_ID, **kwargs)
 
 
 def test_gymnasium_checker_warns_only_about_infinite_bounds():
