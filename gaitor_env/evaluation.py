@@ -86,10 +86,11 @@ def episode_budget_s(terrain: TerrainSpec, command: np.ndarray) -> float:
 
 def run_episode(env: gym.Env, policy, seed: int, *, terrain=None, command=None,
                 max_seconds: float | None = None) -> tuple[EpisodeResult, EpisodeLog]:
-    """Run ``policy`` for one episode of ``env`` (unwrapped GaitorPallet-v0) from ``seed``."""
+    """Run ``policy`` for one episode of ``env`` (unwrapped GaitorPallet-v0, or a wrapper of it
+    without a time limit) from ``seed``."""
     options = {k: v for k, v in (("terrain", terrain), ("command", command)) if v is not None}
     obs, _ = env.reset(seed=seed, options=options or None)
-    course = env.terrain
+    course = env.unwrapped.terrain
     cmd0 = obs["command"].copy()
     budget = max_seconds if max_seconds is not None else episode_budget_s(course, cmd0)
     log, clipped, info, start = EpisodeLog(), 0, {}, True

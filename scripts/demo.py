@@ -13,8 +13,8 @@ from gaitor.demo import DEMO_SEED, run_demo
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=DEMO_SEED,
-                        help="seed of the pallet course (default: the evaluation's second, "
-                             "pallets up to 10.7 cm)")
+                        help="seed of the pallet course, the evaluation's course of that seed "
+                             "(default: %(default)s)")
     parser.add_argument("--out", default="outputs/demo", help="folder for the figures")
     parser.add_argument("--no-video", action="store_true", help="skip the GIF")
     args = parser.parse_args()
