@@ -19,6 +19,7 @@ from expert.dataset import GenerationConfig, make_task
 from gaitor_env.dataset import DatasetReader, validate
 from gaitor_env.dataset.storage import finished_episode_files, parse_episode_file_name
 from gaitor_env.errors import DatasetError
+from gaitor_env.gaits import GAIT_LABELS
 
 ROOT = Path(__file__).resolve().parents[2]
 SPACE = gym.make(gaitor_env.ENV_ID).observation_space
@@ -62,6 +63,17 @@ def test_round_trip_through_minari(tiny_dataset, monkeypatch):
     np.testing.assert_array_equal(episode.actions, ours["actions"])
     assert episode.infos["terrain_signal"].shape == (2001, 2)
     assert dataset.observation_space == SPACE
+
+
+def test_task_speeds_come_from_the_gait_table():
+    config = GenerationConfig()
+    assert config.speeds == (("trot", 0.3, 0.6), ("crawl", 0.1, 0.2), ("pace", 0.1, 0.3))
+    for i in range(10):
+        task = make_task(config, i)
+        low, high = {name: (lo, hi) for name, lo, hi in config.speeds}[task.gait]
+        assert all(low <= c["vx"] <= high for c in task.commands)
+        assert {c["gait"] for c in task.commands} == {GAIT_LABELS[task.gait]}
+        assert bool(task.terrain["pallets"]) == (task.gait != "pace")
 
 
 def test_tasks_are_deterministic_and_mixed():

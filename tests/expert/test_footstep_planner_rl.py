@@ -23,6 +23,20 @@ def test_foothold_env_passes_both_checkers():
     sb3_check_env(FootholdEnv())
 
 
+def test_scenarios_draw_the_pallet_gaits_at_their_speeds_and_cadences():
+    env = FootholdEnv()
+    assert env.config.speeds == (("trot", 0.3, 0.6), ("crawl", 0.1, 0.2))
+    seen = set()
+    for seed in range(40):
+        _, info = env.reset(seed=seed)
+        vx, _, _, label, cadence = env.command
+        expected = {"trot": (1.0, 1 / 0.72, 0.3, 0.6), "crawl": (0.0, 0.5, 0.1, 0.2)}
+        want_label, want_cadence, low, high = expected[info["gait"]]
+        assert label == want_label and cadence == want_cadence and low <= vx <= high
+        seen.add(info["gait"])
+    assert seen == {"trot", "crawl"}
+
+
 def test_rewards_prefer_clear_footholds():
     env = FootholdEnv()
     clear, edge = [], []

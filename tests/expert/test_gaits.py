@@ -1,7 +1,9 @@
 import numpy as np
 import pytest
 
-from expert.gaits import CRAWL, PACE, TROT, Gait, GaitClock, gait_by_name, nearest_gait
+from expert.gaits import (CRAWL, GAITS, PACE, TROT, Gait, GaitClock, blended, gait_by_name,
+                          nearest_gait)
+from gaitor_env.gaits import GAIT_TABLE
 
 
 def test_trot_moves_diagonal_pairs_together():
@@ -50,3 +52,10 @@ def test_lookup_and_validation():
         gait_by_name("gallop")
     with pytest.raises(ValueError, match="duty_factor"):
         Gait("x", 0.0, 1.2, (0, 0, 0, 0), 0.5, 0.08)
+
+
+def test_schedules_are_labelled_as_in_the_gait_table():
+    assert tuple(GAITS) == tuple(GAIT_TABLE)
+    assert [g.label for g in (TROT, CRAWL, PACE)] == [1.0, 0.0, -1.0]
+    assert all(g.label == GAIT_TABLE[name].label for name, g in GAITS.items())
+    assert blended(0.5, "duty_factor") == pytest.approx(0.65)  # halfway trot (0.5) - crawl (0.8)
