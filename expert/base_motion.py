@@ -26,7 +26,7 @@ import numpy as np
 
 from expert.gaits import Gait
 from expert.swing import quintic_to
-from gaitor_env.constants import LEG_IS_FRONT, LEG_IS_LEFT, NUM_LEGS
+from gaitor_env.constants import CONTROL_DT_S, GRAVITY_MPS2, LEG_IS_FRONT, LEG_IS_LEFT, NUM_LEGS
 from gaitor_env.rotations import rotation_yaw_pitch
 
 
@@ -54,7 +54,7 @@ def pace_sway(tau: float, swing_s: float, half_width_m: float, com_height_m: flo
     pair); ``tau`` [s] is the time since the pairs switched. The orbit starts and ends on the
     centre line, with the speed that makes it periodic, (d / Tc) tanh(T / 2 Tc).
     """
-    tc = math.sqrt(com_height_m / 9.81)
+    tc = math.sqrt(com_height_m / GRAVITY_MPS2)
     d = half_width_m if left_support else -half_width_m
     v0 = d / tc * math.tanh(swing_s / (2 * tc))
     ch, sh = math.cosh(tau / tc), math.sinh(tau / tc)
@@ -90,7 +90,7 @@ class SupportTerrain:
     where they stand, swing feet where they will land. The expert's base motion, and Gaitor's
     base references, follow it."""
 
-    def __init__(self, config: BaseMotionConfig = BaseMotionConfig(), dt_s: float = 0.0025):
+    def __init__(self, config: BaseMotionConfig = BaseMotionConfig(), dt_s: float = CONTROL_DT_S):
         self.config = config
         self.dt = dt_s
         self.terrain_z = 0.0
@@ -127,7 +127,7 @@ class SupportTerrain:
 class BaseMotionPlanner:
     """Stateful reference generator; :meth:`reset` at every episode start."""
 
-    def __init__(self, config: BaseMotionConfig = BaseMotionConfig(), dt_s: float = 0.0025,
+    def __init__(self, config: BaseMotionConfig = BaseMotionConfig(), dt_s: float = CONTROL_DT_S,
                  start_delay_s: float = 0.4):
         self.config = config
         self.dt = dt_s

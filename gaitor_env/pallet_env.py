@@ -6,7 +6,7 @@ import dataclasses
 import math
 import os
 import sys
-from typing import Any
+from typing import Any, Literal
 
 import gymnasium as gym
 import mujoco
@@ -22,6 +22,10 @@ from gaitor_env.scene import Scene
 from gaitor_env.state import RobotState
 from gaitor_env.terrain import RandomCourseConfig, TerrainSpec
 
+
+
+RenderMode = Literal["rgb_array", "human"]
+"""``"rgb_array"``: offscreen frames from :meth:`GaitorPalletEnv.render`; ``"human"``: a viewer."""
 
 
 def _display_available() -> bool:
@@ -144,7 +148,7 @@ class GaitorPalletEnv(gym.Env):
 
     def __init__(self, terrain: TerrainSpec | dict | str | None = None,
                  command: CommandSchedule | dict | list | None = None,
-                 render_mode: str | None = None, config: EnvConfig | None = None,
+                 render_mode: RenderMode | None = None, config: EnvConfig | None = None,
                  **config_overrides: Any):
         config = config or EnvConfig()
         if config_overrides:

@@ -16,7 +16,7 @@ import dataclasses
 import numpy as np
 
 from expert.kinematics import KNEE_BEND_SIGN, KNEE_JOINTS, Dynamics, RobotModel
-from expert.wbc.qp import QPSolver, WBCProblem
+from expert.wbc.qp import QPBackend, QPSolver, WBCProblem
 from expert.wbc.tasks import (NV, AccelerationTask, BaseOrientationTask, ComTask, CostTerm,
                               ForceTask, PostureTask, SwingFootTask)
 from gaitor_env.constants import CONTROL_DT_S, GRAVITY_MPS2, NUM_JOINTS, NUM_LEGS
@@ -60,7 +60,7 @@ class WBCConfig:
     max_limit_acceleration: float = 400.0  # [rad/s^2] cap, so the bounds stay feasible
     relaxed_contact_weight: float = 1e3  # contacts as a cost in the fallback QP
     control_dt_s: float = CONTROL_DT_S
-    backend: str = "proxsuite"
+    backend: QPBackend = "proxsuite"
 
 
 @dataclasses.dataclass(frozen=True)

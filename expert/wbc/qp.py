@@ -19,12 +19,16 @@ import dataclasses
 import sys
 import types
 import warnings
+from typing import Literal, get_args
 
 import numpy as np
 
 from expert.errors import WBCInfeasible
 
 BASELINE_BUILD = "proxsuite_pywrap"  # proxsuite's build without AVX2 / AVX-512 kernels
+
+QPBackend = Literal["proxsuite", "qpsolvers"]
+"""How :class:`QPSolver` solves: proxsuite's dense QP, warm-started, or through qpsolvers."""
 
 
 def _import_baseline_proxsuite() -> types.ModuleType:
@@ -100,9 +104,10 @@ class WBCProblem:
 class QPSolver:
     """Solves WBC problems; raises :class:`WBCInfeasible` (carrying the problem) on failure."""
 
-    def __init__(self, backend: str = "proxsuite", eps_abs: float = 1e-6, max_iter: int = 200):
-        if backend not in ("proxsuite", "qpsolvers"):
-            raise ValueError(f"backend must be 'proxsuite' or 'qpsolvers', got {backend!r}")
+    def __init__(self, backend: QPBackend = "proxsuite", eps_abs: float = 1e-6,
+                 max_iter: int = 200):
+        if backend not in get_args(QPBackend):
+            raise ValueError(f"backend must be one of {get_args(QPBackend)}, got {backend!r}")
         self.backend = backend
         self.eps_abs = eps_abs
         self.max_iter = max_iter

@@ -16,8 +16,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from gaitor_env.dataset.schema import INFO_FIELDS, STEP_KEYS, gait_name, minari_metadata
+from gaitor_env.action import ACTION_DIM
 from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.dataset.schema import INFO_FIELDS, STEP_KEYS, gait_name, minari_metadata
 from gaitor_env.errors import DatasetError
 from gaitor_env.io import atomic_path, atomic_write_text
 
@@ -194,15 +195,16 @@ def _check_episode(i: int, ep: dict, observation_space) -> int:
     for key in STEP_KEYS[1:]:
         if ep[key].shape != (t,):
             raise DatasetError(f"{where}: {key} has shape {ep[key].shape}, expected ({t},)")
-    if ep["actions"].shape != (t, 36):
-        raise DatasetError(f"{where}: actions have shape {ep['actions'].shape}, expected ({t}, 36)")
+    if ep["actions"].shape != (t, ACTION_DIM):
+        raise DatasetError(f"{where}: actions have shape {ep['actions'].shape}, expected "
+                           f"({t}, {ACTION_DIM})")
     for key, space in observation_space.items():
         _check_array(f"{where} observations/{key}", ep["observations"].get(key),
                      (t + 1,) + space.shape)
     for field in INFO_FIELDS:
         _check_array(f"{where} infos/{field.name}", ep["infos"].get(field.name),
                      (t + 1,) + field.shape)
-    _check_array(f"{where} actions", ep["actions"], (t, 36))
+    _check_array(f"{where} actions", ep["actions"], (t, ACTION_DIM))
     return t
 
 

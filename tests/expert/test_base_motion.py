@@ -5,6 +5,7 @@ import pytest
 
 from expert.base_motion import BaseMotionPlanner, SupportTerrain, foothold_pitch, pace_sway
 from expert.gaits import TROT
+from gaitor_env.constants import GRAVITY_MPS2
 from gaitor_env.rotations import rotation_yaw_pitch
 
 
@@ -15,7 +16,7 @@ def test_pace_sway_is_a_periodic_orbit():
     assert y0 == pytest.approx(0) and y1 == pytest.approx(0, abs=1e-12)
     assert v1 == pytest.approx(-v0) and v0 > 0  # toward the left support, then back
     ym, _, am = pace_sway(swing / 2, swing, d, h, left_support=True)
-    assert 0 < ym < d and am == pytest.approx((ym - d) / (h / 9.81))  # LIPM dynamics
+    assert 0 < ym < d and am == pytest.approx((ym - d) / (h / GRAVITY_MPS2))  # LIPM dynamics
     yr, vr, _ = pace_sway(0.05, swing, d, h, left_support=False)
     assert yr == pytest.approx(-pace_sway(0.05, swing, d, h, True)[0])
 

@@ -3,6 +3,7 @@ import pytest
 
 from expert.gaits import (CRAWL, GAITS, PACE, TROT, Gait, GaitClock, blended, gait_by_name,
                           nearest_gait)
+from gaitor_env.constants import CONTROL_DT_S
 from gaitor_env.gaits import GAIT_TABLE
 
 
@@ -42,7 +43,7 @@ def test_timing_helpers():
     assert TROT.time_to_liftoff(0.3, 1.0)[0] == pytest.approx(0.2)
     clock = GaitClock()
     for _ in range(100):
-        clock.advance(1.25, 0.0025)
+        clock.advance(1.25, CONTROL_DT_S)  # 100 ticks at 400 Hz
     assert clock.phi == pytest.approx(0.3125)
 
 

@@ -52,7 +52,7 @@ def test_standing_qp_is_feasible_and_physical(robot):
     dyn = robot.dynamics(standing_state())
     cmd = wbc.solve(dyn, reference(dyn))
     check_physics(robot, dyn, cmd, wbc.config.friction_coefficient)
-    assert cmd.forces[:, 2].sum() == pytest.approx(robot.mass * 9.81, rel=0.02)
+    assert cmd.forces[:, 2].sum() == pytest.approx(robot.mass * C.GRAVITY_MPS2, rel=0.02)
 
 
 def test_two_feet_with_a_swing_task(robot):

@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from gaitor_env import metrics
+from gaitor_env.constants import CONTROL_DT_S
 
 
 def gait_contacts(offsets, duty, cycles=6, ticks_per_cycle=288):
@@ -56,7 +57,7 @@ def test_transition_lags_are_taken_within_each_pass_of_a_label():
     contact = gait_contacts([0.0, 0.75, 0.5, 0.25], 0.8, cycles=12, ticks_per_cycle=400)
     label = np.zeros(len(contact))
     label[1600:3350] = 1.0
-    t = np.arange(len(label)) * 0.0025
+    t = np.arange(len(label)) * CONTROL_DT_S
     table = by_gait_label(TransitionRun(0, False, t[-1], t, label, contact, np.zeros((len(t), 2))))
     lags = dict(zip(table["gait_label"], table["lf_lh_lag"]))
     assert lags[0.0] == pytest.approx(0.75, abs=0.01) and lags[1.0] == pytest.approx(0.75, abs=0.01)

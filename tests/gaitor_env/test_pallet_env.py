@@ -10,7 +10,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import gaitor_env  # registers the env
 from gaitor_env import constants as C
-from gaitor_env.action import encode_action
+from gaitor_env.action import ACTION_DIM, encode_action
 from gaitor_env.terrain import Pallet, TerrainSpec
 
 STAND = encode_action(C.NOMINAL_JOINT_POS, np.zeros(12), np.zeros(12))
@@ -49,7 +49,7 @@ def rollout(env, seed, actions):
 
 
 def test_same_seed_gives_bit_identical_observations(rng):
-    actions = [np.clip(STAND + rng.normal(0, 0.01, 36), -1, 1) for _ in range(200)]
+    actions = [np.clip(STAND + rng.normal(0, 0.01, ACTION_DIM), -1, 1) for _ in range(200)]
     a, b = make(), make()
     for oa, ob in zip(rollout(a, 3, actions), rollout(b, 3, actions)):
         for key in oa:
@@ -85,7 +85,7 @@ def test_pd_stand_stays_up_for_ten_seconds():
     assert obs["base_pos"][2] > 0.45
     assert obs["foot_contact"].sum() == 4
     # The feet carry the robot's weight (52.1 kg).
-    assert obs["foot_force"][:, 2].sum() == pytest.approx(52.135 * 9.81, rel=0.02)
+    assert obs["foot_force"][:, 2].sum() == pytest.approx(52.135 * C.GRAVITY_MPS2, rel=0.02)
 
 
 def test_dropped_from_ten_centimetres_it_lands_and_stands():
@@ -140,7 +140,7 @@ def test_limp_robot_falls_and_says_why():
     env = make(terrain=TerrainSpec.flat(), kp_nm_per_rad=0.0, kd_nms_per_rad=0.0)
     env.reset(seed=0)
     for _ in range(2000):
-        _, _, terminated, _, info = env.step(np.zeros(36))
+        _, _, terminated, _, info = env.step(np.zeros(ACTION_DIM))
         if terminated:
             break
     assert terminated and info["termination_reason"] in {"base_low", "body_contact"}
@@ -187,7 +187,8 @@ def test_a_push_moves_the_base_for_its_duration_only():
 
 
 @pytest.mark.parametrize("action, match", [
-    (np.zeros(35), "shape"), (np.full(36, np.nan), "non-finite"), (np.full(36, 2.0), "outside"),
+    (np.zeros(ACTION_DIM - 1), "shape"), (np.full(ACTION_DIM, np.nan), "non-finite"),
+    (np.full(ACTION_DIM, 2.0), "outside"),
 ])
 def test_bad_actions_are_value_errors(action, match):
     env = make(terrain=TerrainSpec.flat())

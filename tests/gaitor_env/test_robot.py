@@ -12,7 +12,7 @@ from gaitor_env.state import MujocoLayout, RobotState
 
 @pytest.fixture(scope="module")
 def models():
-    spec = build_robot_spec(physics_dt_s=0.0005, kp_nm_per_rad=300, kd_nms_per_rad=8)
+    spec = build_robot_spec(physics_dt_s=C.PHYSICS_DT_S, kp_nm_per_rad=300, kd_nms_per_rad=8)
     mj_model = spec.compile()
     pin_model, feet = build_pinocchio_model()
     return mj_model, pin_model, feet
