@@ -45,7 +45,8 @@ def main() -> None:
     print(f"physics steps per tick       {substeps} x {1e3 * env.config.physics_dt_s:.2f} ms")
     print(f"env tick                     {1e6 * env_s:8.1f} us  ({1 / env_s:8.0f} ticks/s, "
           f"{C.CONTROL_DT_S / env_s:5.1f}x real time)")
-    print(f"raw mj_step x {substeps} per tick      {1e6 * raw_s:8.1f} us  ({1 / raw_s:8.0f} ticks/s)")
+    print(f"raw mj_step x {substeps} per tick      {1e6 * raw_s:8.1f} us  "
+          f"({1 / raw_s:8.0f} ticks/s)")
     print(f"ratio env / raw physics      {env_s / raw_s:8.2f}x  (goal <= 1.3x)")
 
 

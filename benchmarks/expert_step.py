@@ -11,13 +11,13 @@ import argparse
 import time
 
 import gymnasium as gym
+from stopwatch import Stopwatch  # benchmarks/, the script's folder
 
 import gaitor_env  # registers the env
 from expert import ExpertController
 from gaitor_env.constants import CONTROL_DT_S
 from gaitor_env.gaits import GAIT_TABLE
 from gaitor_env.terrain import TerrainSpec
-from stopwatch import Stopwatch  # benchmarks/, the script's folder
 
 
 def main() -> None:

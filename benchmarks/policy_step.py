@@ -21,16 +21,15 @@ import argparse  # noqa: E402
 import dataclasses  # noqa: E402
 import time  # noqa: E402
 
-import numpy as np  # noqa: E402
-
 import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+from stopwatch import Stopwatch  # noqa: E402  (benchmarks/, the script's folder)
 
 import gaitor_env  # noqa: E402  (registers the env)
 from expert import ExpertController  # noqa: E402
 from gaitor.policy import GaitorPolicy, GaitorPolicyConfig  # noqa: E402
 from gaitor_env.constants import CONTROL_DT_S  # noqa: E402
 from gaitor_env.terrain import TerrainSpec  # noqa: E402
-from stopwatch import Stopwatch  # noqa: E402  (benchmarks/, the script's folder)
 
 
 def loop(policy, ticks: int):

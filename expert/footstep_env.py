@@ -28,8 +28,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from expert.footstep import (FootstepState, HeuristicFootstepPlanner, nominal_foot_xy,
-                             nominal_footholds)
+from expert.footstep import (
+    FootstepState,
+    HeuristicFootstepPlanner,
+    nominal_foot_xy,
+    nominal_footholds,
+)
 from expert.gaits import Gait, gait_by_name
 from gaitor_env.constants import NOMINAL_JOINT_POS, NUM_JOINTS, NUM_LEGS
 from gaitor_env.gaits import PALLET_GAITS, gait_spec, speed_ranges

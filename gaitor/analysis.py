@@ -135,7 +135,12 @@ def planned_radius(bundle: GaitorBundle, context: dict, cycles: float) -> np.nda
     return radius.numpy()
 
 
-def intermediate_gaits(bundle: GaitorBundle, labels=np.linspace(1, -1, 9),
+INTERMEDIATE_LABELS = np.linspace(1, -1, 9)
+"""Gait labels at which :func:`intermediate_gaits` decodes by default: trot to pace by 0.25."""
+INTERMEDIATE_LABELS.setflags(write=False)
+
+
+def intermediate_gaits(bundle: GaitorBundle, labels: np.ndarray = INTERMEDIATE_LABELS,
                        cycles: float = 6.0) -> dict:
     """The decoder's gait at each label, open loop: the planner's orbit decoded on flat
     ground, its predicted contacts measured (duty factors, LF-LH lag)."""

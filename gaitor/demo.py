@@ -16,8 +16,13 @@ import numpy as np
 import gaitor_env
 from expert import ExpertController
 from gaitor.policy import GaitorPolicy
-from gaitor.transition import (by_gait_label, format_by_gait_label, lag_monotone,
-                               plot_transition, run_transition)
+from gaitor.transition import (
+    by_gait_label,
+    format_by_gait_label,
+    lag_monotone,
+    plot_transition,
+    run_transition,
+)
 from gaitor_env.constants import CONTROL_DT_S
 from gaitor_env.evaluation import run_episode, side_by_side, summarize
 from gaitor_env.gaits import GAIT_TABLE

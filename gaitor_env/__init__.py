@@ -11,8 +11,7 @@ Importing this package registers ``GaitorPallet-v0``::
 import gymnasium as gym
 
 from gaitor_env.commands import Command, CommandSchedule
-from gaitor_env.constants import (CONTROL_DT_S, DEFAULT_EPISODE_SECONDS, ENV_ID, JOINT_NAMES,
-                                  LEGS)
+from gaitor_env.constants import CONTROL_DT_S, DEFAULT_EPISODE_SECONDS, ENV_ID, JOINT_NAMES, LEGS
 from gaitor_env.height_map import HeightMap, HeightMapConfig
 from gaitor_env.pallet_env import EnvConfig, GaitorPalletEnv
 from gaitor_env.state import RobotState

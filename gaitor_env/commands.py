@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, Literal, Sequence, get_args
+from collections.abc import Sequence
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -45,7 +46,7 @@ class Command:
     def __post_init__(self) -> None:
         if self.cadence is None:
             object.__setattr__(self, "cadence", default_cadence(self.gait))
-        for key, low, high in zip(COMMAND_KEYS, COMMAND_LOW, COMMAND_HIGH):
+        for key, low, high in zip(COMMAND_KEYS, COMMAND_LOW, COMMAND_HIGH, strict=True):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or not math.isfinite(value):
@@ -55,7 +56,7 @@ class Command:
             object.__setattr__(self, key, float(value))
 
     @classmethod
-    def from_dict(cls, data: Any) -> "Command":
+    def from_dict(cls, data: Any) -> Command:
         if not isinstance(data, dict):
             raise ValueError(f"a command must be a dict with keys {list(COMMAND_KEYS)}, "
                              f"got {type(data).__name__}")
@@ -92,7 +93,7 @@ class CommandSchedule:
             raise ValueError("a command schedule needs one start time per command, at least one")
         if self.times[0] != 0.0:
             raise ValueError(f"the first command must start at t=0, got t={self.times[0]}")
-        if any(b <= a for a, b in zip(self.times, self.times[1:])):
+        if any(b <= a for a, b in zip(self.times, self.times[1:], strict=False)):
             raise ValueError(f"command start times must increase, got {list(self.times)}")
         if self.interpolation not in get_args(Interpolation):
             raise ValueError(f"interpolation must be one of {get_args(Interpolation)}, got "
@@ -101,12 +102,12 @@ class CommandSchedule:
         object.__setattr__(self, "_table", table)
 
     @classmethod
-    def constant(cls, command: Command) -> "CommandSchedule":
+    def constant(cls, command: Command) -> CommandSchedule:
         return cls(times=(0.0,), commands=(command,))
 
     @classmethod
-    def coerce(cls, command: "CommandSchedule | Command | dict | Sequence[dict]") -> \
-            "CommandSchedule":
+    def coerce(cls, command: CommandSchedule | Command | dict | Sequence[dict]) -> \
+            CommandSchedule:
         """Accept a schedule, a command, a command dict or a list of dicts with ``"t"``."""
         if isinstance(command, CommandSchedule):
             return command
@@ -138,7 +139,7 @@ class CommandSchedule:
         return (1 - w) * self._table[k] + w * self._table[k + 1]
 
     def to_list(self) -> list[dict]:
-        return [{"t": t, **c.to_dict()} for t, c in zip(self.times, self.commands)]
+        return [{"t": t, **c.to_dict()} for t, c in zip(self.times, self.commands, strict=True)]
 
 
 def random_command(rng: np.random.Generator) -> Command:

@@ -2,7 +2,8 @@
 
 A policy is anything with the stable-baselines3 ``predict`` protocol; for a
 :class:`~gaitor_env.policy.Policy`, whose ``last_tick`` says what it planned and commanded,
-tracking RMSE and QP failures are measured too. The expert and Gaitor are evaluated by this one module.
+tracking RMSE and QP failures are measured too. The expert and Gaitor are evaluated by this one
+module.
 """
 
 from __future__ import annotations
@@ -13,7 +14,8 @@ import math
 import multiprocessing
 import os
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import gymnasium as gym
 import numpy as np

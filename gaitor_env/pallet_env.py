@@ -22,8 +22,6 @@ from gaitor_env.scene import Scene
 from gaitor_env.state import RobotState
 from gaitor_env.terrain import RandomCourseConfig, TerrainSpec
 
-
-
 RenderMode = Literal["rgb_array", "human"]
 """``"rgb_array"``: offscreen frames from :meth:`GaitorPalletEnv.render`; ``"human"``: a viewer."""
 

@@ -20,10 +20,15 @@ from pathlib import Path
 import numpy as np
 
 from expert.dataset.episode import EpisodeRecorder, write_episode_file
-from gaitor_env.dataset.schema import FORMAT
-from gaitor_env.dataset.storage import (EPISODES_DIR, assemble, episode_file_name,
-                                    finished_episode_files, parse_episode_file_name)
 from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.dataset.schema import FORMAT
+from gaitor_env.dataset.storage import (
+    EPISODES_DIR,
+    assemble,
+    episode_file_name,
+    finished_episode_files,
+    parse_episode_file_name,
+)
 from gaitor_env.errors import DatasetError
 from gaitor_env.evaluation import single_threaded_children
 from gaitor_env.gaits import GAIT_LABELS, GAIT_TABLE, GaitName, speed_ranges

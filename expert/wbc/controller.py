@@ -2,11 +2,12 @@
 
 Hard constraints: the floating-base rows of the equations of motion (``M_b qdd + h_b = J_b^T f``),
 stance feet without acceleration, linearised (pyramid) friction cones, normal-force bounds,
-drive torque limits, and knee-bend bounds (no knee straightens through its singularity). Tasks are weighted, not prioritised: COM position, base orientation, swing
-feet, joint posture, and small regularisations of forces and accelerations (see
-:mod:`expert.wbc.tasks`). The torques follow from the joint rows of the equations of motion;
-joint position and velocity commands integrate the QP accelerations over one tick from the
-measured state, so the drives' PD law only corrects what happens within the tick.
+drive torque limits, and knee-bend bounds (no knee straightens through its singularity).
+Tasks are weighted, not prioritised: COM position, base orientation, swing feet, joint
+posture, and small regularisations of forces and accelerations (see :mod:`expert.wbc.tasks`).
+The torques follow from the joint rows of the equations of motion; joint position and velocity
+commands integrate the QP accelerations over one tick from the measured state, so the drives'
+PD law only corrects what happens within the tick.
 """
 
 from __future__ import annotations
@@ -17,8 +18,16 @@ import numpy as np
 
 from expert.kinematics import KNEE_BEND_SIGN, KNEE_JOINTS, Dynamics, RobotModel
 from expert.wbc.qp import QPBackend, QPSolver, WBCProblem
-from expert.wbc.tasks import (NV, AccelerationTask, BaseOrientationTask, ComTask, CostTerm,
-                              ForceTask, PostureTask, SwingFootTask)
+from expert.wbc.tasks import (
+    NV,
+    AccelerationTask,
+    BaseOrientationTask,
+    ComTask,
+    CostTerm,
+    ForceTask,
+    PostureTask,
+    SwingFootTask,
+)
 from gaitor_env.constants import CONTROL_DT_S, GRAVITY_MPS2, NUM_JOINTS, NUM_LEGS
 
 _INF = 1e20

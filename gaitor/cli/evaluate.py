@@ -20,8 +20,9 @@ import argparse
 import functools
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable, Literal, get_args
+from typing import Literal, get_args
 
 from expert.controller import ExpertController
 from expert.rl_footstep import PLANNER_NAMES, RLFootstepPlanner
@@ -175,18 +176,23 @@ def courses(args: argparse.Namespace) -> None:
 
 def transition(args: argparse.Namespace) -> None:
     """The transition experiment: trot -> crawl -> pace in closed loop (and decoded)."""
-    from gaitor.transition import (by_gait_label, format_by_gait_label, lag_monotone,
-                                   plot_transition, run_transitions)
+    from gaitor.transition import (
+        by_gait_label,
+        format_by_gait_label,
+        lag_monotone,
+        plot_transition,
+        run_transitions,
+    )
     from gaitor_env.plotting import save_figure
 
     make_policy, label = policy_factory(args.controller[0], args)
-    runs = run_transitions(make_policy, seeds_of(args),
-                           workers=args.workers)
+    runs = run_transitions(make_policy, seeds_of(args), workers=args.workers)
     by_label = [by_gait_label(r) for r in runs]
     report = {"controller": label, "episodes": len(runs),
               "falls": int(sum(r.fell for r in runs)),
               "runs": [{"seed": r.seed, "fell": r.fell, "seconds": round(r.seconds, 2),
-                        "lag_monotone": lag_monotone(t), **t} for r, t in zip(runs, by_label)]}
+                        "lag_monotone": lag_monotone(t), **t}
+                       for r, t in zip(runs, by_label, strict=True)]}
     tables = {f"closed loop, seed {runs[0].seed}": report["runs"][0]}
     if args.controller[0] == "gaitor":  # also the decoder's own gaits, open loop
         from gaitor.analysis import intermediate_gaits
@@ -196,7 +202,7 @@ def transition(args: argparse.Namespace) -> None:
         decoded = intermediate_gaits(make_policy().bundle)
         report["decoded"] = {"lag_monotone": lag_monotone(decoded), **decoded}
         tables["decoded, open loop"] = report["decoded"]
-    save_figure(plot_transition(runs[0]), args.figures / "transition_seed{}.png".format(runs[0].seed))
+    save_figure(plot_transition(runs[0]), args.figures / f"transition_seed{runs[0].seed}.png")
     print(json.dumps({k: report[k] for k in ("controller", "episodes", "falls")}, indent=2))
     print("lag monotone in g:", sum(r["lag_monotone"] for r in report["runs"]), "of",
           len(runs), "runs")

@@ -1,4 +1,5 @@
-"""Assembling, reading and validating a dataset directory (layout: :mod:`gaitor_env.dataset.schema`).
+"""Assembling, reading and validating a dataset directory (layout:
+:mod:`gaitor_env.dataset.schema`).
 
 Generation writes each finished episode to ``<dir>/episodes/`` as its own file, atomically;
 :func:`assemble` then builds ``<dir>/data/main_data.hdf5`` and ``metadata.json`` from them, again

@@ -43,7 +43,8 @@ def test_round_trip_through_our_reader(tiny_dataset):
     q_des, _, tau = decode_action(ep["actions"][100])
     np.testing.assert_allclose(q_des, ep["infos"]["commanded_joint_pos"][100], atol=1e-4)
     report = validate(path, SPACE)
-    assert report.episodes == 2 and report.minutes_per_gait["pace"] == pytest.approx(1 / 6, abs=1e-3)
+    assert report.episodes == 2
+    assert report.minutes_per_gait["pace"] == pytest.approx(1 / 6, abs=1e-3)
     meta = reader.metadata
     assert meta["gaitor"]["episode_seeds"] == [0, 1]
     assert meta["gaitor"]["versions"]["mujoco"] is not None

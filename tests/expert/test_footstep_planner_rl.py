@@ -8,8 +8,7 @@ from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from expert.footstep_env import FootholdEnv
-from expert.rl_footstep import (RLFootstepPlanner, TrainingConfig, export_policy, mean_reward,
-                                train)
+from expert.rl_footstep import RLFootstepPlanner, TrainingConfig, export_policy, mean_reward, train
 
 
 def test_foothold_env_passes_both_checkers():
@@ -78,14 +77,13 @@ def test_weights_of_another_observation_layout_are_refused():
 
 def test_shipped_weights_drive_a_short_course():
     import gymnasium as gym
+    import torch
 
     import gaitor_env  # registers the env
     from expert import ExpertController
-    from gaitor_env.evaluation import run_episode
     from expert.rl_footstep import DEFAULT_WEIGHTS
+    from gaitor_env.evaluation import run_episode
     from gaitor_env.terrain import Pallet, TerrainSpec
-
-    import torch
 
     assert torch.load(DEFAULT_WEIGHTS, weights_only=True)["format"] == "gaitor.footstep_planner/1"
     planner = RLFootstepPlanner.load()

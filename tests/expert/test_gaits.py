@@ -1,8 +1,17 @@
 import numpy as np
 import pytest
 
-from expert.gaits import (CRAWL, GAITS, PACE, TROT, Gait, GaitClock, blended, gait_by_name,
-                          nearest_gait)
+from expert.gaits import (
+    CRAWL,
+    GAITS,
+    PACE,
+    TROT,
+    Gait,
+    GaitClock,
+    blended,
+    gait_by_name,
+    nearest_gait,
+)
 from gaitor_env.constants import CONTROL_DT_S
 from gaitor_env.gaits import GAIT_TABLE
 
@@ -24,7 +33,7 @@ def test_crawl_lifts_one_leg_at_a_time_in_lateral_sequence():
     swings = np.array([~CRAWL.in_stance(p) for p in phis])
     assert swings.sum(axis=1).max() == 1
     assert swings.mean(axis=0) == pytest.approx(np.full(4, 0.2), abs=0.005)
-    order = [int(np.flatnonzero(row)[0]) for row, prev in zip(swings[1:], swings[:-1])
+    order = [int(np.flatnonzero(row)[0]) for row, prev in zip(swings[1:], swings[:-1], strict=True)
              if row.any() and not (row == prev).all()]
     # Swing order LF, RH, RF, LH (legs 0, 3, 2, 1), repeating.
     assert order[:4] == [3, 2, 1, 0] or order[:4] == [0, 3, 2, 1] or order[:4] == [2, 1, 0, 3] \
@@ -48,7 +57,8 @@ def test_timing_helpers():
 
 
 def test_lookup_and_validation():
-    assert gait_by_name("crawl") is CRAWL and nearest_gait(0.7) is TROT and nearest_gait(-0.6) is PACE
+    assert gait_by_name("crawl") is CRAWL
+    assert nearest_gait(0.7) is TROT and nearest_gait(-0.6) is PACE
     with pytest.raises(ValueError, match="unknown gait"):
         gait_by_name("gallop")
     with pytest.raises(ValueError, match="duty_factor"):

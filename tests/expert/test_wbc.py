@@ -95,7 +95,7 @@ def test_controller_falls_back_and_gives_up(robot):
     config = ExpertConfig(wbc=WBCConfig(torque_limit_nm=0.5), max_qp_failures=10)
     ctrl = ExpertController(gait="trot", config=config)
     obs, _ = env.reset(seed=0)
-    for tick in range(12):
+    for _ in range(12):
         action, _ = ctrl.predict(obs)
         assert np.isfinite(action).all() and np.abs(action).max() <= 1.0
         assert ctrl.last_tick.qp_failed

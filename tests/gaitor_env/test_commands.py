@@ -33,7 +33,8 @@ def test_bad_commands_are_rejected(bad, match):
 
 
 def test_schedule_holds_each_command_until_the_next():
-    sched = CommandSchedule.coerce([{"t": 0, "vx": 0.5, "gait": 1}, {"t": 2.0, "vx": 0.1, "gait": 0}])
+    sched = CommandSchedule.coerce([{"t": 0, "vx": 0.5, "gait": 1},
+                                    {"t": 2.0, "vx": 0.1, "gait": 0}])
     assert sched.at(1.99)[0] == 0.5 and sched.at(2.0)[3] == 0.0 and sched.at(100)[0] == 0.1
     with pytest.raises(ValueError, match="t=0"):
         CommandSchedule.coerce([{"t": 1.0}])

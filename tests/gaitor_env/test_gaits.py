@@ -4,8 +4,16 @@ import dataclasses
 
 import pytest
 
-from gaitor_env.gaits import (GAIT_LABELS, GAIT_NAMES, GAIT_TABLE, PALLET_GAITS, GaitSpec,
-                              between_gaits, gait_spec, speed_ranges)
+from gaitor_env.gaits import (
+    GAIT_LABELS,
+    GAIT_NAMES,
+    GAIT_TABLE,
+    PALLET_GAITS,
+    GaitSpec,
+    between_gaits,
+    gait_spec,
+    speed_ranges,
+)
 
 
 def test_labels_are_the_papers():

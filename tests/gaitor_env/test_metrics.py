@@ -59,5 +59,5 @@ def test_transition_lags_are_taken_within_each_pass_of_a_label():
     label[1600:3350] = 1.0
     t = np.arange(len(label)) * CONTROL_DT_S
     table = by_gait_label(TransitionRun(0, False, t[-1], t, label, contact, np.zeros((len(t), 2))))
-    lags = dict(zip(table["gait_label"], table["lf_lh_lag"]))
+    lags = dict(zip(table["gait_label"], table["lf_lh_lag"], strict=True))
     assert lags[0.0] == pytest.approx(0.75, abs=0.01) and lags[1.0] == pytest.approx(0.75, abs=0.01)

@@ -51,7 +51,7 @@ def rollout(env, seed, actions):
 def test_same_seed_gives_bit_identical_observations(rng):
     actions = [np.clip(STAND + rng.normal(0, 0.01, ACTION_DIM), -1, 1) for _ in range(200)]
     a, b = make(), make()
-    for oa, ob in zip(rollout(a, 3, actions), rollout(b, 3, actions)):
+    for oa, ob in zip(rollout(a, 3, actions), rollout(b, 3, actions), strict=True):
         for key in oa:
             assert np.array_equal(oa[key], ob[key]), key
 

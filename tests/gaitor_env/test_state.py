@@ -12,7 +12,8 @@ from gaitor_env.state import MujocoLayout, RobotState
 
 @pytest.fixture(scope="module")
 def setup():
-    mj_model = build_robot_spec(physics_dt_s=C.PHYSICS_DT_S, kp_nm_per_rad=0, kd_nms_per_rad=0).compile()
+    mj_model = build_robot_spec(physics_dt_s=C.PHYSICS_DT_S, kp_nm_per_rad=0,
+                                kd_nms_per_rad=0).compile()
     pin_model, feet = build_pinocchio_model()
     return mj_model, MujocoLayout.of(mj_model), pin_model, feet
 
