@@ -32,7 +32,8 @@ from gaitor_env.constants import CONTROL_DT_S  # noqa: E402
 from gaitor_env.terrain import TerrainSpec  # noqa: E402
 
 
-def loop(policy, ticks: int):
+def loop(policy, ticks: int) -> tuple[Stopwatch, Stopwatch, float]:
+    """Run ``policy`` for ``ticks`` on flat ground: its and the env's stopwatches, s per tick."""
     env = gym.make(gaitor_env.ENV_ID, terrain=TerrainSpec.flat(),
                    command={"vx": 0.4, "gait": 1.0}, max_episode_steps=ticks + 1).unwrapped
     act, step = Stopwatch(policy.act), Stopwatch(env.step)
@@ -43,7 +44,8 @@ def loop(policy, ticks: int):
     return act, step, (time.perf_counter() - start) / ticks
 
 
-def learned_part(stages: int, checkpoint, ticks: int):
+def learned_part(stages: int, checkpoint,
+                 ticks: int) -> tuple[np.ndarray, list[Stopwatch], Stopwatch, Stopwatch, float]:
     """Per-tick times [us] of the learned part, its three pieces, and the whole Gaitor tick."""
     config = dataclasses.replace(GaitorPolicyConfig(), encoder_stages=stages)
     gaitor = GaitorPolicy.load(checkpoint, config)

@@ -89,7 +89,8 @@ def patch_points(config: FootholdEnvConfig) -> np.ndarray:
 
 
 def foothold_observations(state: FootstepState, command: np.ndarray, base: np.ndarray,
-                          height_at, config: FootholdEnvConfig, legs=range(NUM_LEGS)):
+                          height_at, config: FootholdEnvConfig,
+                          legs=range(NUM_LEGS)) -> np.ndarray:
     """(len(legs), obs) observations of the foothold decisions of ``legs`` around the (4, 2)
     footholds ``base`` to be corrected; the closed-loop planner and the training env build
     them with this one function."""
@@ -134,7 +135,8 @@ class FootholdEnv(gym.Env):
         self.terrain = None
         self._uses = 0
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | None = None,
+              options: dict | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
         rng = self.np_random
         if seed is not None or self.terrain is None or \
@@ -186,7 +188,7 @@ class FootholdEnv(gym.Env):
         return HeightMap(self._sensor.measure(self.terrain, base, self.state.yaw), base,
                          self.state.yaw)
 
-    def step(self, action):
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         action = np.asarray(action, dtype=float).reshape(1, 2)
         foothold = apply_correction(self.base[[self.leg]], action, self.state.yaw,
                                     self.config)[0]

@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -23,6 +24,9 @@ from gaitor_env import metrics
 from gaitor_env.commands import default_cadence
 from gaitor_env.constants import CONTROL_DT_S
 from gaitor_env.gaits import GAIT_LABELS, GAIT_TABLE, GaitName, between_gaits
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 ANALYSIS_SPEED: dict[GaitName, float] = {
     name: spec.analysis_speed_mps for name, spec in GAIT_TABLE.items()}
@@ -210,7 +214,7 @@ def contact_classes(contact: np.ndarray) -> np.ndarray:
     return out
 
 
-def _figure(w: float, h: float):
+def _figure(w: float, h: float) -> Figure:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -219,7 +223,7 @@ def _figure(w: float, h: float):
     return fig
 
 
-def plot_variance(bundle: GaitorBundle):
+def plot_variance(bundle: GaitorBundle) -> Figure:
     fig = _figure(6, 3)
     ax = fig.add_subplot()
     var = bundle.posterior_variance
@@ -231,7 +235,7 @@ def plot_variance(bundle: GaitorBundle):
     return fig
 
 
-def plot_plane(encoded: dict, dims: tuple[int, int], gait: str):
+def plot_plane(encoded: dict, dims: tuple[int, int], gait: GaitName) -> Figure:
     fig = _figure(4.5, 4.5)
     ax = fig.add_subplot()
     sel = encoded["gait"] == GAIT_LABELS[gait]
@@ -249,7 +253,7 @@ def plot_plane(encoded: dict, dims: tuple[int, int], gait: str):
     return fig
 
 
-def plot_oscillations(bundle: GaitorBundle, context: dict, amplitude: float = 2.0):
+def plot_oscillations(bundle: GaitorBundle, context: dict, amplitude: float = 2.0) -> Figure:
     """Each latent dimension oscillated alone, decoded: LF foot height and swing contact."""
     n = bundle.vae.config.latent_dim
     fig = _figure(12, 1.6 * ((n + 1) // 2))
@@ -274,7 +278,7 @@ def plot_oscillations(bundle: GaitorBundle, context: dict, amplitude: float = 2.
     return fig
 
 
-def plot_isocontours(grid: dict, gait: str):
+def plot_isocontours(grid: dict, gait: GaitName) -> Figure:
     fig = _figure(9, 4)
     a = grid["amplitudes"]
     for k, name in enumerate(("height", "length")):

@@ -14,7 +14,7 @@ import math
 import multiprocessing
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import gymnasium as gym
@@ -177,7 +177,7 @@ def map_seeds(make_job: Callable[[list], Any], worker: Callable[[Any], list], se
 
 
 @contextlib.contextmanager
-def single_threaded_children():
+def single_threaded_children() -> Iterator[None]:
     """Worker processes started inside get one BLAS/OpenMP thread each: with as many workers
     as cores, more threads only fight over them (a single-row matrix product slows 4x)."""
     names = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")

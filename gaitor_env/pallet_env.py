@@ -215,7 +215,8 @@ class GaitorPalletEnv(gym.Env):
 
     # --- episode --------------------------------------------------------------------------
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | None = None,
+              options: dict | None = None) -> tuple[dict, dict]:
         super().reset(seed=seed)
         options = dict(options or {})
         unknown = set(options) - {"terrain", "command"}
@@ -270,7 +271,7 @@ class GaitorPalletEnv(gym.Env):
         self._push_force = np.pad(force, (0, 3 - len(force)))
         self._push_ticks = max(1, int(round(seconds / self.config.control_dt_s)))
 
-    def step(self, action):
+    def step(self, action: np.ndarray) -> tuple[dict, float, bool, bool, dict]:
         q_des, qd_des, tau_ff = decode_action(self._check_action(action))
         cfg = self.config
         scene = self.scene
@@ -370,7 +371,7 @@ class GaitorPalletEnv(gym.Env):
 
     # --- rendering ------------------------------------------------------------------------
 
-    def render(self):
+    def render(self) -> np.ndarray | None:
         if self.render_mode == "rgb_array":
             if self._renderer is None:
                 self._renderer = mujoco.Renderer(self.scene.model, self.config.render_height,
@@ -393,6 +394,6 @@ class GaitorPalletEnv(gym.Env):
             self._viewer.close()
             self._viewer = None
 
-    def close(self):
+    def close(self) -> None:
         self._close_renderer()
 

@@ -71,7 +71,8 @@ class WBCProblem:
     ineq_upper: np.ndarray  # (nin,)
 
     @classmethod
-    def from_terms(cls, n: int, terms, eq_matrix, eq_vector, ineq_matrix, ineq_lower, ineq_upper):
+    def from_terms(cls, n: int, terms, eq_matrix, eq_vector, ineq_matrix, ineq_lower,
+                   ineq_upper) -> WBCProblem:
         hessian = np.zeros((n, n))
         gradient = np.zeros(n)
         diagonal = hessian.reshape(-1)[:: n + 1]  # a view on the diagonal

@@ -23,6 +23,8 @@ import json
 import numpy as np
 from gymnasium import spaces
 
+from gaitor_env.gaits import GAIT_TABLE, GaitName
+
 DATASET_ID = "gaitor/pallets-v0"
 MINARI_FORMAT_VERSION = "0.5.4"  # the Minari dataset format this layout follows
 FORMAT = "gaitor.dataset/1"
@@ -57,7 +59,6 @@ INFO_FIELDS: tuple[Field, ...] = (
 )
 INFO_BY_NAME = {f.name: f for f in INFO_FIELDS}
 STEP_KEYS = ("actions", "rewards", "terminations", "truncations")
-GAIT_NAMES = {1.0: "trot", 0.0: "crawl", -1.0: "pace"}
 
 
 def serialize_space(space: spaces.Space) -> dict:
@@ -93,5 +94,9 @@ def minari_metadata(*, observation_space, action_space, env_spec_json: str,
     }
 
 
-def gait_name(label: float) -> str:
-    return GAIT_NAMES[float(np.round(label))]
+def gait_name(label: float) -> GaitName:
+    """The demonstrated gait of an episode's gait label (rounded to the nearest of 1, 0, -1)."""
+    return _GAIT_BY_LABEL[float(np.round(label))]
+
+
+_GAIT_BY_LABEL: dict[float, GaitName] = {spec.label: name for name, spec in GAIT_TABLE.items()}

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from collections.abc import Iterator
 from pathlib import Path
 
 import h5py
@@ -127,11 +128,11 @@ class DatasetReader:
                                f"data or failed checksum?): {err}") from err
         return out
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[dict]:
         for i in range(len(self)):
             yield self.episode(i)
 
-    def iter_episodes(self, observations=None, infos=None):
+    def iter_episodes(self, observations=None, infos=None) -> Iterator[dict]:
         """Episodes with only the given observation and info keys read."""
         for i in range(len(self)):
             yield self.episode(i, observations, infos)

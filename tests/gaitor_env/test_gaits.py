@@ -62,3 +62,10 @@ def test_lookup_and_validation():
     with pytest.raises(dataclasses.FrozenInstanceError):
         GAIT_TABLE["trot"].label = 0.5  # type: ignore[misc]
     assert isinstance(GAIT_TABLE["pace"], GaitSpec)
+
+
+def test_dataset_gait_names_follow_the_table_labels():
+    from gaitor_env.dataset.schema import gait_name
+
+    assert [gait_name(g) for g in (1.0, 0.0, -1.0, 0.4, 0.6, -0.7)] == \
+        ["trot", "crawl", "pace", "crawl", "trot", "pace"]
