@@ -18,11 +18,12 @@ from gaitor_env.errors import DatasetError
 
 
 def main() -> None:
+    defaults = GenerationConfig()
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--minutes", type=float, default=30.0, help="minutes of kept data")
+    p.add_argument("--minutes", type=float, default=defaults.minutes, help="minutes of kept data")
     p.add_argument("--out", required=True, help="dataset folder")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=defaults.seed)
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--config", default=None,

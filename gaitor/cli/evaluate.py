@@ -26,7 +26,7 @@ from typing import Literal, get_args
 
 from expert.controller import ExpertController
 from expert.rl_footstep import PLANNER_NAMES, RLFootstepPlanner
-from gaitor_env.evaluation import evaluate, format_table, side_by_side, summarize
+from gaitor_env.evaluation import FLAT_EPISODE_S, evaluate, format_table, side_by_side, summarize
 from gaitor_env.gaits import GAIT_NAMES, GAIT_TABLE
 from gaitor_env.io import atomic_write_text
 from gaitor_env.policy import Policy
@@ -59,7 +59,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help=f"course JSON, '{FLAT_TERRAIN}', or omit for random")
     p.add_argument("--command", default=None, help='JSON, e.g. \'{"vx": 0.4, "gait": 1}\'')
     p.add_argument("--max-seconds", type=float, default=None,
-                   help="episode length; default 20 s on flat ground, 1.5x the course time")
+                   help=f"episode length; default {FLAT_EPISODE_S:g} s on flat ground, 1.5x "
+                        "the course time")
     p.add_argument("--friction", type=float, default=None, help="override the ground friction")
     p.add_argument("--added-mass", type=float, default=0.0, help="payload on the base [kg]")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
