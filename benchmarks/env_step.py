@@ -14,7 +14,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-import gaitor_env  # noqa: F401
+import gaitor_env  # registers the env
 from gaitor_env import constants as C
 from gaitor_env.action import encode_action
 
@@ -25,7 +25,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
 
-    env = gym.make("GaitorPallet-v0").unwrapped
+    env = gym.make(gaitor_env.ENV_ID).unwrapped
     env.reset(seed=args.seed)
     action = encode_action(C.NOMINAL_JOINT_POS, np.zeros(12), np.zeros(12))
     start = time.perf_counter()
@@ -45,7 +45,8 @@ def main() -> None:
     print(f"physics steps per tick       {substeps} x {1e3 * env.config.physics_dt_s:.2f} ms")
     print(f"env tick                     {1e6 * env_s:8.1f} us  ({1 / env_s:8.0f} ticks/s, "
           f"{C.CONTROL_DT_S / env_s:5.1f}x real time)")
-    print(f"raw mj_step x {substeps} per tick      {1e6 * raw_s:8.1f} us  ({1 / raw_s:8.0f} ticks/s)")
+    print(f"raw mj_step x {substeps} per tick      {1e6 * raw_s:8.1f} us  "
+          f"({1 / raw_s:8.0f} ticks/s)")
     print(f"ratio env / raw physics      {env_s / raw_s:8.2f}x  (goal <= 1.3x)")
 
 

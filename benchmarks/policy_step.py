@@ -21,20 +21,20 @@ import argparse  # noqa: E402
 import dataclasses  # noqa: E402
 import time  # noqa: E402
 
-import numpy as np  # noqa: E402
-
 import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+from stopwatch import Stopwatch  # noqa: E402  (benchmarks/, the script's folder)
 
-import gaitor_env  # noqa: E402,F401
+import gaitor_env  # noqa: E402  (registers the env)
 from expert import ExpertController  # noqa: E402
 from gaitor.policy import GaitorPolicy, GaitorPolicyConfig  # noqa: E402
 from gaitor_env.constants import CONTROL_DT_S  # noqa: E402
 from gaitor_env.terrain import TerrainSpec  # noqa: E402
-from stopwatch import Stopwatch  # noqa: E402  (benchmarks/, the script's folder)
 
 
-def loop(policy, ticks: int):
-    env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(),
+def loop(policy, ticks: int) -> tuple[Stopwatch, Stopwatch, float]:
+    """Run ``policy`` for ``ticks`` on flat ground: its and the env's stopwatches, s per tick."""
+    env = gym.make(gaitor_env.ENV_ID, terrain=TerrainSpec.flat(),
                    command={"vx": 0.4, "gait": 1.0}, max_episode_steps=ticks + 1).unwrapped
     act, step = Stopwatch(policy.act), Stopwatch(env.step)
     obs, _ = env.reset(seed=0)
@@ -44,7 +44,8 @@ def loop(policy, ticks: int):
     return act, step, (time.perf_counter() - start) / ticks
 
 
-def learned_part(stages: int, checkpoint, ticks: int):
+def learned_part(stages: int, checkpoint,
+                 ticks: int) -> tuple[np.ndarray, list[Stopwatch], Stopwatch, Stopwatch, float]:
     """Per-tick times [us] of the learned part, its three pieces, and the whole Gaitor tick."""
     config = dataclasses.replace(GaitorPolicyConfig(), encoder_stages=stages)
     gaitor = GaitorPolicy.load(checkpoint, config)

@@ -12,18 +12,25 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
 
-from gaitor_env import metrics
 from gaitor.data import EpisodeArrays, build_windows, window_ends
 from gaitor.state import STATE_SLICES
 from gaitor.training import GaitorBundle
-from gaitor_env.commands import between_gaits, default_cadence
-from gaitor_env.constants import CONTROL_DT_S, GAIT_LABELS
+from gaitor_env import metrics
+from gaitor_env.commands import default_cadence
+from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.gaits import GAIT_LABELS, GAIT_TABLE, GaitName, between_gaits
 
-ANALYSIS_SPEED = {"trot": 0.4, "crawl": 0.15, "pace": 0.25}
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+ANALYSIS_SPEED: dict[GaitName, float] = {
+    name: spec.analysis_speed_mps for name, spec in GAIT_TABLE.items()}
+"""Forward speed [m/s] at which each gait is decoded (the gait table's analysis speed)."""
 
 
 @torch.no_grad()
@@ -75,7 +82,8 @@ def revolutions_per_cycle(z: np.ndarray, dims: tuple[int, int], episode: np.ndar
     return turns / cycles if cycles else float("nan")
 
 
-def gait_context(bundle: GaitorBundle, gait: str | float, encoded: dict | None = None) -> dict:
+def gait_context(bundle: GaitorBundle, gait: GaitName | float,
+                 encoded: dict | None = None) -> dict:
     """Decoding context of a gait (a name, or any label in [-1, 1]): command, label,
     flat-ground z_g and the mean of the other latent dimensions over that gait's windows
     (zeros without data). Between the named gaits the speed is interpolated."""
@@ -131,7 +139,12 @@ def planned_radius(bundle: GaitorBundle, context: dict, cycles: float) -> np.nda
     return radius.numpy()
 
 
-def intermediate_gaits(bundle: GaitorBundle, labels=np.linspace(1, -1, 9),
+INTERMEDIATE_LABELS = np.linspace(1, -1, 9)
+"""Gait labels at which :func:`intermediate_gaits` decodes by default: trot to pace by 0.25."""
+INTERMEDIATE_LABELS.setflags(write=False)
+
+
+def intermediate_gaits(bundle: GaitorBundle, labels: np.ndarray = INTERMEDIATE_LABELS,
                        cycles: float = 6.0) -> dict:
     """The decoder's gait at each label, open loop: the planner's orbit decoded on flat
     ground, its predicted contacts measured (duty factors, LF-LH lag)."""
@@ -201,7 +214,7 @@ def contact_classes(contact: np.ndarray) -> np.ndarray:
     return out
 
 
-def _figure(w: float, h: float):
+def _figure(w: float, h: float) -> Figure:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -210,7 +223,7 @@ def _figure(w: float, h: float):
     return fig
 
 
-def plot_variance(bundle: GaitorBundle):
+def plot_variance(bundle: GaitorBundle) -> Figure:
     fig = _figure(6, 3)
     ax = fig.add_subplot()
     var = bundle.posterior_variance
@@ -222,7 +235,7 @@ def plot_variance(bundle: GaitorBundle):
     return fig
 
 
-def plot_plane(encoded: dict, dims: tuple[int, int], gait: str):
+def plot_plane(encoded: dict, dims: tuple[int, int], gait: GaitName) -> Figure:
     fig = _figure(4.5, 4.5)
     ax = fig.add_subplot()
     sel = encoded["gait"] == GAIT_LABELS[gait]
@@ -240,7 +253,7 @@ def plot_plane(encoded: dict, dims: tuple[int, int], gait: str):
     return fig
 
 
-def plot_oscillations(bundle: GaitorBundle, context: dict, amplitude: float = 2.0):
+def plot_oscillations(bundle: GaitorBundle, context: dict, amplitude: float = 2.0) -> Figure:
     """Each latent dimension oscillated alone, decoded: LF foot height and swing contact."""
     n = bundle.vae.config.latent_dim
     fig = _figure(12, 1.6 * ((n + 1) // 2))
@@ -265,7 +278,7 @@ def plot_oscillations(bundle: GaitorBundle, context: dict, amplitude: float = 2.
     return fig
 
 
-def plot_isocontours(grid: dict, gait: str):
+def plot_isocontours(grid: dict, gait: GaitName) -> Figure:
     fig = _figure(9, 4)
     a = grid["amplitudes"]
     for k, name in enumerate(("height", "length")):

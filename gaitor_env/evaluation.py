@@ -2,7 +2,8 @@
 
 A policy is anything with the stable-baselines3 ``predict`` protocol; for a
 :class:`~gaitor_env.policy.Policy`, whose ``last_tick`` says what it planned and commanded,
-tracking RMSE and QP failures are measured too. The expert and Gaitor are evaluated by this one module.
+tracking RMSE and QP failures are measured too. The expert and Gaitor are evaluated by this one
+module.
 """
 
 from __future__ import annotations
@@ -13,13 +14,14 @@ import math
 import multiprocessing
 import os
 import time
-from typing import Any, Callable
+from collections.abc import Callable, Iterator
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from gaitor_env import metrics
-from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.constants import CONTROL_DT_S, ENV_ID
 from gaitor_env.policy import TickRecord, last_tick
 from gaitor_env.rotations import quat_to_matrix
 from gaitor_env.terrain import TerrainSpec
@@ -86,10 +88,11 @@ def episode_budget_s(terrain: TerrainSpec, command: np.ndarray) -> float:
 
 def run_episode(env: gym.Env, policy, seed: int, *, terrain=None, command=None,
                 max_seconds: float | None = None) -> tuple[EpisodeResult, EpisodeLog]:
-    """Run ``policy`` for one episode of ``env`` (unwrapped GaitorPallet-v0) from ``seed``."""
+    """Run ``policy`` for one episode of ``env`` (unwrapped GaitorPallet-v0, or a wrapper of it
+    without a time limit) from ``seed``."""
     options = {k: v for k, v in (("terrain", terrain), ("command", command)) if v is not None}
     obs, _ = env.reset(seed=seed, options=options or None)
-    course = env.terrain
+    course = env.unwrapped.terrain
     cmd0 = obs["command"].copy()
     budget = max_seconds if max_seconds is not None else episode_budget_s(course, cmd0)
     log, clipped, info, start = EpisodeLog(), 0, {}, True
@@ -143,9 +146,9 @@ def _result(seed, course, cmd0, log, info, terminated, clipped, policy,
 
 def _worker(args) -> list[EpisodeResult]:
     make_policy, seeds, env_kwargs, terrain, command, max_seconds = args
-    import gaitor_env  # noqa: F401  (registration in the worker process)
+    import gaitor_env  # noqa: F401  (registers the env in the worker process)
 
-    env = gym.make("GaitorPallet-v0", **env_kwargs).unwrapped
+    env = gym.make(ENV_ID, **env_kwargs).unwrapped
     policy = make_policy()
     return [run_episode(env, policy, s, terrain=terrain, command=command,
                         max_seconds=max_seconds)[0] for s in seeds]
@@ -174,7 +177,7 @@ def map_seeds(make_job: Callable[[list], Any], worker: Callable[[Any], list], se
 
 
 @contextlib.contextmanager
-def single_threaded_children():
+def single_threaded_children() -> Iterator[None]:
     """Worker processes started inside get one BLAS/OpenMP thread each: with as many workers
     as cores, more threads only fight over them (a single-row matrix product slows 4x)."""
     names = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")

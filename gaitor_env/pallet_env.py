@@ -6,7 +6,7 @@ import dataclasses
 import math
 import os
 import sys
-from typing import Any
+from typing import Any, Literal
 
 import gymnasium as gym
 import mujoco
@@ -22,6 +22,8 @@ from gaitor_env.scene import Scene
 from gaitor_env.state import RobotState
 from gaitor_env.terrain import RandomCourseConfig, TerrainSpec
 
+RenderMode = Literal["rgb_array", "human"]
+"""``"rgb_array"``: offscreen frames from :meth:`GaitorPalletEnv.render`; ``"human"``: a viewer."""
 
 
 def _display_available() -> bool:
@@ -35,13 +37,13 @@ def _display_available() -> bool:
 class EnvConfig:
     """Everything that defines a ``GaitorPallet-v0`` episode besides terrain and command."""
 
-    physics_dt_s: float = 0.0005
+    physics_dt_s: float = C.PHYSICS_DT_S
     control_dt_s: float = C.CONTROL_DT_S
     kp_nm_per_rad: float = 300.0  # drive PD stiffness
     kd_nms_per_rad: float = 8.0  # drive PD damping
     torque_limit_nm: float | None = None  # None: the URDF's effort limit (80 N·m)
     added_base_mass_kg: float = 0.0  # payload on the base (robustness studies)
-    episode_seconds: float = 20.0  # used by the registration's TimeLimit
+    episode_seconds: float = C.DEFAULT_EPISODE_SECONDS  # the registration's TimeLimit
     min_base_height_m: float = 0.28  # fall: base this close to the terrain below it
     max_tilt_rad: float = 0.8  # fall: |roll| or |pitch| beyond this
     terminate_on_success: bool = True
@@ -144,7 +146,7 @@ class GaitorPalletEnv(gym.Env):
 
     def __init__(self, terrain: TerrainSpec | dict | str | None = None,
                  command: CommandSchedule | dict | list | None = None,
-                 render_mode: str | None = None, config: EnvConfig | None = None,
+                 render_mode: RenderMode | None = None, config: EnvConfig | None = None,
                  **config_overrides: Any):
         config = config or EnvConfig()
         if config_overrides:
@@ -213,7 +215,8 @@ class GaitorPalletEnv(gym.Env):
 
     # --- episode --------------------------------------------------------------------------
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | None = None,
+              options: dict | None = None) -> tuple[dict, dict]:
         super().reset(seed=seed)
         options = dict(options or {})
         unknown = set(options) - {"terrain", "command"}
@@ -268,7 +271,7 @@ class GaitorPalletEnv(gym.Env):
         self._push_force = np.pad(force, (0, 3 - len(force)))
         self._push_ticks = max(1, int(round(seconds / self.config.control_dt_s)))
 
-    def step(self, action):
+    def step(self, action: np.ndarray) -> tuple[dict, float, bool, bool, dict]:
         q_des, qd_des, tau_ff = decode_action(self._check_action(action))
         cfg = self.config
         scene = self.scene
@@ -368,7 +371,7 @@ class GaitorPalletEnv(gym.Env):
 
     # --- rendering ------------------------------------------------------------------------
 
-    def render(self):
+    def render(self) -> np.ndarray | None:
         if self.render_mode == "rgb_array":
             if self._renderer is None:
                 self._renderer = mujoco.Renderer(self.scene.model, self.config.render_height,
@@ -391,6 +394,6 @@ class GaitorPalletEnv(gym.Env):
             self._viewer.close()
             self._viewer = None
 
-    def close(self):
+    def close(self) -> None:
         self._close_renderer()
 

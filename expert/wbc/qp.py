@@ -19,12 +19,16 @@ import dataclasses
 import sys
 import types
 import warnings
+from typing import Literal, get_args
 
 import numpy as np
 
 from expert.errors import WBCInfeasible
 
 BASELINE_BUILD = "proxsuite_pywrap"  # proxsuite's build without AVX2 / AVX-512 kernels
+
+QPBackend = Literal["proxsuite", "qpsolvers"]
+"""How :class:`QPSolver` solves: proxsuite's dense QP, warm-started, or through qpsolvers."""
 
 
 def _import_baseline_proxsuite() -> types.ModuleType:
@@ -67,7 +71,8 @@ class WBCProblem:
     ineq_upper: np.ndarray  # (nin,)
 
     @classmethod
-    def from_terms(cls, n: int, terms, eq_matrix, eq_vector, ineq_matrix, ineq_lower, ineq_upper):
+    def from_terms(cls, n: int, terms, eq_matrix, eq_vector, ineq_matrix, ineq_lower,
+                   ineq_upper) -> WBCProblem:
         hessian = np.zeros((n, n))
         gradient = np.zeros(n)
         diagonal = hessian.reshape(-1)[:: n + 1]  # a view on the diagonal
@@ -100,9 +105,10 @@ class WBCProblem:
 class QPSolver:
     """Solves WBC problems; raises :class:`WBCInfeasible` (carrying the problem) on failure."""
 
-    def __init__(self, backend: str = "proxsuite", eps_abs: float = 1e-6, max_iter: int = 200):
-        if backend not in ("proxsuite", "qpsolvers"):
-            raise ValueError(f"backend must be 'proxsuite' or 'qpsolvers', got {backend!r}")
+    def __init__(self, backend: QPBackend = "proxsuite", eps_abs: float = 1e-6,
+                 max_iter: int = 200):
+        if backend not in get_args(QPBackend):
+            raise ValueError(f"backend must be one of {get_args(QPBackend)}, got {backend!r}")
         self.backend = backend
         self.eps_abs = eps_abs
         self.max_iter = max_iter

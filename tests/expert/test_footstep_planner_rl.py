@@ -8,8 +8,7 @@ from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from expert.footstep_env import FootholdEnv
-from expert.rl_footstep import (RLFootstepPlanner, TrainingConfig, export_policy, mean_reward,
-                                train)
+from expert.rl_footstep import RLFootstepPlanner, TrainingConfig, export_policy, mean_reward, train
 
 
 def test_foothold_env_passes_both_checkers():
@@ -21,6 +20,20 @@ def test_foothold_env_passes_both_checkers():
               if "infinity" not in str(w.message) and "render modes" not in str(w.message)}
     assert not others, others
     sb3_check_env(FootholdEnv())
+
+
+def test_scenarios_draw_the_pallet_gaits_at_their_speeds_and_cadences():
+    env = FootholdEnv()
+    assert env.config.speeds == (("trot", 0.3, 0.6), ("crawl", 0.1, 0.2))
+    seen = set()
+    for seed in range(40):
+        _, info = env.reset(seed=seed)
+        vx, _, _, label, cadence = env.command
+        expected = {"trot": (1.0, 1 / 0.72, 0.3, 0.6), "crawl": (0.0, 0.5, 0.1, 0.2)}
+        want_label, want_cadence, low, high = expected[info["gait"]]
+        assert label == want_label and cadence == want_cadence and low <= vx <= high
+        seen.add(info["gait"])
+    assert seen == {"trot", "crawl"}
 
 
 def test_rewards_prefer_clear_footholds():
@@ -64,19 +77,18 @@ def test_weights_of_another_observation_layout_are_refused():
 
 def test_shipped_weights_drive_a_short_course():
     import gymnasium as gym
-
-    import gaitor_env  # noqa: F401
-    from expert import ExpertController
-    from gaitor_env.evaluation import run_episode
-    from expert.rl_footstep import DEFAULT_WEIGHTS
-    from gaitor_env.terrain import Pallet, TerrainSpec
-
     import torch
+
+    import gaitor_env  # registers the env
+    from expert import ExpertController
+    from expert.rl_footstep import DEFAULT_WEIGHTS
+    from gaitor_env.evaluation import run_episode
+    from gaitor_env.terrain import Pallet, TerrainSpec
 
     assert torch.load(DEFAULT_WEIGHTS, weights_only=True)["format"] == "gaitor.footstep_planner/1"
     planner = RLFootstepPlanner.load()
     course = TerrainSpec(pallets=(Pallet((1.6, 0.0), (1.2, 1.6), 0.08),), goal_x=3.0)
-    env = gym.make("GaitorPallet-v0", terrain=course).unwrapped
+    env = gym.make(gaitor_env.ENV_ID, terrain=course).unwrapped
     result, _ = run_episode(env, ExpertController(gait="trot", planner=planner), 0,
                             command={"vx": 0.5, "gait": 1.0})
     assert result.success

@@ -1,7 +1,19 @@
 import numpy as np
 import pytest
 
-from expert.gaits import CRAWL, PACE, TROT, Gait, GaitClock, gait_by_name, nearest_gait
+from expert.gaits import (
+    CRAWL,
+    GAITS,
+    PACE,
+    TROT,
+    Gait,
+    GaitClock,
+    blended,
+    gait_by_name,
+    nearest_gait,
+)
+from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.gaits import GAIT_TABLE
 
 
 def test_trot_moves_diagonal_pairs_together():
@@ -21,7 +33,7 @@ def test_crawl_lifts_one_leg_at_a_time_in_lateral_sequence():
     swings = np.array([~CRAWL.in_stance(p) for p in phis])
     assert swings.sum(axis=1).max() == 1
     assert swings.mean(axis=0) == pytest.approx(np.full(4, 0.2), abs=0.005)
-    order = [int(np.flatnonzero(row)[0]) for row, prev in zip(swings[1:], swings[:-1])
+    order = [int(np.flatnonzero(row)[0]) for row, prev in zip(swings[1:], swings[:-1], strict=True)
              if row.any() and not (row == prev).all()]
     # Swing order LF, RH, RF, LH (legs 0, 3, 2, 1), repeating.
     assert order[:4] == [3, 2, 1, 0] or order[:4] == [0, 3, 2, 1] or order[:4] == [2, 1, 0, 3] \
@@ -40,13 +52,21 @@ def test_timing_helpers():
     assert TROT.time_to_liftoff(0.3, 1.0)[0] == pytest.approx(0.2)
     clock = GaitClock()
     for _ in range(100):
-        clock.advance(1.25, 0.0025)
+        clock.advance(1.25, CONTROL_DT_S)  # 100 ticks at 400 Hz
     assert clock.phi == pytest.approx(0.3125)
 
 
 def test_lookup_and_validation():
-    assert gait_by_name("crawl") is CRAWL and nearest_gait(0.7) is TROT and nearest_gait(-0.6) is PACE
+    assert gait_by_name("crawl") is CRAWL
+    assert nearest_gait(0.7) is TROT and nearest_gait(-0.6) is PACE
     with pytest.raises(ValueError, match="unknown gait"):
         gait_by_name("gallop")
     with pytest.raises(ValueError, match="duty_factor"):
         Gait("x", 0.0, 1.2, (0, 0, 0, 0), 0.5, 0.08)
+
+
+def test_schedules_are_labelled_as_in_the_gait_table():
+    assert tuple(GAITS) == tuple(GAIT_TABLE)
+    assert [g.label for g in (TROT, CRAWL, PACE)] == [1.0, 0.0, -1.0]
+    assert all(g.label == GAIT_TABLE[name].label for name, g in GAITS.items())
+    assert blended(0.5, "duty_factor") == pytest.approx(0.65)  # halfway trot (0.5) - crawl (0.8)

@@ -52,7 +52,7 @@ def test_standing_qp_is_feasible_and_physical(robot):
     dyn = robot.dynamics(standing_state())
     cmd = wbc.solve(dyn, reference(dyn))
     check_physics(robot, dyn, cmd, wbc.config.friction_coefficient)
-    assert cmd.forces[:, 2].sum() == pytest.approx(robot.mass * 9.81, rel=0.02)
+    assert cmd.forces[:, 2].sum() == pytest.approx(robot.mass * C.GRAVITY_MPS2, rel=0.02)
 
 
 def test_two_feet_with_a_swing_task(robot):
@@ -88,14 +88,14 @@ def test_backends_agree(robot):
 def test_controller_falls_back_and_gives_up(robot):
     import gymnasium as gym
 
-    import gaitor_env  # noqa: F401
+    import gaitor_env  # registers the env
 
-    env = gym.make("GaitorPallet-v0", terrain=gaitor_env.TerrainSpec.flat(),
+    env = gym.make(gaitor_env.ENV_ID, terrain=gaitor_env.TerrainSpec.flat(),
                    command={"vx": 0.0, "gait": 1.0})
     config = ExpertConfig(wbc=WBCConfig(torque_limit_nm=0.5), max_qp_failures=10)
     ctrl = ExpertController(gait="trot", config=config)
     obs, _ = env.reset(seed=0)
-    for tick in range(12):
+    for _ in range(12):
         action, _ = ctrl.predict(obs)
         assert np.isfinite(action).all() and np.abs(action).max() <= 1.0
         assert ctrl.last_tick.qp_failed
