@@ -19,6 +19,7 @@ import numpy as np
 from expert.footstep import FootstepState, HeightFn, HeuristicFootstepPlanner
 from expert.footstep_env import (FootholdEnv, FootholdEnvConfig, ObservationLayout,
                                  apply_correction, foothold_observations, patch_points)
+from expert.numpy_mlp import NumpyMLP
 
 DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "footstep_planner.pt"
 CHECKPOINT_FORMAT = "gaitor.footstep_planner/1"
@@ -37,13 +38,14 @@ class RLFootstepPlanner:
 
     def __init__(self, layers: list[tuple[np.ndarray, np.ndarray]],
                  env_config: FootholdEnvConfig = FootholdEnvConfig()):
-        self.layers = [(np.asarray(w, dtype=float), np.asarray(b, dtype=float)) for w, b in layers]
+        self.net = NumpyMLP.from_linear(
+            [(np.asarray(w, dtype=float), np.asarray(b, dtype=float)) for w, b in layers], "tanh")
         self.env_config = env_config
         expected = ObservationLayout(len(patch_points(env_config))).size
-        if self.layers[0][0].shape[1] != expected or self.layers[-1][0].shape[0] != 2:
+        if self.net.inputs != expected or self.net.outputs != 2:
             raise ValueError(
-                f"footstep-planner weights take {self.layers[0][0].shape[1]} inputs and give "
-                f"{self.layers[-1][0].shape[0]} outputs; this observation layout needs "
+                f"footstep-planner weights take {self.net.inputs} inputs and give "
+                f"{self.net.outputs} outputs; this observation layout needs "
                 f"{expected} inputs and 2 outputs (weights from an older layout: retrain them)")
         self._heuristic = HeuristicFootstepPlanner()
 
@@ -78,12 +80,7 @@ class RLFootstepPlanner:
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """(L, 2) deterministic actions (the policy mean, clipped to [-1, 1]) for obs (L, D)."""
-        x = np.asarray(obs, dtype=float)
-        for i, (w, b) in enumerate(self.layers):
-            x = x @ w.T + b
-            if i < len(self.layers) - 1:
-                x = np.tanh(x)
-        return np.clip(x, -1.0, 1.0)
+        return np.clip(self.net(np.asarray(obs, dtype=float)), -1.0, 1.0)
 
     def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
         base = self._heuristic.plan(state, command, height_at)[:, :2]  # (4, 2)

@@ -12,6 +12,7 @@ import dataclasses
 import torch
 from torch import nn
 
+from gaitor.data import WindowConfig
 from gaitor.state import STATE_DIM
 
 
@@ -30,12 +31,37 @@ class GaitorConfig:
     depth: int = 3
     planner_bins: int = 32  # C radius bins
 
+    @classmethod
+    def for_window(cls, window: WindowConfig, **fields) -> GaitorConfig:
+        """The config whose window sizes (:data:`WINDOW_SIZES`) are ``window``'s; ``fields``
+        set the others."""
+        return cls(**{name: getattr(window, name) for name in WINDOW_SIZES}, **fields)
+
+    def check_window(self, window: WindowConfig) -> None:
+        """Check that the networks' sizes fit the windows they are given.
+
+        Raises:
+            ValueError: naming the first of :data:`WINDOW_SIZES` where this config and
+                ``window`` differ, and both values.
+        """
+        for name in WINDOW_SIZES:
+            ours, theirs = getattr(self, name), getattr(window, name)
+            if ours != theirs:
+                raise ValueError(f"GaitorConfig.{name} is {ours} but WindowConfig.{name} is "
+                                 f"{theirs}: the networks' sizes must match the windows (build "
+                                 f"the model config with GaitorConfig.for_window(window))")
+
+
+# The fields GaitorConfig shares with WindowConfig: the number of encoder states, decoder
+# states and terrain samples.
+WINDOW_SIZES = ("history", "horizon", "terrain_history")
+
 
 def mlp(inputs: int, outputs: int, width: int, depth: int) -> nn.Sequential:
     """``depth`` linear layers: inputs -> width -> ... -> outputs, ELU between."""
     sizes = [inputs] + [width] * (depth - 1) + [outputs]
     layers: list[nn.Module] = []
-    for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:])):
+    for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:], strict=True)):
         layers.append(nn.Linear(a, b))
         if i < depth - 1:
             layers.append(nn.ELU())

@@ -1,54 +1,43 @@
-"""Single-sample evaluation of the trained torch MLPs with numpy, for the 400 Hz loop.
+"""Gaitor's trained torch networks on the project's numpy runner (:mod:`expert.numpy_mlp`).
 
-:class:`NumpyMLP` runs a Linear/ELU stack; :class:`StagedMLP` spreads one evaluation of a
-wide-input network over several calls (the deployed robot encoder, see :mod:`gaitor.policy`).
+:func:`from_torch` converts a Linear/ELU ``nn.Sequential`` to a float32
+:class:`~expert.numpy_mlp.NumpyMLP`; :class:`StagedMLP` spreads one evaluation of a wide-input
+network over several calls (the deployed robot encoder, :mod:`gaitor.runtime`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-_ELU = lambda x: np.maximum(x, 0) + np.expm1(np.minimum(x, 0))  # noqa: E731
+from expert.numpy_mlp import NumpyMLP
 
 
-class NumpyMLP:
-    """A torch ``mlp`` (Linear/ELU stack) evaluated with numpy: fast for single samples.
+def from_torch(module, outputs: slice | np.ndarray | None = None) -> NumpyMLP:
+    """A torch ``mlp`` (``nn.Sequential`` of Linear layers with ELU between) as a float32
+    :class:`NumpyMLP` with contiguous (in, out) weights.
 
     ``outputs`` (a slice or indices) keeps only those outputs of the last layer (the policy
     reads the next decoded state and the feet of the first few, not all twenty states).
     """
+    import torch
 
-    def __init__(self, module, outputs: slice | np.ndarray | None = None):
-        import torch
-
-        self.layers = [(m.weight.detach().numpy().astype(np.float32).T.copy(),
-                        m.bias.detach().numpy().astype(np.float32))
-                       for m in module if isinstance(m, torch.nn.Linear)]
-        if outputs is not None:
-            self.layers = self.select(outputs).layers
-
-    def select(self, outputs: slice | np.ndarray) -> "NumpyMLP":
-        """The same network keeping only ``outputs`` of its last layer; the other layers'
-        weights are shared, not copied."""
-        out = object.__new__(NumpyMLP)
-        w, b = self.layers[-1]
-        out.layers = self.layers[:-1] + [(np.ascontiguousarray(w[:, outputs]), b[outputs].copy())]
-        return out
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        for i, (w, b) in enumerate(self.layers):
-            x = x @ w + b
-            if i < len(self.layers) - 1:
-                x = _ELU(x)
-        return x
+    mlp = NumpyMLP([(m.weight.detach().numpy().astype(np.float32).T.copy(),
+                     m.bias.detach().numpy().astype(np.float32))
+                    for m in module if isinstance(m, torch.nn.Linear)], "elu")
+    return mlp if outputs is None else mlp.select(outputs)
 
 
 class StagedMLP:
-    """A :class:`NumpyMLP` evaluated over ``stages`` calls: ``start(x)`` freezes the input, each
-    ``step()`` computes one block of the first layer's units (the costly layer of a wide input)
-    and the last one also the layers after it, returning the output; ``None`` before that.
-    The output is the network's on the frozen input exactly; each call costs about
-    1/``stages`` of a whole evaluation."""
+    """A :class:`NumpyMLP` evaluated over ``stages`` calls.
+
+    ``start(x)`` freezes the input (flattened to float32), each ``step()`` computes one block
+    of the first layer's units (the costly layer of a wide input) and the last one also the
+    layers after it, returning the output; ``None`` before that. The output is the network's
+    on the frozen input exactly; each call costs about 1/``stages`` of a whole evaluation.
+
+    Raises:
+        ValueError: if ``stages`` is not an int in 1 .. the first layer's width.
+    """
 
     def __init__(self, mlp: NumpyMLP, stages: int):
         if not isinstance(stages, int) or stages < 1:
@@ -61,6 +50,7 @@ class StagedMLP:
         self._blocks = [(np.ascontiguousarray(w[:, cols]), b[cols], cols)
                         for cols in np.array_split(np.arange(w.shape[1]), stages)]
         self._rest = mlp.layers[1:]
+        self._activate = mlp.activate
         self._hidden = np.empty(w.shape[1], dtype=np.float32)
         self._x: np.ndarray | None = None
         self._stage = 0
@@ -70,10 +60,20 @@ class StagedMLP:
         """Whether an evaluation was started and has steps left."""
         return self._x is not None
 
+    def reset(self) -> None:
+        """Drop an evaluation in progress (the next call must be :meth:`start`)."""
+        self._x, self._stage = None, 0
+
     def start(self, x: np.ndarray) -> None:
+        """Freeze the input ``x`` (any shape with the network's input size) of an evaluation."""
         self._x, self._stage = np.asarray(x, dtype=np.float32).reshape(-1), 0
 
     def step(self) -> np.ndarray | None:
+        """One stage: the network's output (outputs,) at the last stage, else None.
+
+        Raises:
+            RuntimeError: if no evaluation was started.
+        """
         if self._x is None:
             raise RuntimeError("StagedMLP.step() before start()")
         w, b, cols = self._blocks[self._stage]
@@ -84,11 +84,11 @@ class StagedMLP:
         self._x = None
         x = self._hidden
         for w, b in self._rest:
-            x = _ELU(x) @ w + b
+            x = self._activate(x) @ w + b
         return x
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        """The whole evaluation at once."""
+        """The whole evaluation at once: (outputs,) for the input ``x``."""
         self.start(x)
         out = None
         while out is None:
@@ -96,4 +96,4 @@ class StagedMLP:
         return out
 
 
-__all__ = ["NumpyMLP", "StagedMLP"]
+__all__ = ["StagedMLP", "from_torch"]

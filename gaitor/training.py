@@ -1,32 +1,42 @@
 """Training Gaitor: the VAE with terrain autoencoder and performance predictor (GECO), then the
-latent planner by behavioural cloning. Checkpoints are state_dicts plus configs, loaded with
-``torch.load(..., weights_only=True)``.
+latent planner by behavioural cloning; the result is written by
+:func:`gaitor.checkpoint.save_checkpoint`.
 
 Between the two, beyond the paper, a fine-tuning stage (``TrainConfig.phase_epochs``) adds a
 phase-consistency term: once z0, z1 are identified, the encoder is asked to turn them at the
 expert's gait-phase rate, as the deployed planner does
-(:func:`gaitor.losses.phase_rotation_loss`).
-Without it the crawl's phase steps back at a quarter of the steps (measured; see the README).
+(:func:`gaitor.losses.phase_rotation_loss`). Why: docs/experiments.md.
 """
 
 from __future__ import annotations
 
 import csv
 import dataclasses
-import os
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from gaitor.data import (EpisodeArrays, Normalizer, WindowConfig, build_windows, load_dataset,
-                         split_episodes, window_ends)
-from gaitor.losses import (GECO, LossConfig, contact_accuracy, phase_rotation_loss,
-                           planner_loss, vae_losses)
+from gaitor.checkpoint import save_checkpoint
+from gaitor.data import (
+    EpisodeArrays,
+    Normalizer,
+    WindowConfig,
+    build_windows,
+    load_dataset,
+    split_episodes,
+    window_ends,
+)
+from gaitor.losses import (
+    GECO,
+    LossConfig,
+    contact_accuracy,
+    phase_rotation_loss,
+    planner_loss,
+    vae_losses,
+)
 from gaitor.model import GaitorConfig, GaitorVAE, LatentPlanner, latent_phase_radius
-
-CHECKPOINT_FORMAT = "gaitor.model/1"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -48,19 +58,6 @@ class TrainConfig:
     phase_epochs: int = 3
     phase_learning_rate: float = 3e-4
     phase_gap_ticks: tuple[int, int] = (2, 40)  # the later window of a pair, 5-100 ms on
-
-
-@dataclasses.dataclass
-class GaitorBundle:
-    """A trained Gaitor: networks, normalisation and the latent layout."""
-
-    vae: GaitorVAE
-    planner: LatentPlanner
-    normalizer: Normalizer
-    latent_dims: tuple[int, int]  # (z0, z1): the two lowest-variance latent dimensions
-    window: WindowConfig
-    posterior_variance: np.ndarray
-    metrics: dict
 
 
 def _tensors(windows: dict, device: str) -> dict:
@@ -133,11 +130,25 @@ def evaluate_vae(vae: GaitorVAE, data: EpisodeArrays, ends: np.ndarray, norm: No
 
 
 def train_gaitor(data: EpisodeArrays | str | Path, out: str | Path, *,
-                 config: TrainConfig = TrainConfig(), window: WindowConfig = WindowConfig(),
-                 model_config: GaitorConfig = GaitorConfig(), loss: LossConfig = LossConfig(),
+                 config: TrainConfig = TrainConfig(), window: WindowConfig | None = None,
+                 model_config: GaitorConfig | None = None, loss: LossConfig | None = None,
                  log_csv: str | Path | None = None, progress: bool = True,
                  provenance: dict | None = None) -> dict:
-    """Train on a dataset (folder or loaded arrays) and write the checkpoint to ``out``."""
+    """Train on a dataset (folder or loaded arrays) and write the checkpoint to ``out``.
+
+    ``window`` and ``loss`` default to ``WindowConfig()`` and ``LossConfig()``;
+    ``model_config`` defaults to :meth:`GaitorConfig.for_window` of ``window``, and one given
+    must have ``window``'s sizes. Returns the training metrics (also stored in the checkpoint).
+
+    Raises:
+        ValueError: if ``model_config``'s sizes do not match ``window``'s, or the dataset has
+            no complete training window.
+    """
+    window = WindowConfig() if window is None else window
+    loss = LossConfig() if loss is None else loss
+    if model_config is None:
+        model_config = GaitorConfig.for_window(window)
+    model_config.check_window(window)
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.threads)
     rng = np.random.default_rng(config.seed)
@@ -270,53 +281,3 @@ def train_planner(vae: GaitorVAE, data: EpisodeArrays, episodes: np.ndarray, nor
         rmse = float(torch.sqrt(torch.mean((pred - radius) ** 2)))
     return planner, {"planner_radius_rmse": rmse, "planner_radius_mean": float(radius.mean()),
                      "planner_max_radius": max_radius}
-
-
-def save_checkpoint(path, vae, planner, norm, dims, window, model_config, loss, metrics,
-                    provenance) -> Path:
-    """Write a weights-only checkpoint atomically."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    data = {
-        "format": CHECKPOINT_FORMAT, "vae": vae.state_dict(), "planner": planner.state_dict(),
-        "normalizer": norm.state_dict(), "latent_dims": list(dims),
-        "config": dataclasses.asdict(model_config), "window": dataclasses.asdict(window),
-        "loss": dataclasses.asdict(loss), "metrics": metrics, "provenance": provenance,
-    }
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(data, tmp)
-    os.replace(tmp, path)
-    return path
-
-
-def load_checkpoint(path: str | Path, device: str = "cpu") -> GaitorBundle:
-    """Load a checkpoint of :func:`save_checkpoint` (``weights_only=True``: no code runs).
-
-    Raises:
-        FileNotFoundError: if there is no such file.
-        ValueError: if it is not a Gaitor checkpoint, or holds anything but weights and plain
-            data (pickled objects are refused).
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no Gaitor checkpoint at {path}")
-    try:
-        data = torch.load(path, map_location=device, weights_only=True)
-    except Exception as err:  # torch raises UnpicklingError (and others) on unsafe content
-        raise ValueError(f"{path} is not a safe weights-only checkpoint: {err}") from err
-    if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
-        raise ValueError(f"{path} is not a Gaitor checkpoint (expected format "
-                         f"{CHECKPOINT_FORMAT!r})")
-    model_config = GaitorConfig(**data["config"])
-    vae = GaitorVAE(model_config)
-    vae.load_state_dict(data["vae"])
-    planner = LatentPlanner(model_config, float(data["planner"]["bins"][-1]))
-    planner.load_state_dict(data["planner"])
-    vae.eval()
-    planner.eval()
-    return GaitorBundle(vae=vae, planner=planner,
-                        normalizer=Normalizer.from_state_dict(data["normalizer"]),
-                        latent_dims=tuple(data["latent_dims"]),
-                        window=WindowConfig(**data["window"]),
-                        posterior_variance=np.asarray(data["metrics"]["posterior_variance"]),
-                        metrics=data["metrics"])

@@ -12,7 +12,7 @@ import numpy as np
 
 from gaitor import analysis
 from gaitor.data import load_dataset, split_episodes
-from gaitor.training import load_checkpoint
+from gaitor.checkpoint import load_checkpoint
 from gaitor_env.plotting import save_figure
 
 

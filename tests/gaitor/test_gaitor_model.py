@@ -6,13 +6,25 @@ import numpy as np
 import pytest
 import torch
 
-from gaitor.data import (Normalizer, WindowConfig, build_windows, load_dataset, split_episodes,
-                         window_ends)
+from gaitor.checkpoint import load_checkpoint
+from gaitor.data import (
+    Normalizer,
+    WindowConfig,
+    build_windows,
+    load_dataset,
+    split_episodes,
+    window_ends,
+)
 from gaitor.losses import GECO, LossConfig, phase_rotation_loss, rotate_phase, vae_losses
-from gaitor.model import (GaitorConfig, GaitorVAE, LatentPlanner, latent_phase_radius,
-                          planner_latents)
+from gaitor.model import (
+    GaitorConfig,
+    GaitorVAE,
+    LatentPlanner,
+    latent_phase_radius,
+    planner_latents,
+)
 from gaitor.state import STATE_DIM, STATE_SLICES
-from gaitor.training import TrainConfig, load_checkpoint, train_gaitor
+from gaitor.training import TrainConfig, train_gaitor
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,98 @@
+"""A trained Gaitor (:class:`GaitorBundle`) and its checkpoint file.
+
+A checkpoint holds state_dicts and plain configs only, and is read with
+``torch.load(..., weights_only=True)``: loading one runs no code. The policy loads through this
+module without importing the training code.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from gaitor.data import Normalizer, WindowConfig
+from gaitor.losses import LossConfig
+from gaitor.model import GaitorConfig, GaitorVAE, LatentPlanner
+
+CHECKPOINT_FORMAT = "gaitor.model/1"
+
+
+@dataclasses.dataclass
+class GaitorBundle:
+    """A trained Gaitor: networks, normalisation and the latent layout."""
+
+    vae: GaitorVAE
+    planner: LatentPlanner
+    normalizer: Normalizer
+    latent_dims: tuple[int, int]  # (z0, z1): the two lowest-variance latent dimensions
+    window: WindowConfig
+    posterior_variance: np.ndarray  # (latent,) mean posterior variance per latent dimension
+    metrics: dict
+
+
+def save_checkpoint(path: str | Path, vae: GaitorVAE, planner: LatentPlanner,
+                    norm: Normalizer, dims: tuple[int, int], window: WindowConfig,
+                    model_config: GaitorConfig, loss: LossConfig, metrics: dict,
+                    provenance: dict) -> Path:
+    """Write a weights-only checkpoint atomically (to a temporary file, then renamed).
+
+    Raises:
+        ValueError: if ``model_config``'s sizes do not match ``window``'s.
+    """
+    model_config.check_window(window)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = {
+        "format": CHECKPOINT_FORMAT, "vae": vae.state_dict(), "planner": planner.state_dict(),
+        "normalizer": norm.state_dict(), "latent_dims": list(dims),
+        "config": dataclasses.asdict(model_config), "window": dataclasses.asdict(window),
+        "loss": dataclasses.asdict(loss), "metrics": metrics, "provenance": provenance,
+    }
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(data, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def load_checkpoint(path: str | Path, device: str = "cpu") -> GaitorBundle:
+    """Load a checkpoint of :func:`save_checkpoint` (``weights_only=True``: no code runs).
+
+    Raises:
+        FileNotFoundError: if there is no such file.
+        ValueError: if it is not a Gaitor checkpoint, holds anything but weights and plain
+            data (pickled objects are refused), or its model sizes do not match its window.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no Gaitor checkpoint at {path}")
+    try:
+        data = torch.load(path, map_location=device, weights_only=True)
+    except Exception as err:  # torch raises UnpicklingError (and others) on unsafe content
+        raise ValueError(f"{path} is not a safe weights-only checkpoint: {err}") from err
+    if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
+        raise ValueError(f"{path} is not a Gaitor checkpoint (expected format "
+                         f"{CHECKPOINT_FORMAT!r})")
+    model_config = GaitorConfig(**data["config"])
+    window = WindowConfig(**data["window"])
+    try:
+        model_config.check_window(window)
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from None
+    vae = GaitorVAE(model_config)
+    vae.load_state_dict(data["vae"])
+    planner = LatentPlanner(model_config, float(data["planner"]["bins"][-1]))
+    planner.load_state_dict(data["planner"])
+    vae.eval()
+    planner.eval()
+    return GaitorBundle(vae=vae, planner=planner,
+                        normalizer=Normalizer.from_state_dict(data["normalizer"]),
+                        latent_dims=tuple(data["latent_dims"]), window=window,
+                        posterior_variance=np.asarray(data["metrics"]["posterior_variance"]),
+                        metrics=data["metrics"])
+
+
+__all__ = ["CHECKPOINT_FORMAT", "GaitorBundle", "load_checkpoint", "save_checkpoint"]

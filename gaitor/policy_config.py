@@ -1,0 +1,71 @@
+"""The configuration of :class:`gaitor.policy.GaitorPolicy`, read by each of its parts."""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from typing import Any, Literal
+
+from expert.base_motion import BaseMotionConfig
+from expert.terrain_signal import TerrainFilterConfig
+from expert.wbc import WBCConfig
+from gaitor_env.config import with_overrides
+
+FootholdSource = Literal["decoded", "nominal"]
+FOOTHOLD_SOURCES: tuple[str, ...] = typing.get_args(FootholdSource)
+
+
+@dataclasses.dataclass(frozen=True)
+class GaitorPolicyConfig:
+    """How Gaitor's outputs become the whole-body controller's references.
+
+    Raises:
+        ValueError: for an unknown ``footholds`` source or a negative guard setting.
+    """
+
+    stance_threshold: float = 0.5  # contact probability above which a foot carries load
+    unload_s: float = 0.04  # [s] a stance foot predicted to lift within this hands its load over
+    wbc: WBCConfig = WBCConfig(dynamic_com_kd_xy=12.0)
+    terrain_filter: TerrainFilterConfig = TerrainFilterConfig()
+    max_qp_failures: int = 40  # infeasible QPs in a row before the controller gives up
+    encoder_stages: int = 16  # ticks one evaluation of the robot encoder is spread over
+    base: BaseMotionConfig = BaseMotionConfig()  # the filter of the base pitch (the expert's)
+    # The next footholds (the terrain input, and the swing feet's in the base pitch):
+    # "decoded", where the decoder puts each foot at the latent phase of its next touchdown
+    # (the paper's "next predicted footholds"), or "nominal", the expert's Raibert rule.
+    footholds: FootholdSource = "decoded"
+    # Lift before travel: a swing foot stepping up that would run into the riser ahead of it
+    # is held where it is horizontally and lifted this far above the riser's top (0 turns
+    # this off); "ahead" is this far on towards its next foothold.
+    riser_clearance_m: float = 0.04
+    riser_lookahead_m: float = 0.06
+    # Land on the sensed ground: in the last ticks before the predictor lands a swing foot,
+    # its reference stays under a ceiling that comes down at this speed to landing_depth_m
+    # below the highest sensed terrain within its radius (0 turns this off).
+    landing_speed_mps: float = 1.0
+    landing_depth_m: float = 0.02
+
+    def __post_init__(self) -> None:
+        if self.footholds not in FOOTHOLD_SOURCES:
+            raise ValueError(f"footholds must be one of {FOOTHOLD_SOURCES}, "
+                             f"got {self.footholds!r}")
+        if not (self.riser_clearance_m >= 0 and self.riser_lookahead_m > 0):
+            raise ValueError(f"riser_clearance_m must be >= 0 and riser_lookahead_m > 0, got "
+                             f"{self.riser_clearance_m} and {self.riser_lookahead_m}")
+        if not (self.landing_speed_mps >= 0 and self.landing_depth_m >= 0):
+            raise ValueError(f"landing_speed_mps and landing_depth_m must be >= 0, got "
+                             f"{self.landing_speed_mps} and {self.landing_depth_m}")
+
+    def with_overrides(self, overrides: dict[str, Any]) -> GaitorPolicyConfig:
+        """A copy with ``overrides`` (plain values, e.g. parsed JSON) in place of the fields
+        they name; a nested config (``wbc``, ``terrain_filter``, ``base``) takes a dict of its
+        own fields, e.g. ``{"stance_threshold": 0.6, "wbc": {"swing_weight": 10.0}}``.
+
+        Raises:
+            TypeError: if a value is not of its field's type.
+            ValueError: if a name is not a field, or the result fails the config's checks.
+        """
+        return with_overrides(self, overrides, "GaitorPolicyConfig")
+
+
+__all__ = ["FOOTHOLD_SOURCES", "FootholdSource", "GaitorPolicyConfig"]
