@@ -48,9 +48,11 @@ def learned_part(stages: int, checkpoint, ticks: int):
     """Per-tick times [us] of the learned part, its three pieces, and the whole Gaitor tick."""
     config = dataclasses.replace(GaitorPolicyConfig(), encoder_stages=stages)
     gaitor = GaitorPolicy.load(checkpoint, config)
-    pieces = [Stopwatch(getattr(gaitor, name))
-              for name in ("_latents", "_decode", "_decoded_footholds")]
-    gaitor._latents, gaitor._decode, gaitor._decoded_footholds = pieces
+    parts = ((gaitor.runtime, "latents"), (gaitor.runtime, "decode"),
+             (gaitor.footholds, "decoded_footholds"))
+    pieces = [Stopwatch(getattr(part, name)) for part, name in parts]
+    for (part, name), piece in zip(parts, pieces, strict=True):
+        setattr(part, name, piece)
     per_tick, act = [], gaitor.act
 
     def timed_act(obs):  # the learned part's time within each tick

@@ -17,9 +17,9 @@ import numpy as np
 import torch
 
 from gaitor_env import metrics
+from gaitor.checkpoint import GaitorBundle
 from gaitor.data import EpisodeArrays, build_windows, window_ends
 from gaitor.state import STATE_SLICES
-from gaitor.checkpoint import GaitorBundle
 from gaitor_env.commands import between_gaits, default_cadence
 from gaitor_env.constants import CONTROL_DT_S, GAIT_LABELS
 

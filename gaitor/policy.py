@@ -63,10 +63,12 @@ class GaitorPolicy(Policy):
 
     Args:
         bundle: the trained networks (:func:`gaitor.checkpoint.load_checkpoint`).
-        config: how their outputs become the WBC's references.
+        config: how their outputs become the WBC's references (default
+            ``GaitorPolicyConfig()``).
     """
 
-    def __init__(self, bundle: GaitorBundle, config: GaitorPolicyConfig = GaitorPolicyConfig()):
+    def __init__(self, bundle: GaitorBundle, config: GaitorPolicyConfig | None = None):
+        config = GaitorPolicyConfig() if config is None else config
         self.bundle = bundle
         self.config = config
         self.window = bundle.window
@@ -89,7 +91,7 @@ class GaitorPolicy(Policy):
 
     @classmethod
     def load(cls, path: str | Path | None = None,
-             config: GaitorPolicyConfig = GaitorPolicyConfig()) -> GaitorPolicy:
+             config: GaitorPolicyConfig | None = None) -> GaitorPolicy:
         """The policy from a checkpoint (default: the weights shipped in the package)."""
         return cls(load_checkpoint(path or DEFAULT_WEIGHTS), config)
 

@@ -40,7 +40,7 @@ def lift_before_travel(height_map, feet, ground, swinging, footholds, pos, vel, 
     top = height_map.local_span_at(now[:, :2] + step * toward, radius)[1]  # highest there
     blocked = ((goal[:, 2] - radius > under + RISER_M) & (top > under + RISER_M)
                & (now[:, 2] - radius < top))
-    for leg, keep, h in zip(swing[blocked], now[blocked], top[blocked]):
+    for leg, keep, h in zip(swing[blocked], now[blocked], top[blocked], strict=True):
         pos[leg, :2] = keep[:2]
         pos[leg, 2] = max(pos[leg, 2], h + radius + clearance)
         vel[leg, :2] = 0.0

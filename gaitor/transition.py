@@ -15,7 +15,7 @@ import numpy as np
 
 from gaitor_env import metrics
 from gaitor_env.commands import Command, CommandSchedule
-from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.constants import CONTROL_DT_S, LEGS, NUM_LEGS
 from gaitor_env.policy import last_tick
 from gaitor_env.terrain import TerrainSpec
 
@@ -45,7 +45,9 @@ class TransitionRun:
 def run_transition(policy, seed: int, keyframes=TRANSITION_KEYFRAMES) -> TransitionRun:
     """One transition episode of ``policy`` on flat ground."""
     import gaitor_env  # noqa: F401
+    from gaitor.policy import GaitorPolicy, GaitorTick  # (here: it pulls in the WBC and torch)
 
+    dims = list(policy.bundle.latent_dims) if isinstance(policy, GaitorPolicy) else [0, 1]
     schedule = transition_schedule(keyframes)
     seconds = keyframes[-1][0]
     env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(), command=schedule,
@@ -57,14 +59,12 @@ def run_transition(policy, seed: int, keyframes=TRANSITION_KEYFRAMES) -> Transit
         start = False
         obs, _, terminated, _, info = env.step(action)
         tick = last_tick(policy)
-        latent = getattr(tick, "latent", None)  # Gaitor's record has its latent
-        dims = getattr(getattr(policy, "bundle", None), "latent_dims", (0, 1))
-        rows.append((obs["time"][0], obs["command"][3], obs["foot_contact"].copy(),
-                     np.asarray(latent)[list(dims)] if latent is not None else np.zeros(2)))
+        latent = tick.latent[dims] if isinstance(tick, GaitorTick) else np.zeros(2)
+        rows.append((obs["time"][0], obs["command"][3], obs["foot_contact"].copy(), latent))
         if terminated:
             fell = info.get("termination_reason", "") != ""
             break
-    t, g, c, z = (np.array(v) for v in zip(*rows))
+    t, g, c, z = (np.array(v) for v in zip(*rows, strict=True))
     return TransitionRun(seed, fell, len(t) * CONTROL_DT_S, t, g, c, z)
 
 
@@ -85,8 +85,10 @@ def run_transitions(make_policy, seeds, workers: int = 1,
     return sorted(runs, key=lambda r: r.seed)
 
 
-def by_gait_label(run: TransitionRun, bins: np.ndarray = np.linspace(-1, 1, 9)) -> dict:
-    """Duty factors and LF-LH lag per gait-label bin (centres of ``bins``, +-half a step)."""
+def by_gait_label(run: TransitionRun, bins: np.ndarray | None = None) -> dict:
+    """Duty factors and LF-LH lag per gait-label bin (centres of ``bins``, +-half a step;
+    default: nine from -1 to 1)."""
+    bins = np.linspace(-1, 1, 9) if bins is None else bins
     half = (bins[1] - bins[0]) / 2
     out = {"gait_label": [], "duty_factors": [], "lf_lh_lag": [], "ticks": []}
     # Lags are measured once over the whole run; a bin takes the LF cycles during which the
@@ -98,7 +100,7 @@ def by_gait_label(run: TransitionRun, bins: np.ndarray = np.linspace(-1, 1, 9)) 
             continue
         inside = [np.array([in_bin[int(a):int(b)].all() for a, b, _ in rows], dtype=bool)
                   for rows in samples]
-        lags = metrics.mean_lags([rows[keep] for rows, keep in zip(samples, inside)])
+        lags = metrics.mean_lags([rows[keep] for rows, keep in zip(samples, inside, strict=True)])
         out["gait_label"].append(float(centre))
         out["duty_factors"].append(metrics.duty_factors(run.contact[in_bin]).tolist())
         out["lf_lh_lag"].append(float(lags[1]))
@@ -111,7 +113,8 @@ def format_by_gait_label(table: dict) -> str:
     return "\n".join(
         f"  g = {g:+.2f}   LF-LH phase lag {lag:.3f} cycles   duty factors "
         + " ".join(f"{d:.2f}" for d in duty)
-        for g, lag, duty in zip(table["gait_label"], table["lf_lh_lag"], table["duty_factors"]))
+        for g, lag, duty in zip(table["gait_label"], table["lf_lh_lag"], table["duty_factors"],
+                                 strict=True))
 
 
 def lag_monotone(table: dict) -> bool:
@@ -139,10 +142,10 @@ def plot_transition(run: TransitionRun):
     FigureCanvasAgg(fig)
     grid = fig.add_gridspec(2, 5)
     ax = fig.add_subplot(grid[0, :2])
-    for leg, name in enumerate(("LF", "LH", "RF", "RH")):
+    for leg in range(NUM_LEGS):
         on = run.contact[:, leg] > 0
         ax.fill_between(run.time, leg - 0.4, leg + 0.4, where=on, step="mid", color="k", lw=0)
-    ax.set_yticks(range(4), ["LF", "LH", "RF", "RH"])
+    ax.set_yticks(range(NUM_LEGS), list(LEGS))
     ax.set_title("contact schedule (black: foot down)")
     label = fig.add_subplot(grid[1, :2], sharex=ax)
     label.plot(run.time, run.gait_label)

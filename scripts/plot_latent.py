@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from gaitor import analysis
-from gaitor.data import load_dataset, split_episodes
 from gaitor.checkpoint import load_checkpoint
+from gaitor.data import load_dataset, split_episodes
 from gaitor_env.plotting import save_figure
 
 
