@@ -1,17 +1,21 @@
 """Gaitor: a unified latent representation across trot, crawl and pace, and the closed-loop
 controller built on it (Mitchell et al., CoRL 2024)."""
 
+import importlib
+
 from gaitor.checkpoint import GaitorBundle, load_checkpoint, save_checkpoint
 from gaitor.model import GaitorConfig, GaitorVAE, LatentPlanner
-from gaitor.training import TrainConfig, train_gaitor
+
+# Imported on first use: the policy pulls in the whole expert (pinocchio, the WBC), and the
+# policy itself needs none of the training code.
+_LAZY = {"GaitorPolicy": "gaitor.policy", "GaitorPolicyConfig": "gaitor.policy",
+         "GaitorTick": "gaitor.policy", "TrainConfig": "gaitor.training",
+         "train_gaitor": "gaitor.training"}
 
 
 def __getattr__(name: str):
-    # GaitorPolicy pulls in the whole expert (pinocchio, the WBC): import it on first use.
-    if name in ("GaitorPolicy", "GaitorPolicyConfig", "GaitorTick"):
-        from gaitor import policy
-
-        return getattr(policy, name)
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'gaitor' has no attribute {name!r}")
 
 

@@ -10,13 +10,16 @@ from __future__ import annotations
 import dataclasses
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
 
 from gaitor.data import Normalizer, WindowConfig
-from gaitor.losses import LossConfig
 from gaitor.model import GaitorConfig, GaitorVAE, LatentPlanner
+
+if TYPE_CHECKING:  # (the training's; the policy does not import it)
+    from gaitor.losses import LossConfig
 
 CHECKPOINT_FORMAT = "gaitor.model/1"
 

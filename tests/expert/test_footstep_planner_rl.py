@@ -87,3 +87,26 @@ def test_shipped_weights_beat_the_heuristic_footholds_they_correct():
     trained = mean_reward(planner.act, episodes=300)
     heuristic = mean_reward(lambda obs: np.zeros((len(obs), 2)), episodes=300)
     assert trained > heuristic + 0.02
+
+
+def test_the_planner_runs_its_layers_on_the_shared_runner_bit_for_bit():
+    """The shipped actor on expert.numpy_mlp gives what its float64 layers (out, in) give
+    with tanh between them, x @ W.T + b, to the last bit."""
+    import torch
+
+    from expert.numpy_mlp import NumpyMLP
+    from expert.rl_footstep import DEFAULT_WEIGHTS
+
+    planner = RLFootstepPlanner.load()
+    assert isinstance(planner.net, NumpyMLP) and planner.net.activation == "tanh"
+    data = torch.load(DEFAULT_WEIGHTS, weights_only=True)
+    layers = [(data["state_dict"][f"{i}.weight"].numpy().astype(float),
+               data["state_dict"][f"{i}.bias"].numpy().astype(float))
+              for i in range(data["config"]["num_layers"])]
+    x = obs = np.random.default_rng(0).normal(size=(4, layers[0][0].shape[1]))
+    for i, (w, b) in enumerate(layers):
+        x = x @ w.T + b
+        if i < len(layers) - 1:
+            x = np.tanh(x)
+    np.testing.assert_array_equal(planner.act(obs), np.clip(x, -1.0, 1.0))
+    assert np.abs(x).max() > 0.01  # the actor does correct the footholds
