@@ -7,6 +7,8 @@ far down the ground lies. Both guards change the WBC's swing references in place
   it is held where it is horizontally and lifted above the riser's top first;
 - :func:`land_on_sensed_ground`: in the last ticks before the performance predictor lands a
   swing foot, its reference is brought down to the terrain it will land on.
+
+Why each exists: docs/experiments.md#riser-guard and docs/experiments.md#landing-guard.
 """
 
 from __future__ import annotations

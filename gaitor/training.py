@@ -144,11 +144,7 @@ def train_gaitor(data: EpisodeArrays | str | Path, out: str | Path, *,
         ValueError: if ``model_config``'s sizes do not match ``window``'s, or the dataset has
             no complete training window.
     """
-    window = WindowConfig() if window is None else window
-    loss = LossConfig() if loss is None else loss
-    if model_config is None:
-        model_config = GaitorConfig.for_window(window)
-    model_config.check_window(window)
+    window, model_config, loss = _configs(window, model_config, loss)
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.threads)
     rng = np.random.default_rng(config.seed)
@@ -187,6 +183,16 @@ def train_gaitor(data: EpisodeArrays | str | Path, out: str | Path, *,
     save_checkpoint(out, vae, planner, norm, (z0, z1), window, model_config, loss, metrics,
                     provenance or {})
     return metrics
+
+
+def _configs(window: WindowConfig | None, model_config: GaitorConfig | None,
+             loss: LossConfig | None) -> tuple[WindowConfig, GaitorConfig, LossConfig]:
+    """The training's configs, defaults in place of None; the model's sizes checked against
+    the window's (:meth:`GaitorConfig.check_window`)."""
+    window = WindowConfig() if window is None else window
+    model_config = GaitorConfig.for_window(window) if model_config is None else model_config
+    model_config.check_window(window)
+    return window, model_config, LossConfig() if loss is None else loss
 
 
 def _vae_stage(vae: GaitorVAE, train_ends: np.ndarray, epochs: int, learning_rate: float,
@@ -241,7 +247,8 @@ def _vae_stage(vae: GaitorVAE, train_ends: np.ndarray, epochs: int, learning_rat
 
 def train_planner(vae: GaitorVAE, data: EpisodeArrays, episodes: np.ndarray, norm: Normalizer,
                   window: WindowConfig, dims: tuple[int, int], model_config: GaitorConfig,
-                  config: TrainConfig, log: CsvLog, rng, progress: bool):
+                  config: TrainConfig, log: CsvLog, rng,
+                  progress: bool) -> tuple[LatentPlanner, dict]:
     """Behavioural cloning of the expert's latent ellipse: encode its windows, (z0, z1) ->
     (phi, R*), learn R from (phi, z_g)."""
     from tqdm import tqdm

@@ -9,6 +9,7 @@ cycle, pace about none, the crawl in between): the intermediate gaits the paper 
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import gymnasium as gym
 import numpy as np
@@ -18,6 +19,9 @@ from gaitor_env.commands import Command, CommandSchedule
 from gaitor_env.constants import CONTROL_DT_S, LEGS, NUM_LEGS
 from gaitor_env.policy import last_tick
 from gaitor_env.terrain import TerrainSpec
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 # (time [s], vx [m/s], gait label): keyframes of the linear schedule.
 TRANSITION_KEYFRAMES = ((0.0, 0.35, 1.0), (3.0, 0.35, 1.0), (9.0, 0.15, 0.0), (12.0, 0.15, 0.0),
@@ -129,7 +133,7 @@ def lag_monotone(table: dict) -> bool:
     return bool(np.all(steps >= -0.03) or np.all(steps <= 0.03))
 
 
-def plot_transition(run: TransitionRun):
+def plot_transition(run: TransitionRun) -> Figure:
     """Contact schedule over time with the gait label (paper, Fig. 1 bottom rows), and the
     z0-z1 trajectory where the label is held at trot, crawl and pace, its points coloured by
     the contact state (Fig. 1, second row)."""
