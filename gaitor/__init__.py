@@ -13,7 +13,7 @@ _LAZY = {"GaitorPolicy": "gaitor.policy", "GaitorPolicyConfig": "gaitor.policy",
          "train_gaitor": "gaitor.training"}
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> object:
     if name in _LAZY:
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'gaitor' has no attribute {name!r}")
