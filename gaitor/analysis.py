@@ -17,9 +17,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
+from gaitor.checkpoint import GaitorBundle
 from gaitor.data import EpisodeArrays, build_windows, window_ends
 from gaitor.state import STATE_SLICES
-from gaitor.training import GaitorBundle
 from gaitor_env import metrics
 from gaitor_env.commands import default_cadence
 from gaitor_env.constants import CONTROL_DT_S

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from gaitor import analysis
+from gaitor.checkpoint import load_checkpoint
 from gaitor.data import load_dataset, split_episodes
-from gaitor.training import load_checkpoint
 from gaitor_env.gaits import GAIT_LABELS, GAIT_NAMES
 from gaitor_env.plotting import save_figure
 
