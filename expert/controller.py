@@ -16,7 +16,6 @@ the legs' swing/stance state (:mod:`expert.legs`), the foothold re-planning
 from __future__ import annotations
 
 import dataclasses
-from typing import Literal
 
 import numpy as np
 
@@ -28,19 +27,17 @@ from expert.gaits import Gait, gait_by_name, nearest_gait
 from expert.kinematics import RobotModel
 from expert.legs import LegStates
 from expert.measured import Measured
-from expert.rl_footstep import planner_by_name
+from expert.rl_footstep import PlannerName, planner_by_name
 from expert.swing import SwingConfig
 from expert.velocity_correction import VelocityCorrection
 from expert.wbc import WBCConfig, WholeBodyController
 from expert.wbc.guarded import GuardedWBC
 from expert.wbc_reference import PlannedMotion, WBCReferenceBuilder
 from gaitor_env.action import encode_action
+from gaitor_env.gaits import GaitName
 from gaitor_env.height_map import HeightMapCache, HeightMapConfig
 from gaitor_env.policy import Policy, TickRecord
 from gaitor_env.robot import urdf_facts
-
-GaitName = Literal["trot", "crawl", "pace"]
-PlannerName = Literal["auto", "rl", "heuristic"]
 
 
 @dataclasses.dataclass(frozen=True)

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Callable, Protocol
+from collections.abc import Callable
+from typing import Protocol
 
 import numpy as np
 
@@ -160,7 +161,8 @@ class HeuristicFootstepPlanner:
         heights = height_at(candidates[:, :, None, :] + self._disk)  # (4, K, D)
         return heights[:, :, 0], heights.min(axis=2), heights.max(axis=2)
 
-    def reachable(self, state: FootstepState, command: np.ndarray):
+    def reachable(self, state: FootstepState,
+                  command: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
         """Callable: (4, K, 2) world candidates -> (4, K) bool, within each leg's reach."""
         c = self.config
         neutral = neutral_points(state, command)

@@ -97,9 +97,7 @@ def gait_by_name(name: str) -> Gait:
     Raises:
         ValueError: if ``name`` is not one of the demonstrated gaits.
     """
-    if name not in GAITS:
-        raise ValueError(f"unknown gait {name!r}; choose one of {sorted(GAITS)}")
-    return GAITS[name]
+    return GAITS[gait_spec(name).name]
 
 
 def blended(label: float, attribute: str) -> float:

@@ -10,16 +10,26 @@ weights (``expert/weights/footstep_planner.pt``) are a state_dict plus config, l
 from __future__ import annotations
 
 import dataclasses
-import os
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
+from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 
-from expert.footstep import FootstepState, HeightFn, HeuristicFootstepPlanner
-from expert.footstep_env import (FootholdEnv, FootholdEnvConfig, ObservationLayout,
-                                 apply_correction, foothold_observations, patch_points)
+from expert.footstep import FootstepPlanner, FootstepState, HeightFn, HeuristicFootstepPlanner
+from expert.footstep_env import (
+    FootholdEnv,
+    FootholdEnvConfig,
+    ObservationLayout,
+    apply_correction,
+    foothold_observations,
+    patch_points,
+)
 from expert.numpy_mlp import NumpyMLP
+from gaitor_env.io import atomic_path
+
+if TYPE_CHECKING:
+    from stable_baselines3 import PPO
 
 DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "footstep_planner.pt"
 CHECKPOINT_FORMAT = "gaitor.footstep_planner/1"
@@ -54,7 +64,7 @@ class RLFootstepPlanner:
         return Path(path or DEFAULT_WEIGHTS).is_file()
 
     @classmethod
-    def load(cls, path: str | Path | None = None) -> "RLFootstepPlanner":
+    def load(cls, path: str | Path | None = None) -> RLFootstepPlanner:
         """Load a checkpoint written by :func:`export_policy` (the shipped one by default).
 
         Raises:
@@ -91,15 +101,16 @@ class RLFootstepPlanner:
         return np.column_stack([xy, height_at(xy) + state.foot_radius_m])
 
 
-def default_planner():
+def default_planner() -> FootstepPlanner:
     """The RL planner when its weights are shipped, else the heuristic one."""
     return RLFootstepPlanner.load() if RLFootstepPlanner.available() else HeuristicFootstepPlanner()
 
 
-PLANNER_NAMES = ("auto", "rl", "heuristic")
+PlannerName = Literal["auto", "rl", "heuristic"]
+PLANNER_NAMES: tuple[str, ...] = get_args(PlannerName)
 
 
-def planner_by_name(name: str):
+def planner_by_name(name: PlannerName) -> FootstepPlanner:
     """"rl" (the shipped weights), "heuristic", or "auto" (rl when shipped)."""
     if name == "auto":
         return default_planner()
@@ -128,7 +139,8 @@ class TrainingConfig:
 
 
 def train(config: TrainingConfig = TrainingConfig(), env_config: FootholdEnvConfig | None = None,
-          progress: bool = True, on_rollout: Callable[[int, float], None] | None = None):
+          progress: bool = True, on_rollout: Callable[[int, float], None] | None = None,
+          ) -> tuple[PPO, list[tuple[int, float]]]:
     """PPO on the foothold env; returns the trained SB3 model and the (steps, mean reward)
     learning curve."""
     import torch
@@ -177,10 +189,8 @@ def export_policy(model, path: str | Path, env_config: FootholdEnvConfig, traini
             "config": {"num_layers": len(linears), "activation": "tanh", "env": env},
             "training": training}
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(data, tmp)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        torch.save(data, tmp)
     return path
 
 
@@ -195,5 +205,5 @@ def mean_reward(planner_act: Callable[[np.ndarray], np.ndarray], episodes: int =
     return total / episodes
 
 
-__all__ = ["DEFAULT_WEIGHTS", "PLANNER_NAMES", "RLFootstepPlanner", "TrainingConfig",
+__all__ = ["DEFAULT_WEIGHTS", "PLANNER_NAMES", "PlannerName", "RLFootstepPlanner", "TrainingConfig",
            "default_planner", "export_policy", "mean_reward", "planner_by_name", "train"]

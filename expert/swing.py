@@ -13,7 +13,7 @@ swing, and a clearance above the highest terrain under the straight path between
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -37,7 +37,7 @@ class SwingConfig:
     max_late_descent_m: float = 0.08
 
 
-def min_jerk(u: np.ndarray):
+def min_jerk(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Minimum-jerk blend b(u) on [0, 1] with its first and second derivatives."""
     u = np.clip(u, 0.0, 1.0)
     u2 = u * u
@@ -59,7 +59,8 @@ def swing_apex(start: np.ndarray, target: np.ndarray, nominal_height_m: float,
 
 def swing_reference(start: np.ndarray, target: np.ndarray, apex: np.ndarray,
                     progress: np.ndarray, duration_s: np.ndarray,
-                    config: SwingConfig = SwingConfig()):
+                    config: SwingConfig = SwingConfig(),
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Position, velocity and acceleration (each (k, 3), world) of ``k`` swinging feet.
 
     Args:
@@ -99,7 +100,7 @@ def swing_reference(start: np.ndarray, target: np.ndarray, apex: np.ndarray,
     return pos, vel, acc
 
 
-def quintic_to(u, p0, p1, v1, duration):
+def quintic_to(u, p0, p1, v1, duration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Quintic from rest at ``p0`` to ``p1`` with velocity ``v1`` and no acceleration, at
     fraction ``u`` (clipped to [0, 1]) of ``duration``; arrays broadcast."""
     u = np.clip(u, 0.0, 1.0)

@@ -8,7 +8,6 @@ module without importing the training code.
 from __future__ import annotations
 
 import dataclasses
-import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -17,6 +16,7 @@ import torch
 
 from gaitor.data import Normalizer, WindowConfig
 from gaitor.model import GaitorConfig, GaitorVAE, LatentPlanner
+from gaitor_env.io import atomic_path
 
 if TYPE_CHECKING:  # (the training's; the policy does not import it)
     from gaitor.losses import LossConfig
@@ -47,17 +47,15 @@ def save_checkpoint(path: str | Path, vae: GaitorVAE, planner: LatentPlanner,
         ValueError: if ``model_config``'s sizes do not match ``window``'s.
     """
     model_config.check_window(window)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     data = {
         "format": CHECKPOINT_FORMAT, "vae": vae.state_dict(), "planner": planner.state_dict(),
         "normalizer": norm.state_dict(), "latent_dims": list(dims),
         "config": dataclasses.asdict(model_config), "window": dataclasses.asdict(window),
         "loss": dataclasses.asdict(loss), "metrics": metrics, "provenance": provenance,
     }
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(data, tmp)
-    os.replace(tmp, path)
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        torch.save(data, tmp)
     return path
 
 

@@ -23,8 +23,15 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitor.state import (INSTANT_DIM, OBS_KEYS, POSE_DIM, instant_features, poses,
-                          relative_pose, step_deltas)
+from gaitor.state import (
+    INSTANT_DIM,
+    OBS_KEYS,
+    POSE_DIM,
+    instant_features,
+    poses,
+    relative_pose,
+    step_deltas,
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -152,7 +159,7 @@ class Normalizer:
 
     @classmethod
     def fit(cls, data: EpisodeArrays, ends: np.ndarray, config: WindowConfig,
-            samples: int = 4096, seed: int = 0) -> "Normalizer":
+            samples: int = 4096, seed: int = 0) -> Normalizer:
         pick = np.random.default_rng(seed).choice(ends, size=min(samples, len(ends)), replace=False)
         windows = build_windows(data, pick, config)
         stats = {}
@@ -168,7 +175,7 @@ class Normalizer:
             out[key] = ((windows[key] - mean) / std).astype(np.float32)
         return out
 
-    def denormalize(self, key: str, value):
+    def denormalize(self, key: str, value: np.ndarray) -> np.ndarray:
         mean, std = self.stats[key]
         return value * std + mean
 
@@ -179,7 +186,7 @@ class Normalizer:
                 for k, v in self.stats.items() for i, part in enumerate(("mean", "std"))}
 
     @classmethod
-    def from_state_dict(cls, state: dict) -> "Normalizer":
+    def from_state_dict(cls, state: dict) -> Normalizer:
         return cls({k: (state[f"{k}.mean"].numpy(), state[f"{k}.std"].numpy()) for k in cls.KEYS})
 
 

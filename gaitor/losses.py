@@ -73,7 +73,8 @@ def vae_losses(out: dict, batch: dict, beta: float, config: LossConfig = LossCon
     return {"total": total, "mse": mse, "kl": kl, "bce": bce, "terrain": terrain}
 
 
-def rotate_phase(z0: torch.Tensor, z1: torch.Tensor, angle: torch.Tensor):
+def rotate_phase(z0: torch.Tensor, z1: torch.Tensor,
+                 angle: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """(z0, z1) turned by ``angle`` [rad] in phi = atan2(z0, z1): R sin(phi + a), R cos(phi + a)."""
     c, s = torch.cos(angle), torch.sin(angle)
     return z0 * c + z1 * s, z1 * c - z0 * s

@@ -16,7 +16,8 @@ import numpy as np
 
 from gaitor_env import metrics
 from gaitor_env.commands import Command, CommandSchedule
-from gaitor_env.constants import CONTROL_DT_S, LEGS, NUM_LEGS
+from gaitor_env.constants import CONTROL_DT_S, ENV_ID, LEGS, NUM_LEGS
+from gaitor_env.gaits import GAIT_LABELS
 from gaitor_env.policy import last_tick
 from gaitor_env.terrain import TerrainSpec
 
@@ -48,13 +49,12 @@ class TransitionRun:
 
 def run_transition(policy, seed: int, keyframes=TRANSITION_KEYFRAMES) -> TransitionRun:
     """One transition episode of ``policy`` on flat ground."""
-    import gaitor_env  # noqa: F401
     from gaitor.policy import GaitorPolicy, GaitorTick  # (here: it pulls in the WBC and torch)
 
     dims = list(policy.bundle.latent_dims) if isinstance(policy, GaitorPolicy) else [0, 1]
     schedule = transition_schedule(keyframes)
     seconds = keyframes[-1][0]
-    env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(), command=schedule,
+    env = gym.make(ENV_ID, terrain=TerrainSpec.flat(), command=schedule,
                    max_episode_steps=int(seconds / CONTROL_DT_S) + 10).unwrapped
     obs, _ = env.reset(seed=seed)
     rows, fell, start = [], False, True
@@ -156,7 +156,7 @@ def plot_transition(run: TransitionRun) -> Figure:
     label.set_ylabel("gait label g")
     label.set_xlabel("time [s]")
     classes = contact_classes(run.contact)
-    for k, (name, g) in enumerate((("trot", 1.0), ("crawl", 0.0), ("pace", -1.0))):
+    for k, (name, g) in enumerate(GAIT_LABELS.items()):
         plane = fig.add_subplot(grid[:, 2 + k])
         held = np.abs(run.gait_label - g) < 1e-6
         for cls, colour in CONTACT_COLOURS.items():

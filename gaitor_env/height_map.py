@@ -131,7 +131,8 @@ class HeightMap:
         self._ranges: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
     @classmethod
-    def from_observation(cls, obs: dict, config: HeightMapConfig = HeightMapConfig()):
+    def from_observation(cls, obs: dict,
+                         config: HeightMapConfig = HeightMapConfig()) -> HeightMap:
         """The latest scan of a ``GaitorPallet-v0`` observation, at the pose it was taken."""
         pose = np.asarray(obs["height_map_pose"], dtype=float)
         return cls(np.asarray(obs["height_map"]), pose[:2], float(pose[2]), config)

@@ -89,7 +89,7 @@ def phase_lag_samples(contact: np.ndarray, dt_s: float = CONTROL_DT_S) -> list[n
     for leg in range(1, NUM_LEGS):
         lands = np.array([land for _, land in events[leg]])
         rows = []
-        for a, b in zip(lf[:-1], lf[1:]):
+        for a, b in zip(lf[:-1], lf[1:], strict=True):
             inside = lands[(lands >= a) & (lands < b)]
             if len(inside):
                 rows.append((a, b, (inside[0] - a) / (b - a)))

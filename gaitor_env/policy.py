@@ -35,7 +35,8 @@ class Policy:
         """Forget the episode: the next observation starts a new one."""
         self._started = False
 
-    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+    def predict(self, observation: dict, state: object = None, episode_start=None,
+                deterministic: bool = True) -> tuple[np.ndarray, object]:
         """Action for ``observation`` (a single env's, or a batch of one from a VecEnv)."""
         batch = np.asarray(observation["base_pos"]).ndim == 2
         if batch:

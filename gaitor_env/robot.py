@@ -12,11 +12,15 @@ import functools
 import importlib.metadata
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from gaitor_env import constants as C
+
+if TYPE_CHECKING:
+    import pinocchio as pin
 
 # Collision bits: robot geoms collide with the terrain and never with each other.
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 1
@@ -57,7 +61,7 @@ def urdf_path() -> Path:
     return path
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def urdf_facts(path: Path | None = None) -> UrdfFacts:
     """Read the foot contact sphere and the joint limits from the URDF."""
     root = ET.parse(path or urdf_path()).getroot()
@@ -119,7 +123,7 @@ def build_robot_spec(
     _name_feet(spec, facts)
 
     limits = facts.effort_limit_nm if torque_limit_nm is None else np.full(12, torque_limit_nm)
-    for name, limit in zip(C.JOINT_NAMES, limits):
+    for name, limit in zip(C.JOINT_NAMES, limits, strict=True):
         act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
         act.gainprm[0] = 1.0
@@ -132,7 +136,7 @@ def build_robot_spec(
 
 def _name_feet(spec: mujoco.MjSpec, facts: UrdfFacts) -> None:
     """Name the foot spheres, put a site at their centres and a net-force sensor on each."""
-    for link, geom_name, site_name in zip(C.FOOT_LINKS, C.FOOT_GEOMS, C.FOOT_POINTS):
+    for link, geom_name, site_name in zip(C.FOOT_LINKS, C.FOOT_GEOMS, C.FOOT_POINTS, strict=True):
         body = spec.body(link)
         sphere = next(g for g in body.geoms if g.type == mujoco.mjtGeom.mjGEOM_SPHERE)
         sphere.name = geom_name
@@ -145,7 +149,7 @@ def _name_feet(spec: mujoco.MjSpec, facts: UrdfFacts) -> None:
         sensor.intprm[:3] = [3, 3, 1]
 
 
-def build_pinocchio_model():
+def build_pinocchio_model() -> tuple[pin.Model, tuple[int, ...]]:
     """Pinocchio model with a free-flyer root and one frame per foot point.
 
     Returns:
@@ -159,7 +163,7 @@ def build_pinocchio_model():
     if tuple(names) != C.JOINT_NAMES:
         raise RuntimeError(f"pinocchio joint order {names} differs from {C.JOINT_NAMES}")
     ids = []
-    for link, point in zip(C.FOOT_LINKS, C.FOOT_POINTS):
+    for link, point in zip(C.FOOT_LINKS, C.FOOT_POINTS, strict=True):
         foot = model.frames[model.getFrameId(link)]
         placement = foot.placement * pin.SE3(np.eye(3), facts.foot_offset_m)
         frame = pin.Frame(point, foot.parentJoint, model.getFrameId(link), placement,

@@ -11,8 +11,7 @@ import mujoco
 import numpy as np
 
 from gaitor_env import constants as C
-from gaitor_env.robot import (TERRAIN_CONAFFINITY, TERRAIN_CONTYPE, build_robot_spec,
-                              urdf_facts)
+from gaitor_env.robot import TERRAIN_CONAFFINITY, TERRAIN_CONTYPE, build_robot_spec, urdf_facts
 from gaitor_env.state import MujocoLayout, RobotState
 from gaitor_env.terrain import TerrainSpec
 
@@ -53,7 +52,8 @@ class Scene:
             payload.inertia = [1e-3, 1e-3, 1e-3]
             payload.explicitinertial = True
         spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
-        spec.worldbody.add_light(pos=[0, 0, 6], dir=[0.2, 0.1, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+        spec.worldbody.add_light(pos=[0, 0, 6], dir=[0.2, 0.1, -1],
+                                 type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
         return spec
 
     # --- building -------------------------------------------------------------------------
@@ -77,7 +77,8 @@ class Scene:
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         self.layout = MujocoLayout.of(self.model)
-        if self.model.nu != C.NUM_JOINTS or not (self.layout.actuators == np.arange(C.NUM_JOINTS)).all():
+        drives = np.arange(C.NUM_JOINTS)
+        if self.model.nu != C.NUM_JOINTS or not (self.layout.actuators == drives).all():
             raise RuntimeError("the robot's 12 drives must be the model's actuators 0-11")
         self._saturation = self.torque_limits - 1e-9
         self.terrain = terrain

@@ -42,7 +42,7 @@ class RobotState:
         return quat_to_matrix(self.base_quat)
 
     @classmethod
-    def from_observation(cls, obs: dict) -> "RobotState":
+    def from_observation(cls, obs: dict) -> RobotState:
         """State carried by a ``GaitorPallet-v0`` observation."""
         return cls(*(np.asarray(obs[key], dtype=float) for key in (
             "base_pos", "base_quat", "base_lin_vel", "base_ang_vel", "joint_pos", "joint_vel")))
@@ -55,7 +55,7 @@ class RobotState:
         return q, v
 
     @classmethod
-    def from_pinocchio(cls, q: np.ndarray, v: np.ndarray) -> "RobotState":
+    def from_pinocchio(cls, q: np.ndarray, v: np.ndarray) -> RobotState:
         """Inverse of :meth:`to_pinocchio`."""
         x, y, z, w = q[3:7]
         return cls(q[:3].copy(), np.array([w, x, y, z]), v[:3].copy(), v[3:6].copy(),
@@ -76,7 +76,7 @@ class MujocoLayout:
     base_body: int
 
     @classmethod
-    def of(cls, model: mujoco.MjModel) -> "MujocoLayout":
+    def of(cls, model: mujoco.MjModel) -> MujocoLayout:
         """Look every index up by name, so MuJoCo's own body order never matters."""
         joint = lambda name: model.joint(name)  # noqa: E731
         free = joint(C.FREE_JOINT)

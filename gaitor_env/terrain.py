@@ -43,7 +43,8 @@ def _check_keys(data: Any, allowed: set[str], required: set[str], where: str) ->
         raise ValueError(f"{where} must be a JSON object, got {type(data).__name__}")
     unknown = set(data) - allowed
     if unknown:
-        raise ValueError(f"{where} has unknown key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
+        raise ValueError(f"{where} has unknown key(s) {sorted(unknown)}; "
+                         f"allowed: {sorted(allowed)}")
     missing = required - set(data)
     if missing:
         raise ValueError(f"{where} is missing key(s) {sorted(missing)}")
@@ -81,7 +82,7 @@ class Pallet:
                 "yaw": self.yaw}
 
     @classmethod
-    def from_dict(cls, data: Any, where: str = "pallet") -> "Pallet":
+    def from_dict(cls, data: Any, where: str = "pallet") -> Pallet:
         _check_keys(data, {"center", "size", "height", "yaw"}, {"center", "size", "height"}, where)
         return cls(center=_vector(data["center"], 2, f"{where}.center"),
                    size=_vector(data["size"], 2, f"{where}.size"),
@@ -167,7 +168,7 @@ class TerrainSpec:
         return text
 
     @classmethod
-    def from_dict(cls, data: Any) -> "TerrainSpec":
+    def from_dict(cls, data: Any) -> TerrainSpec:
         _check_keys(data, {"pallets", "friction", "goal_x", "start"}, {"pallets", "goal_x"},
                     "terrain")
         if not isinstance(data["pallets"], list):
@@ -178,7 +179,7 @@ class TerrainSpec:
                    start=_vector(data.get("start", [0.0, 0.0, 0.0]), 3, "start"))
 
     @classmethod
-    def from_json(cls, path: str | Path) -> "TerrainSpec":
+    def from_json(cls, path: str | Path) -> TerrainSpec:
         """Read a course file.
 
         Raises:
@@ -195,7 +196,7 @@ class TerrainSpec:
         return cls.from_dict(data)
 
     @classmethod
-    def coerce(cls, terrain: "TerrainSpec | dict | str | Path") -> "TerrainSpec":
+    def coerce(cls, terrain: TerrainSpec | dict | str | Path) -> TerrainSpec:
         """Accept a spec, its dict form or the path of a JSON file."""
         if isinstance(terrain, TerrainSpec):
             return terrain
@@ -207,12 +208,12 @@ class TerrainSpec:
                         f"{type(terrain).__name__}")
 
     @classmethod
-    def flat(cls, goal_x: float = 100.0, friction: float = 1.0) -> "TerrainSpec":
+    def flat(cls, goal_x: float = 100.0, friction: float = 1.0) -> TerrainSpec:
         """Flat ground with a distant goal line."""
         return cls(pallets=(), goal_x=goal_x, friction=friction)
 
     @classmethod
-    def random(cls, rng: np.random.Generator, **overrides: Any) -> "TerrainSpec":
+    def random(cls, rng: np.random.Generator, **overrides: Any) -> TerrainSpec:
         """A random course of 1-4 pallets ahead of the robot (see :class:`RandomCourseConfig`)."""
         return RandomCourseConfig(**overrides).sample(rng)
 
@@ -270,7 +271,8 @@ class TerrainSpec:
             rel = yaw - p.yaw
             cr, sr = math.cos(rel), math.sin(rel)
             px, py = cp * dx + sp * dy, -sp * dx + cp * dy
-            inside = (np.abs(cr * lx0 - sr * ly0 + px) <= hx) & (np.abs(sr * lx0 + cr * ly0 + py) <= hy)
+            inside = ((np.abs(cr * lx0 - sr * ly0 + px) <= hx)
+                      & (np.abs(sr * lx0 + cr * ly0 + py) <= hy))
             heights[inside] = np.maximum(heights[inside], p.height)
         return heights
 

@@ -10,12 +10,11 @@ import time
 from pathlib import Path
 
 from expert.footstep_env import FootholdEnvConfig
-from expert.rl_footstep import (RLFootstepPlanner, TrainingConfig, export_policy, mean_reward,
-                                train)
+from expert.rl_footstep import RLFootstepPlanner, TrainingConfig, export_policy, mean_reward, train
 from gaitor_env.plotting import save_figure
 
 
-def parse_args():
+def parse_args() -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--steps", type=int, default=TrainingConfig.total_steps)
     p.add_argument("--seed", type=int, default=0)
@@ -32,9 +31,9 @@ def plot_curve(curve, path: Path, levels: dict[str, float]) -> None:
     fig = Figure(figsize=(6, 3.5), dpi=120)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    steps, rewards = zip(*curve)
+    steps, rewards = zip(*curve, strict=True)
     ax.plot(steps, rewards, label="PPO rollouts (stochastic policy)")
-    for (name, value), style in zip(levels.items(), ("--", ":")):
+    for (name, value), style in zip(levels.items(), ("--", ":"), strict=False):
         ax.axhline(value, ls=style, color="k", lw=1, label=f"{name}: {value:.3f}")
     ax.legend(fontsize=7, loc="lower right")
     ax.set_xlabel("environment steps (foothold decisions)")

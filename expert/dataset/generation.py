@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from expert.dataset.episode import EpisodeRecorder, write_episode_file
-from gaitor_env.constants import CONTROL_DT_S
+from expert.rl_footstep import PlannerName
+from gaitor_env.constants import CONTROL_DT_S, ENV_ID
 from gaitor_env.dataset.schema import FORMAT
 from gaitor_env.dataset.storage import (
     EPISODES_DIR,
@@ -46,7 +47,7 @@ class GenerationConfig:
 
     minutes: float = 30.0
     seed: int = 0
-    planner: str = "rl"  # the expert's footstep planner (the paper's data: an RL planner)
+    planner: PlannerName = "rl"  # the expert's footstep planner (the paper's data: an RL planner)
     gait_mix: tuple[GaitName, ...] = ("trot", "crawl", "trot", "crawl", "pace")
     # (gait, low, high) [m/s]: every gait's commanded speed range of the gait table
     speeds: tuple[tuple[str, float, float], ...] = speed_ranges()
@@ -79,7 +80,7 @@ class EpisodeTask:
     commands: list  # schedule: dicts with "t"
     seconds: float  # time budget
     pushes: list = dataclasses.field(default_factory=list)  # dicts "t", "force" [N], "seconds"
-    planner: str = "rl"
+    planner: PlannerName = "rl"
 
 
 def make_task(config: GenerationConfig, index: int) -> EpisodeTask:
@@ -245,79 +246,115 @@ def _prepare(out: Path, config: GenerationConfig, resume: bool) -> tuple[set, li
 def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
              resume: bool = False, progress: bool = True) -> dict:
     """Generate (or continue) a dataset in ``out``; returns the run's summary."""
-    import gymnasium as gym
-    from tqdm import tqdm
-
-    import gaitor_env  # registers the env
-
     out = Path(out)
     done, rejected = _prepare(out, config, resume)
-    episodes_dir = str(out / EPISODES_DIR)
-    kept_s = {}
-    for path in finished_episode_files(out):
-        index, _ = parse_episode_file_name(path.name)
-        gait = make_task(config, index).gait
-        kept_s[gait] = kept_s.get(gait, 0.0) + _episode_seconds(path)
-    target_s = 60.0 * config.minutes
-    started, simulated, new_rejected, next_index = time.time(), 0.0, 0, 0
-    bar = tqdm(total=round(config.minutes, 2), unit="min", disable=not progress,
-               desc="dataset", bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} min [{elapsed}]")
-
-    def advance(seconds: float) -> None:  # tqdm drops a total that is overshot: stop at it
-        bar.update(max(0.0, min(round(seconds / 60, 4), bar.total - bar.n)))
-
-    advance(sum(kept_s.values()))
-
-    def tasks():
-        nonlocal next_index
-        while True:
-            while next_index in done:
-                next_index += 1
-            yield make_task(config, next_index)
-            next_index += 1
-
-    log = open(Path(episodes_dir) / REJECTED_LOG, "a")
-    pool = None
-    if workers > 1:
-        with single_threaded_children():
-            pool = multiprocessing.get_context("spawn").Pool(workers, initializer=_worker_init)
-    try:
-        stream, in_flight = tasks(), []
-        while sum(kept_s.values()) < target_s or in_flight:
-            while sum(kept_s.values()) < target_s and len(in_flight) < max(workers, 1):
-                task = next(stream)
-                in_flight.append(pool.apply_async(run_task, (task, episodes_dir)) if pool
-                                 else _Done(run_task(task, episodes_dir)))
-            result = _wait_first(in_flight)
-            simulated += result["seconds"]
-            if result["kept"]:
-                kept_s[result["gait"]] = kept_s.get(result["gait"], 0.0) + result["seconds"]
-                advance(result["seconds"])
-            else:
-                new_rejected += 1
-                log.write(json.dumps({k: result[k] for k in ("index", "seed", "gait", "reason",
-                                                             "seconds")}) + "\n")
-                log.flush()
-                os.fsync(log.fileno())
-    finally:
-        log.close()
-        bar.close()
-        if pool is not None:
-            pool.terminate()
+    kept_s = _kept_seconds(out, config)  # [s] per gait, of the episodes already kept
+    started = time.time()
+    with _Progress(config.minutes, progress) as bar:
+        bar.advance(sum(kept_s.values()))
+        simulated, new_rejected = _run_tasks(config, out / EPISODES_DIR, done, kept_s, workers,
+                                             bar)
     wall = time.time() - started
-    env = gym.make(gaitor_env.ENV_ID)
-    extra = {"format": FORMAT, "generation": config.to_dict(), "versions": _versions()}
-    assemble(out, observation_space=env.observation_space, action_space=env.action_space,
-             env_spec_json=env.spec.to_json(), extra=extra)
-    files = finished_episode_files(out)
+    _assemble(out, config)
     return {
-        "dataset": str(out), "episodes_kept": len(files),
+        "dataset": str(out), "episodes_kept": len(finished_episode_files(out)),
         "episodes_rejected": len(rejected) + new_rejected,
         "minutes_per_gait": {g: round(s / 60, 3) for g, s in sorted(kept_s.items())},
         "minutes": round(sum(kept_s.values()) / 60, 3), "wall_s": round(wall, 1),
         "simulated_s_this_run": round(simulated, 1),
         "real_time_factor": round(simulated / wall, 2) if wall > 0 else None,
     }
+
+
+def _kept_seconds(out: Path, config: GenerationConfig) -> dict[str, float]:
+    kept_s: dict[str, float] = {}
+    for path in finished_episode_files(out):
+        index, _ = parse_episode_file_name(path.name)
+        gait = make_task(config, index).gait
+        kept_s[gait] = kept_s.get(gait, 0.0) + _episode_seconds(path)
+    return kept_s
+
+
+class _Progress:
+    """The run's progress bar in kept minutes."""
+
+    def __init__(self, minutes: float, enabled: bool):
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=round(minutes, 2), unit="min", disable=not enabled,
+                        desc="dataset",
+                        bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} min [{elapsed}]")
+
+    def advance(self, seconds: float) -> None:  # tqdm drops a total that is overshot: stop at it
+        bar = self.bar
+        bar.update(max(0.0, min(round(seconds / 60, 4), bar.total - bar.n)))
+
+    def __enter__(self) -> _Progress:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.bar.close()
+
+
+def _task_stream(config: GenerationConfig, done: set):
+    """The tasks not yet done, in index order."""
+    index = 0
+    while True:
+        while index in done:
+            index += 1
+        yield make_task(config, index)
+        index += 1
+
+
+def _run_tasks(config: GenerationConfig, episodes_dir: Path, done: set, kept_s: dict,
+               workers: int, bar: _Progress) -> tuple[float, int]:
+    """Run tasks until ``config.minutes`` are kept, adding to ``kept_s`` and logging the
+    rejected ones; returns the simulated seconds and the count of rejected episodes."""
+    target_s = 60.0 * config.minutes
+    simulated, rejected = 0.0, 0
+    log = open(episodes_dir / REJECTED_LOG, "a")
+    pool = None
+    if workers > 1:
+        with single_threaded_children():
+            pool = multiprocessing.get_context("spawn").Pool(workers, initializer=_worker_init)
+    try:
+        stream, in_flight = _task_stream(config, done), []
+        while sum(kept_s.values()) < target_s or in_flight:
+            while sum(kept_s.values()) < target_s and len(in_flight) < max(workers, 1):
+                task = next(stream)
+                in_flight.append(pool.apply_async(run_task, (task, str(episodes_dir))) if pool
+                                 else _Done(run_task(task, str(episodes_dir))))
+            result = _wait_first(in_flight)
+            simulated += result["seconds"]
+            if result["kept"]:
+                kept_s[result["gait"]] = kept_s.get(result["gait"], 0.0) + result["seconds"]
+                bar.advance(result["seconds"])
+            else:
+                rejected += 1
+                _log_rejected(log, result)
+    finally:
+        log.close()
+        if pool is not None:
+            pool.terminate()
+    return simulated, rejected
+
+
+def _log_rejected(log, result: dict) -> None:
+    """One line per rejected episode, on disk at once (``--resume`` skips them)."""
+    log.write(json.dumps({k: result[k] for k in ("index", "seed", "gait", "reason",
+                                                 "seconds")}) + "\n")
+    log.flush()
+    os.fsync(log.fileno())
+
+
+def _assemble(out: Path, config: GenerationConfig) -> None:
+    """The dataset's main file and metadata from the finished episode files."""
+    import gymnasium as gym
+
+    env = gym.make(ENV_ID)
+    extra = {"format": FORMAT, "generation": config.to_dict(), "versions": _versions()}
+    assemble(out, observation_space=env.observation_space, action_space=env.action_space,
+             env_spec_json=env.spec.to_json(), extra=extra)
 
 
 class _Done:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from expert.errors import WBCInfeasible
+from expert.kinematics import Dynamics
 from expert.wbc.controller import WBCReference, WholeBodyController
 from gaitor_env.constants import NUM_JOINTS
 
@@ -28,7 +29,8 @@ class GuardedWBC:
         self._last = (np.array(joint_pos, dtype=float), np.zeros(NUM_JOINTS))
         self.wbc.solver.reset()
 
-    def command(self, dyn, ref: WBCReference, joint_pos: np.ndarray):
+    def command(self, dyn: Dynamics, ref: WBCReference,
+                joint_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
         """(q_des, qd_des, tau_ff, failed) for this tick."""
         zeros = np.zeros(NUM_JOINTS)
         if self.gave_up:

@@ -101,6 +101,7 @@ def run_generator(out, minutes, resume=False):
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT)
 
 
+@pytest.mark.slow
 def test_killed_generator_resumes_without_loss_or_duplicates(tmp_path):
     out = tmp_path / "killed"
     proc = run_generator(out, 0.15)

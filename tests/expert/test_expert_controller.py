@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from stable_baselines3.common.evaluation import evaluate_policy
 
-import gaitor_env  # noqa: F401
+import gaitor_env
 from expert import ExpertController
 from expert.gaits import gait_by_name
 from gaitor_env.evaluation import summarize
@@ -20,6 +20,7 @@ def flat_run(run_controller, gait, vx, seconds):
     return run_controller(ExpertController(gait=gait), command, seconds)
 
 
+@pytest.mark.slow
 def test_trots_three_seconds_on_flat_ground(run_controller):
     result, log = flat_run(run_controller, "trot", 0.5, 3.0)
     assert not result.fell and result.seconds == pytest.approx(3.0)
@@ -31,12 +32,14 @@ def test_trots_three_seconds_on_flat_ground(run_controller):
     assert lags[1] == pytest.approx(0.5, abs=0.08)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("gait, vx", [("crawl", 0.15), ("pace", 0.3)])
 def test_crawls_and_paces_on_flat_ground(run_controller, gait, vx):
     result, _ = flat_run(run_controller, gait, vx, 3.0)
     assert not result.fell and result.distance_m > 0.25 * vx * 3.0
 
 
+@pytest.mark.slow
 def test_climbs_a_ten_centimetre_pallet(run_controller):
     result, log = run_controller(ExpertController(gait="trot"), {"vx": 0.5, "gait": 1.0},
                                  terrain=CLIMB)
@@ -47,14 +50,16 @@ def test_climbs_a_ten_centimetre_pallet(run_controller):
     assert summary["success_by_height"]["5-10 cm"]["success_rate"] == 1.0
 
 
+@pytest.mark.slow
 def test_stable_baselines3_evaluate_policy_runs_the_expert():
-    env = gym.make("GaitorPallet-v0", terrain=FLAT, command={"vx": 0.3, "gait": 1.0},
+    env = gym.make(gaitor_env.ENV_ID, terrain=FLAT, command={"vx": 0.3, "gait": 1.0},
                    max_episode_steps=400)
     mean_reward, _ = evaluate_policy(ExpertController(gait="trot"), env, n_eval_episodes=1,
                                      warn=False)
     assert mean_reward > 0.5 * 400  # alive and roughly tracking for the whole second
 
 
+@pytest.mark.slow
 def test_gait_none_takes_the_nearest_gait_at_each_episode_start(make_env):
     env = make_env(command={"vx": 0.1, "gait": 0.2})
     ctrl = ExpertController(gait=None, planner="heuristic")
@@ -66,6 +71,7 @@ def test_gait_none_takes_the_nearest_gait_at_each_episode_start(make_env):
     assert ctrl.gait.name == "pace"
 
 
+@pytest.mark.slow
 def test_an_episode_starts_standing_and_reset_starts_it_again(make_env):
     from expert.footstep import HeuristicFootstepPlanner
 

@@ -1,8 +1,12 @@
 import numpy as np
 import pytest
 
-from expert.footstep import (FootstepState, HeuristicFootstepPlanner, nominal_footholds,
-                             travel_direction)
+from expert.footstep import (
+    FootstepState,
+    HeuristicFootstepPlanner,
+    nominal_footholds,
+    travel_direction,
+)
 from expert.gaits import TROT
 from gaitor_env import constants as C
 from gaitor_env.height_map import HeightMap, HeightMapSensor
@@ -13,7 +17,8 @@ from gaitor_env.terrain import Pallet, TerrainSpec
 def state(vx=0.0, phase=0.25):
     robot = RobotState(np.array([0.0, 0.0, 0.5]), np.array([1.0, 0, 0, 0]), np.array([vx, 0, 0]),
                        np.zeros(3), C.NOMINAL_JOINT_POS.copy(), np.zeros(12))
-    feet = np.array([[0.45, 0.3, 0.03], [-0.45, 0.3, 0.03], [0.45, -0.3, 0.03], [-0.45, -0.3, 0.03]])
+    feet = np.array([[0.45, 0.3, 0.03], [-0.45, 0.3, 0.03], [0.45, -0.3, 0.03],
+                     [-0.45, -0.3, 0.03]])
     return FootstepState(robot, 0.0, feet, TROT, phase, 0.72, 0.03, 0.5)
 
 

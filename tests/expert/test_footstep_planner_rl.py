@@ -75,6 +75,7 @@ def test_weights_of_another_observation_layout_are_refused():
     RLFootstepPlanner([(np.zeros((8, size)), np.zeros(8)), (np.zeros((2, 8)), np.zeros(2))])
 
 
+@pytest.mark.slow
 def test_shipped_weights_drive_a_short_course():
     import gymnasium as gym
     import torch

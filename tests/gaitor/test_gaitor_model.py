@@ -6,15 +6,9 @@ import numpy as np
 import pytest
 import torch
 
+from gaitor import data as gdata
 from gaitor.checkpoint import load_checkpoint
-from gaitor.data import (
-    Normalizer,
-    WindowConfig,
-    build_windows,
-    load_dataset,
-    split_episodes,
-    window_ends,
-)
+from gaitor.data import Normalizer, WindowConfig
 from gaitor.losses import GECO, LossConfig, phase_rotation_loss, rotate_phase, vae_losses
 from gaitor.model import (
     GaitorConfig,
@@ -29,17 +23,17 @@ from gaitor.training import TrainConfig, train_gaitor
 
 @pytest.fixture(scope="module")
 def arrays(tiny_dataset):
-    return load_dataset(tiny_dataset[0])
+    return gdata.load_dataset(tiny_dataset[0])
 
 
 def test_window_shapes_and_frames(arrays):
     window = WindowConfig()
-    ends = window_ends(arrays, np.arange(len(arrays.starts)), window)
+    ends = gdata.window_ends(arrays, np.arange(len(arrays.starts)), window)
     assert ends.min() == 0  # windows start at the first tick, their history padded with it
-    start = build_windows(arrays, ends[:1], window)["encoder"][0]
+    start = gdata.build_windows(arrays, ends[:1], window)["encoder"][0]
     np.testing.assert_array_equal(start, np.broadcast_to(start[-1], start.shape))
     ends = ends[ends >= window.lookback]
-    w = build_windows(arrays, ends[:5], window)
+    w = gdata.build_windows(arrays, ends[:5], window)
     assert w["encoder"].shape == (5, 80, STATE_DIM) and w["decoder"].shape == (5, 20, STATE_DIM)
     assert w["terrain"].shape == (5, 80, 2) and w["contact"].shape == (5, 20, 4)
     pose = w["encoder"][..., STATE_SLICES["delta_c"]]
@@ -53,13 +47,13 @@ def test_window_shapes_and_frames(arrays):
 def test_loss_falls_over_fifty_steps(arrays):
     torch.manual_seed(0)
     window = WindowConfig()
-    train, _ = split_episodes(len(arrays.starts), window)
-    ends = window_ends(arrays, train, window)
+    train, _ = gdata.split_episodes(len(arrays.starts), window)
+    ends = gdata.window_ends(arrays, train, window)
     norm = Normalizer.fit(arrays, ends, window)
     vae = GaitorVAE(GaitorConfig())
     opt = torch.optim.Adam(vae.parameters(), lr=1e-3)
     batch = {k: torch.as_tensor(v) for k, v in
-             norm.apply(build_windows(arrays, ends[::max(1, len(ends) // 256)], window)).items()}
+             norm.apply(gdata.build_windows(arrays, ends[::max(1, len(ends) // 256)], window)).items()}
     losses = []
     for _ in range(50):
         terms = vae_losses(vae(batch), batch, beta=1e-3)
@@ -109,8 +103,8 @@ def test_phase_stage_turns_the_phase_at_the_gait_rate(arrays, tmp_path):
     from gaitor.training import _pairs, _phase_advance
 
     window = WindowConfig()
-    train, _ = split_episodes(len(arrays.starts), window)
-    early, late = _pairs(arrays, window_ends(arrays, train, window)[::7], window, (2, 40),
+    train, _ = gdata.split_episodes(len(arrays.starts), window)
+    early, late = _pairs(arrays, gdata.window_ends(arrays, train, window)[::7], window, (2, 40),
                          np.random.default_rng(1))
     advance = torch.as_tensor(_phase_advance(arrays, early, late))
     errors = {}
@@ -122,7 +116,7 @@ def test_phase_stage_turns_the_phase_at_the_gait_rate(arrays, tmp_path):
         d = list(bundle.latent_dims)
         z = []
         for ends in (early, late):
-            history = bundle.normalizer.apply(build_windows(arrays, ends, window))["encoder"]
+            history = bundle.normalizer.apply(gdata.build_windows(arrays, ends, window))["encoder"]
             with torch.no_grad():
                 z.append(bundle.vae.encode(torch.as_tensor(history))[0][:, d])
         errors[phase_epochs] = float(phase_rotation_loss(z[0], z[1], advance.float()))

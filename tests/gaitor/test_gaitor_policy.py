@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-import gaitor_env  # noqa: F401
+import gaitor_env
 from gaitor.policy import DEFAULT_WEIGHTS, GaitorPolicy, GaitorPolicyConfig
 from gaitor_env import metrics
 from gaitor_env.terrain import TerrainSpec
@@ -20,7 +20,7 @@ def policy():
 
 
 def run(policy, command, seconds, seed=0):
-    env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(), command=command,
+    env = gym.make(gaitor_env.ENV_ID, terrain=TerrainSpec.flat(), command=command,
                    max_episode_steps=int(seconds * 400) + 1)
     obs, _ = env.reset(seed=seed)
     contacts, fell = [], False
@@ -94,7 +94,7 @@ def test_gait_clock_follows_the_predicted_contact_schedule(policy):
     agreed at 10-19 % of the ticks in trot, half a cycle off)."""
     from expert.gaits import TROT
 
-    env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(),
+    env = gym.make(gaitor_env.ENV_ID, terrain=TerrainSpec.flat(),
                    command={"vx": 0.4, "gait": 1.0}, max_episode_steps=1201)
     obs, _ = env.reset(seed=0)
     agree = []
@@ -116,7 +116,7 @@ def test_decoded_footholds_predict_the_touchdowns(policy):
     from gaitor_env.state import RobotState
 
     model = RobotModel()
-    env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(),
+    env = gym.make(gaitor_env.ENV_ID, terrain=TerrainSpec.flat(),
                    command={"vx": 0.4, "gait": 1.0}, max_episode_steps=1601)
     obs, _ = env.reset(seed=0)
     swing_ticks, pending, errors = np.zeros(4, dtype=int), [None] * 4, []
@@ -174,7 +174,7 @@ def test_config_overrides_nested_fields_and_reject_bad_ones():
 def test_a_new_episode_resets_every_part():
     """The second episode of a policy acts as a fresh policy's first, bit for bit."""
     def actions(policy, ticks):
-        env = gym.make("GaitorPallet-v0", terrain=TerrainSpec.flat(),
+        env = gym.make(gaitor_env.ENV_ID, terrain=TerrainSpec.flat(),
                        command={"vx": 0.4, "gait": 1.0}).unwrapped
         obs, _ = env.reset(seed=3)
         out = []

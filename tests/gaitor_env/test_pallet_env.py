@@ -76,6 +76,7 @@ def test_seed_draws_the_course_and_the_command():
     assert len(env.unwrapped.scene.model.geom("pallet_0").name) > 0
 
 
+@pytest.mark.slow
 def test_pd_stand_stays_up_for_ten_seconds():
     env = make(terrain=TerrainSpec.flat())
     obs, _ = env.reset(seed=0)

@@ -1,8 +1,15 @@
 import numpy as np
 import pytest
 
-from gaitor_env.rotations import (matrix_to_quat, quat_from_yaw, quat_mul, quat_to_matrix,
-                                  roll_pitch_yaw, so3_exp, so3_log)
+from gaitor_env.rotations import (
+    matrix_to_quat,
+    quat_from_yaw,
+    quat_mul,
+    quat_to_matrix,
+    roll_pitch_yaw,
+    so3_exp,
+    so3_log,
+)
 
 
 def unit_quats(rng, n):
@@ -14,17 +21,17 @@ def unit_quats(rng, n):
 def test_matrix_quaternion_round_trip_and_single_path(rng):
     quats = unit_quats(rng, 50)
     mats = quat_to_matrix(quats)
-    np.testing.assert_allclose(mats @ np.swapaxes(mats, 1, 2), np.broadcast_to(np.eye(3), mats.shape),
-                               atol=1e-12)
+    eye = np.broadcast_to(np.eye(3), mats.shape)
+    np.testing.assert_allclose(mats @ np.swapaxes(mats, 1, 2), eye, atol=1e-12)
     np.testing.assert_allclose(matrix_to_quat(mats), quats, atol=1e-12)
-    for q, m in zip(quats[:5], mats[:5]):  # the single-quaternion fast path agrees
+    for q, m in zip(quats[:5], mats[:5], strict=True):  # the single-quaternion fast path agrees
         np.testing.assert_allclose(quat_to_matrix(q), m, atol=1e-12)
 
 
 def test_quat_mul_composes_rotations(rng):
     a, b = unit_quats(rng, 10), unit_quats(rng, 10)
-    np.testing.assert_allclose(quat_to_matrix(quat_mul(a, b)), quat_to_matrix(a) @ quat_to_matrix(b),
-                               atol=1e-12)
+    product = quat_to_matrix(a) @ quat_to_matrix(b)
+    np.testing.assert_allclose(quat_to_matrix(quat_mul(a, b)), product, atol=1e-12)
 
 
 def test_yaw_and_euler_angles():
