@@ -52,8 +52,8 @@ def test_loss_falls_over_fifty_steps(arrays):
     norm = Normalizer.fit(arrays, ends, window)
     vae = GaitorVAE(GaitorConfig())
     opt = torch.optim.Adam(vae.parameters(), lr=1e-3)
-    batch = {k: torch.as_tensor(v) for k, v in
-             norm.apply(gdata.build_windows(arrays, ends[::max(1, len(ends) // 256)], window)).items()}
+    windows = gdata.build_windows(arrays, ends[::max(1, len(ends) // 256)], window)
+    batch = {k: torch.as_tensor(v) for k, v in norm.apply(windows).items()}
     losses = []
     for _ in range(50):
         terms = vae_losses(vae(batch), batch, beta=1e-3)
