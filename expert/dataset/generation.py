@@ -62,7 +62,7 @@ class GenerationConfig:
     time_margin: float = 1.5  # a course may take this times its nominal duration (+5 s)
     # Random horizontal pushes on the base put the expert's recoveries from states off its
     # nominal motion into the data. Off by default: the shipped Gaitor is trained without
-    # them (a model trained on pushed data walked worse in our closed-loop checks).
+    # them (docs/experiments.md#model-and-data).
     push_interval_s: tuple[float, float] = (0.0, 0.0)  # between pushes; (0, 0): none
     push_force_n: tuple[float, float] = (20.0, 50.0)
     push_seconds: tuple[float, float] = (0.1, 0.2)

@@ -4,7 +4,8 @@
 :meth:`WBCProblem.to_qpsolvers` gives the same problem as a ``qpsolvers.Problem`` (one-sided
 inequalities), which is what a failure carries and what the ``"qpsolvers"`` backend solves.
 The default backend keeps one warm-started ``proxsuite.proxqp.dense.QP`` per problem shape: the
-same solver qpsolvers calls "proxqp", without rebuilding it every tick (5x faster).
+same solver qpsolvers calls "proxqp", without rebuilding it every tick
+(docs/experiments.md#deterministic-qp).
 
 proxsuite ships three builds and, on import, takes the AVX-512 or AVX2 one where the CPU has
 it. Those give solutions that differ in the last bits between solves of the same problem,
