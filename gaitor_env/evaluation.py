@@ -194,7 +194,10 @@ def single_threaded_children() -> Iterator[None]:
 
 
 def summarize(results: list[EpisodeResult]) -> dict:
-    """The report of ``scripts/evaluate.py``: rates, means and per-episode records."""
+    """The report of ``scripts/evaluate.py``: rates, means and per-episode records.
+
+    The same results give the same report, byte for byte, except ``"timings"`` (wall-clock
+    measurements, kept in that field of their own)."""
     n = len(results)
     cat = lambda key: np.concatenate([getattr(r, key) for r in results]) if n else []  # noqa
     by_bin: dict[str, list] = {}
@@ -221,8 +224,8 @@ def summarize(results: list[EpisodeResult]) -> dict:
         "touchdowns_within_4cm_of_edge": int(np.sum(np.asarray(edges) < 0.04)),
         "duty_factors": np.nanmean([r.duty_factors for r in results], axis=0).tolist()
         if n else [],
-        "policy_ms_per_tick": float(np.mean([r.policy_ms_per_tick for r in results]))
-        if n else float("nan"),
+        "timings": {"policy_ms_per_tick": float(np.mean([r.policy_ms_per_tick for r in results]))
+                    if n else float("nan")},
         "episodes": [
             {"seed": r.seed, "success": r.success, "fell": r.fell,
              "termination_reason": r.termination_reason, "distance_m": round(r.distance_m, 3),
@@ -252,7 +255,7 @@ def format_table(summary: dict, title: str = "") -> str:
              ("edge clearance", _pm(summary["edge_clearance_cm"], "cm")),
              ("torque-limit hits", f"{summary['torque_limit_hits']} joint-ticks"),
              ("QP failures", summary["qp_failures"]),
-             ("policy time", f"{summary['policy_ms_per_tick']:.3f} ms per tick")]
+             ("policy time", f"{summary['timings']['policy_ms_per_tick']:.3f} ms per tick")]
     width = max(len(k) for k, _ in rows)
     lines = [title] if title else []
     lines += [f"{k:<{width}}  {v}" for k, v in rows]
@@ -276,7 +279,7 @@ def side_by_side(summaries: dict[str, dict]) -> str:
              ("swing length [cm]", lambda s: _pm(s["swing_length_cm"], "")),
              ("torque-limit hits [joint-ticks]", lambda s: str(s["torque_limit_hits"])),
              ("QP failures", lambda s: str(s["qp_failures"])),
-             ("policy time [ms/tick]", lambda s: f"{s['policy_ms_per_tick']:.3f}")]
+             ("policy time [ms/tick]", lambda s: f"{s['timings']['policy_ms_per_tick']:.3f}")]
     lines = ["| metric | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
     lines += ["| " + label + " | " + " | ".join(fn(summaries[n]) for n in names) + " |"
               for label, fn in rows]
