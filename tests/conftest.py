@@ -7,10 +7,21 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from hypothesis import settings  # noqa: E402
 
 import gaitor_env  # noqa: E402
 from gaitor_env.evaluation import run_episode  # noqa: E402
 from gaitor_env.terrain import TerrainSpec  # noqa: E402
+
+# Property tests draw the same examples on every run and every machine (derandomize: a failure
+# in CI is a failure on a laptop) and keep no example database in the worktree; 50 examples a
+# test keep all of them together a few seconds on two cores (the costlier ones take a fraction
+# of the profile's count). HYPOTHESIS_PROFILE=explore draws fresh examples, twenty times as many.
+settings.register_profile("ci", derandomize=True, database=None, deadline=None,
+                          max_examples=50, print_blob=True)
+settings.register_profile("explore", derandomize=False, database=None, deadline=None,
+                          max_examples=1000, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 @pytest.fixture

@@ -1,0 +1,123 @@
+"""Property-based tests of gaitor_env/height_map.py: the map at any robot pose on random pallet
+courses, against the exact terrain (``TerrainSpec.height_at``).
+
+The cell layout and the pose transform are written out here from the documented layout (cell
+``[i, j]`` at base-frame offset ``(x0 + i res, y0 + j res)``, the grid turned with the base
+yaw), not taken from the module.
+
+Tolerance: the sensor reads exact heights, so every cell is exact. ``height_at`` interpolates
+bilinearly between the four cells around the query point, all within one cell diagonal
+(``res * sqrt(2)``, 5.7 cm at 4 cm) of it: where no pallet edge is that close the four cells
+and the point stand on the same surface and the answer is exact (1e-12 m); nearer an edge it
+is the bilinear blend of the four exact cell heights, so it lies between them.
+"""
+
+import math
+
+import numpy as np
+from hypothesis import assume, example, given
+from hypothesis import strategies as st
+
+from gaitor_env.height_map import HeightMap, HeightMapConfig, HeightMapSensor
+from gaitor_env.terrain import TerrainSpec
+
+CONFIG = HeightMapConfig()
+SENSOR = HeightMapSensor(CONFIG)
+NX, NY = CONFIG.shape
+X0, Y0 = -CONFIG.length_m / 2, -CONFIG.width_m / 2
+RES = CONFIG.resolution_m
+DIAGONAL = RES * math.sqrt(2)
+
+SEED = st.integers(0, 2**32 - 1)
+YAW = st.floats(-math.pi, math.pi)
+COURSE_YAW = st.floats(0.0, 1.2)  # pallets turned by up to 1.2 rad, not only the default 0.2
+BASE_X = st.floats(-0.5, 6.0)  # across the courses (first pallet from about 0.9 m)
+BASE_Y = st.floats(-1.2, 1.2)
+FRACTION = st.floats(0.0, 1.0)
+
+
+def course(seed, max_yaw):
+    return TerrainSpec.random(np.random.default_rng(seed), max_yaw_rad=max_yaw)
+
+
+def to_world(local, base_xy, yaw):
+    """World points of base-frame (yaw-aligned) offsets (..., 2)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.stack([base_xy[0] + c * local[..., 0] - s * local[..., 1],
+                     base_xy[1] + s * local[..., 0] + c * local[..., 1]], -1)
+
+
+def cell_offsets():
+    i, j = np.meshgrid(np.arange(NX), np.arange(NY), indexing="ij")
+    return np.stack([X0 + i * RES, Y0 + j * RES], -1)  # (nx, ny, 2) [m]
+
+
+def local_query(u, v):
+    """A base-frame point inside the grid from two fractions in [0, 1]."""
+    return np.array([X0 + u * CONFIG.length_m, Y0 + v * CONFIG.width_m])
+
+
+def four_cells(u, v):
+    """The cells ``(i, j)`` and ``(i + 1, j + 1)`` around the point of :func:`local_query` and
+    its bilinear weights ``(a, b)`` along them."""
+    fu, fv = u * (NX - 1), v * (NY - 1)
+    i, j = min(int(fu), NX - 2), min(int(fv), NY - 2)
+    return i, j, fu - i, fv - j
+
+
+@given(SEED, COURSE_YAW, BASE_X, BASE_Y, YAW)
+@example(seed=0, max_yaw=0.2, x=0.0, y=0.0, yaw=0.5)  # the issue's case: heading 0.5 rad
+def test_every_cell_holds_the_exact_height_below_it_at_any_heading(seed, max_yaw, x, y, yaw):
+    terrain = course(seed, max_yaw)
+    base = np.array([x, y])
+    heights = SENSOR.measure(terrain, base, yaw)
+    assert heights.shape == (NX, NY)
+    cells = to_world(cell_offsets(), base, yaw)
+    clear = terrain.edge_distance(cells) > 1e-9  # a cell right on an edge may read either side
+    np.testing.assert_array_equal(heights[clear], terrain.height_at(cells)[clear])
+
+
+@given(SEED, COURSE_YAW, BASE_X, BASE_Y, YAW, FRACTION, FRACTION)
+@example(seed=0, max_yaw=0.2, x=0.0, y=0.0, yaw=0.5, u=0.95, v=0.5)
+@example(seed=0, max_yaw=0.2, x=0.3, y=0.0, yaw=-2.5, u=0.05, v=0.3)  # heading backwards
+def test_height_at_any_heading_is_the_terrain_away_from_edges(seed, max_yaw, x, y, yaw, u, v):
+    terrain = course(seed, max_yaw)
+    base = np.array([x, y])
+    hmap = HeightMap(SENSOR.measure(terrain, base, yaw), base, yaw, CONFIG)
+    point = to_world(local_query(u, v), base, yaw)
+    exact = float(terrain.height_at(point))
+    got = float(hmap.height_at(point))
+    if terrain.edge_distance(point) > DIAGONAL + 1e-9:
+        assert abs(got - exact) < 1e-12
+    else:  # within a cell of an edge: between the exact heights of the four cells around it
+        i, j, _, _ = four_cells(u, v)
+        corners = cell_offsets()[i:i + 2, j:j + 2].reshape(4, 2)
+        nearby = terrain.height_at(to_world(corners, base, yaw))
+        assert nearby.min() - 1e-12 <= got <= nearby.max() + 1e-12
+
+
+@given(SEED, BASE_X, BASE_Y, YAW, FRACTION, FRACTION)
+def test_height_at_is_the_bilinear_blend_of_the_four_cells(seed, x, y, yaw, u, v):
+    # Any grid, not only a terrain's (mostly flat) one: every cell differs from its neighbours.
+    heights = np.random.default_rng(seed).uniform(-0.2, 0.2, (NX, NY))
+    base = np.array([x, y])
+    hmap = HeightMap(heights, base, yaw, CONFIG)
+    i, j, a, b = four_cells(u, v)
+    expected = ((1 - a) * (1 - b) * heights[i, j] + a * (1 - b) * heights[i + 1, j]
+                + (1 - a) * b * heights[i, j + 1] + a * b * heights[i + 1, j + 1])
+    got = float(hmap.height_at(to_world(local_query(u, v), base, yaw)))
+    assert abs(got - expected) < 1e-9
+
+
+@given(SEED, BASE_X, BASE_Y, YAW, st.floats(1.05, 3.0), st.floats(-math.pi, math.pi))
+def test_a_point_beyond_the_map_reads_the_nearest_border_cell(seed, x, y, yaw, scale, angle):
+    terrain = course(seed, 0.2)
+    base = np.array([x, y])
+    heights = SENSOR.measure(terrain, base, yaw)
+    hmap = HeightMap(heights, base, yaw, CONFIG)
+    local = np.array([math.cos(angle), math.sin(angle)])
+    local *= scale / np.abs(local / [CONFIG.length_m / 2, CONFIG.width_m / 2]).max()
+    inside = np.clip(local, [X0, Y0], [-X0, -Y0])  # the border point nearest in grid axes
+    assume(np.abs(local - inside).max() > 1e-6)
+    np.testing.assert_allclose(hmap.height_at(to_world(local, base, yaw)),
+                               hmap.height_at(to_world(inside, base, yaw)), atol=1e-12)
