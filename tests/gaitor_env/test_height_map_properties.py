@@ -31,7 +31,7 @@ DIAGONAL = RES * math.sqrt(2)
 SEED = st.integers(0, 2**32 - 1)
 YAW = st.floats(-math.pi, math.pi)
 COURSE_YAW = st.floats(0.0, 1.2)  # pallets turned by up to 1.2 rad, not only the default 0.2
-BASE_X = st.floats(-0.5, 6.0)  # across the courses (first pallet from about 0.9 m)
+BASE_X = st.floats(-0.5, 6.0)  # along the courses (first pallet from about 0.9 m)
 BASE_Y = st.floats(-1.2, 1.2)
 FRACTION = st.floats(0.0, 1.0)
 
@@ -65,11 +65,34 @@ def four_cells(u, v):
     return i, j, fu - i, fv - j
 
 
-@given(SEED, COURSE_YAW, BASE_X, BASE_Y, YAW)
-@example(seed=0, max_yaw=0.2, x=0.0, y=0.0, yaw=0.5)  # the issue's case: heading 0.5 rad
-def test_every_cell_holds_the_exact_height_below_it_at_any_heading(seed, max_yaw, x, y, yaw):
-    terrain = course(seed, max_yaw)
-    base = np.array([x, y])
+@st.composite
+def scenes(draw):
+    """(terrain, base_xy, yaw, u, v): a random course, a base pose at any heading and a query
+    point at grid fractions (u, v). The point is drawn near one of the pallets (on it, beside
+    it, or within a cell and a half of an edge) and the base put where the point falls in its
+    map, so that the pallets show in the map whatever the heading."""
+    terrain = course(draw(SEED), draw(COURSE_YAW))
+    pallet = terrain.pallets[draw(st.integers(0, len(terrain.pallets) - 1))]
+    hx, hy = pallet.size[0] / 2, pallet.size[1] / 2
+    if draw(st.booleans()):  # anywhere on or around the pallet
+        lx, ly = draw(st.floats(-hx - 0.4, hx + 0.4)), draw(st.floats(-hy - 0.4, hy + 0.4))
+    else:  # close to one of its edges, on either side
+        along, off = draw(st.floats(-1.0, 1.0)), draw(st.floats(-1.5, 1.5)) * DIAGONAL
+        lx, ly = draw(st.sampled_from([(hx + off, along * hy), (-hx - off, along * hy),
+                                       (along * hx, hy + off), (along * hx, -hy - off)]))
+    point = to_world(np.array([lx, ly]), pallet.center, pallet.yaw)
+    yaw, u, v = draw(YAW), draw(FRACTION), draw(FRACTION)
+    base = point - (to_world(local_query(u, v), np.zeros(2), yaw))
+    return terrain, base, yaw, u, v
+
+
+ISSUE_CASE = (course(0, 0.2), np.zeros(2), 0.5, 0.95, 0.5)  # heading 0.5 rad, a step ahead
+
+
+@given(scenes())
+@example(ISSUE_CASE)
+def test_every_cell_holds_the_exact_height_below_it_at_any_heading(scene):
+    terrain, base, yaw, _, _ = scene
     heights = SENSOR.measure(terrain, base, yaw)
     assert heights.shape == (NX, NY)
     cells = to_world(cell_offsets(), base, yaw)
@@ -77,22 +100,21 @@ def test_every_cell_holds_the_exact_height_below_it_at_any_heading(seed, max_yaw
     np.testing.assert_array_equal(heights[clear], terrain.height_at(cells)[clear])
 
 
-@given(SEED, COURSE_YAW, BASE_X, BASE_Y, YAW, FRACTION, FRACTION)
-@example(seed=0, max_yaw=0.2, x=0.0, y=0.0, yaw=0.5, u=0.95, v=0.5)
-@example(seed=0, max_yaw=0.2, x=0.3, y=0.0, yaw=-2.5, u=0.05, v=0.3)  # heading backwards
-def test_height_at_any_heading_is_the_terrain_away_from_edges(seed, max_yaw, x, y, yaw, u, v):
-    terrain = course(seed, max_yaw)
-    base = np.array([x, y])
+@given(scenes())
+@example(ISSUE_CASE)
+def test_height_at_any_heading_is_the_terrain_away_from_edges(scene):
+    terrain, base, yaw, u, v = scene
     hmap = HeightMap(SENSOR.measure(terrain, base, yaw), base, yaw, CONFIG)
     point = to_world(local_query(u, v), base, yaw)
-    exact = float(terrain.height_at(point))
     got = float(hmap.height_at(point))
     if terrain.edge_distance(point) > DIAGONAL + 1e-9:
-        assert abs(got - exact) < 1e-12
+        assert abs(got - float(terrain.height_at(point))) < 1e-12
     else:  # within a cell of an edge: between the exact heights of the four cells around it
         i, j, _, _ = four_cells(u, v)
-        corners = cell_offsets()[i:i + 2, j:j + 2].reshape(4, 2)
-        nearby = terrain.height_at(to_world(corners, base, yaw))
+        corners = to_world(cell_offsets()[i:i + 2, j:j + 2].reshape(4, 1, 2), base, yaw)
+        # a cell right on an edge (two touching pallets, say) may read either side of it
+        nearby = terrain.height_at(corners + 1e-7 * np.array([[0, 0], [1, 0], [-1, 0], [0, 1],
+                                                              [0, -1]]))
         assert nearby.min() - 1e-12 <= got <= nearby.max() + 1e-12
 
 

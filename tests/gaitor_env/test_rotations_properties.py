@@ -95,8 +95,9 @@ def test_quaternion_matrix_round_trip_at_any_attitude(q):
 @given(unit_quats())
 def test_quaternion_matrix_rotates_as_the_axis_angle_rotation(q):
     # Rodrigues on the quaternion's own axis and angle, written out here.
-    angle = 2 * math.atan2(np.linalg.norm(q[1:]), q[0])
-    axis = q[1:] / max(np.linalg.norm(q[1:]), 1e-300)
+    sin_half = math.hypot(*q[1:])  # hypot: no underflow for tiny vector parts
+    angle = 2 * math.atan2(sin_half, q[0])
+    axis = q[1:] / sin_half if sin_half > 0 else np.array([0.0, 0.0, 1.0])
     k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     expected = np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
     np.testing.assert_allclose(quat_to_matrix(q), expected, atol=1e-12)
