@@ -86,7 +86,7 @@ def scenes(draw):
     return terrain, base, yaw, u, v
 
 
-ISSUE_CASE = (course(0, 0.2), np.zeros(2), 0.5, 0.95, 0.5)  # heading 0.5 rad, a step ahead
+ISSUE_CASE = (course(0, 0.2), np.array([0.6, 0.0]), 0.5, 0.95, 0.5)  # heading 0.5, on a step
 
 
 @given(scenes())
