@@ -133,7 +133,8 @@ class CommandSchedule:
         if len(self.times) == 1:
             return self._table[0].copy()
         k = max(int(np.searchsorted(self.times, t, side="right")) - 1, 0)
-        if self.interpolation == "hold" or k == len(self.times) - 1:
+        before_first = t < self.times[0]  # held, not extrapolated backwards
+        if self.interpolation == "hold" or k == len(self.times) - 1 or before_first:
             return self._table[k].copy()
         w = (t - self.times[k]) / (self.times[k + 1] - self.times[k])
         return (1 - w) * self._table[k] + w * self._table[k + 1]

@@ -124,10 +124,6 @@ def test_start_times_that_do_not_increase_are_refused(schedule, k, back):
 
 
 
-@pytest.mark.xfail(strict=True, reason="CommandSchedule.at(t < 0) with interpolation='linear' "
-                   "extrapolates the first ramp backwards (here gait 2.0, cadence 0.83 Hz, both "
-                   "outside the command limits) where 'hold' gives the first keyframe; the env "
-                   "only asks for t >= 0")
 def test_before_the_first_start_a_linear_schedule_gives_its_first_keyframe():
     schedule = CommandSchedule(times=(0.0, 1.0), commands=(Command(gait=1.0), Command(gait=-1.0)),
                                interpolation="linear")
