@@ -123,3 +123,30 @@ def test_the_planner_runs_its_layers_on_the_shared_runner_bit_for_bit():
             x = np.tanh(x)
     np.testing.assert_array_equal(planner.act(obs), np.clip(x, -1.0, 1.0))
     assert np.abs(x).max() > 0.01  # the actor does correct the footholds
+
+
+def test_a_correction_is_taken_only_where_it_is_flat_and_within_reach():
+    """An actor that always moves the footholds 7.5 cm ahead: on flat ground every foot
+    takes the correction; with a pallet edge at x = 0.525 the front feet (heuristic footholds
+    at x = 0.42, corrected onto the edge) keep the heuristic ones, the hind feet (on flat
+    ground) still take it."""
+    from expert.footstep import HeuristicFootstepPlanner
+    from gaitor_env.terrain import Pallet, TerrainSpec
+
+    from .test_footstep import sensed, state
+
+    size = FootholdEnv().layout.size
+    ahead = RLFootstepPlanner([(np.zeros((8, size)), np.zeros(8)),
+                               (np.zeros((2, 8)), np.array([0.5, 0.0]))])
+    command = np.array([0, 0, 0, 1, 1 / 0.72])
+    shift = np.array([0.5 * ahead.env_config.max_dx_m, 0.0, 0.0])
+    flat = sensed(TerrainSpec.flat())
+    heuristic = HeuristicFootstepPlanner().plan(state(), command, flat)
+    np.testing.assert_allclose(ahead.plan(state(), command, flat), heuristic + shift, atol=1e-9)
+    edge = sensed(TerrainSpec(pallets=(Pallet((1.125, 0.0), (1.2, 2.0), 0.1),), goal_x=3.0,
+                              start=(-1.0, 0.0, 0.0)))
+    heuristic = HeuristicFootstepPlanner().plan(state(), command, edge)
+    np.testing.assert_allclose(heuristic[:, 0], [0.42, -0.45, 0.42, -0.45], atol=1e-9)
+    planned = ahead.plan(state(), command, edge)
+    np.testing.assert_allclose(planned[[0, 2]], heuristic[[0, 2]], atol=1e-9)
+    np.testing.assert_allclose(planned[[1, 3]], heuristic[[1, 3]] + shift, atol=1e-9)

@@ -141,3 +141,19 @@ def test_fresh_solves_of_one_problem_give_the_same_bits(robot):
         solutions.append(QPSolver().solve(problem))
     spread = np.abs(np.array(solutions) - solutions[0]).max()
     assert spread == 0.0
+
+
+@pytest.mark.parametrize("com_acc", [(6.0, 0, 0), (-6.0, 0, 0), (0, 6.0, 0), (0, -6.0, 0)])
+def test_forces_stay_in_the_friction_pyramid_when_the_com_task_pulls_out_of_it(robot, com_acc):
+    """6 m/s^2 of horizontal COM acceleration needs about 0.6 of the weight sideways, more
+    than mu = 0.5 gives: the QP's forces lie on the pyramid's faces, not beyond them."""
+    wbc = WholeBodyController(robot)
+    dyn = robot.dynamics(standing_state())
+    ref = dataclasses.replace(reference(dyn), com_acc=np.array(com_acc))
+    cmd = wbc.solve(dyn, ref)
+    check_physics(robot, dyn, cmd, wbc.config.friction_coefficient)
+    f = cmd.forces
+    axis = int(np.flatnonzero(com_acc)[0])
+    ratio = f[:, axis] / f[:, 2] * np.sign(com_acc[axis])  # along the pull, per foot
+    assert ratio.min() > 0.49  # every foot pushes along the pull, at the face of its pyramid
+    assert np.abs(f[:, 1 - axis]).max() < 1.0

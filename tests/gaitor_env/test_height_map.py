@@ -64,3 +64,23 @@ def test_inpaint_fills_from_neighbours():
 def test_bad_config_is_rejected(field, value):
     with pytest.raises(ValueError, match=field):
         HeightMapConfig(**{field: value})
+
+
+@pytest.mark.parametrize("yaw", [0.5, -0.5, 1.2, 2.6, -2.0])
+def test_map_and_its_queries_match_the_exact_terrain_at_a_heading(yaw):
+    """Scanned at a heading from a base beside the step, the grid holds the exact terrain at
+    its world cells, and height_at at world points on, beside and off the pallet answers the
+    exact terrain height (away from the edges, where interpolation blends)."""
+    base = np.array([0.9, 0.3])
+    sensor = HeightMapSensor()
+    heights = sensor.measure(STEP, base, yaw)
+    np.testing.assert_array_equal(heights, STEP.height_at(sensor.world_points(base, yaw)))
+    hmap = HeightMap(heights, base, yaw)
+    rng = np.random.default_rng(3)
+    local = rng.uniform([-0.75, -0.45], [0.75, 0.45], (400, 2))
+    c, s = np.cos(yaw), np.sin(yaw)
+    world = base + local @ np.array([[c, s], [-s, c]])
+    clear = STEP.edge_distance(world) > 0.06  # a cell and a half from any edge
+    exact = STEP.height_at(world[clear])
+    assert 0.2 < exact.mean() / 0.12 < 0.8  # both the ground and the pallet are queried
+    np.testing.assert_allclose(hmap.height_at(world[clear]), exact, atol=1e-9)

@@ -97,3 +97,35 @@ def test_random_course_is_reproducible():
     a = TerrainSpec.random(np.random.default_rng(7))
     b = TerrainSpec.random(np.random.default_rng(7))
     assert a == b and a != TerrainSpec.random(np.random.default_rng(8))
+
+
+def test_turned_pallets_that_overlap_only_through_their_yaw_are_refused():
+    """Two 1.0 x 0.4 m pallets 0.6 m apart along x: side by side unturned, but turned by
+    90 degrees each spans x +-0.2 m around its centre and y +-0.5 m, so turning one of them
+    by 45 degrees makes its corner reach into the other."""
+    a = Pallet((1.5, 0.0), (1.0, 0.4), 0.1)
+    b = Pallet((2.3, 0.0), (1.0, 0.4), 0.1)  # a ends at x = 2.0, b starts at x = 1.8 unturned
+    with pytest.raises(ValueError, match="overlap"):
+        TerrainSpec(pallets=(a, b), goal_x=4.0)
+    turned = Pallet((2.3, 0.0), (1.0, 0.4), 0.1, yaw=np.pi / 2)  # b now starts at x = 2.1
+    assert len(TerrainSpec(pallets=(a, turned), goal_x=4.0).pallets) == 2
+    corner = Pallet((2.3, 0.0), (1.0, 0.4), 0.1, yaw=np.pi / 4)  # reaches back to x = 1.88
+    with pytest.raises(ValueError, match="overlap"):
+        TerrainSpec(pallets=(a, corner), goal_x=4.0)
+
+
+def test_pallets_side_by_side_across_the_course_do_not_overlap():
+    """Pallets whose x-extents coincide but which lie apart in y, or turned ones whose
+    bounding boxes overlap while the pallets themselves do not, are a valid course."""
+    left = Pallet((1.5, 0.5), (1.0, 0.6), 0.1)
+    right = Pallet((1.5, -0.5), (1.0, 0.6), 0.08)
+    assert len(TerrainSpec(pallets=(left, right), goal_x=4.0).pallets) == 2
+    # Two 45-degree-turned squares of side 0.5, centres 0.75 apart along the diagonal
+    # direction they face: bounding boxes overlap, the squares stay 0.25 m apart.
+    d = 0.75 / np.sqrt(2)
+    one = Pallet((1.5, 0.0), (0.5, 0.5), 0.1, yaw=np.pi / 4)
+    two = Pallet((1.5 + d, d), (0.5, 0.5), 0.1, yaw=np.pi / 4)
+    assert len(TerrainSpec(pallets=(one, two), goal_x=4.0).pallets) == 2
+    with pytest.raises(ValueError, match="overlap"):
+        TerrainSpec(pallets=(one, Pallet((1.8, 0.3), (0.5, 0.5), 0.1, yaw=np.pi / 4)),
+                    goal_x=4.0)
