@@ -34,10 +34,18 @@ def test_gymnasium_checker_warns_only_about_infinite_bounds():
 
 def test_stable_baselines3_checker_passes():
     env = make()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # SB3 notes the 2-D entries; they are meant that way
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         sb3_check_env(env)
     env.close()
+    # SB3 reports through warnings: the only ones are its notes on the 2-D entries, which are
+    # meant that way (the height map is a grid, feet are (4, 3)).
+    noted = set()
+    for w in caught:
+        message = str(w.message)
+        assert "unconventional shape" in message, message
+        noted.add(message.split()[2])  # "Your observation <key> has ..."
+    assert noted == {"foot_force", "foot_pos_base", "height_map"}
 
 
 def rollout(env, seed, actions):
@@ -73,7 +81,15 @@ def test_seed_draws_the_course_and_the_command():
     _, info_c = env.reset(seed=1)
     assert info_a["terrain"] == info_c["terrain"] and info_a["terrain"] != info_b["terrain"]
     assert info_a["command"] == info_c["command"]
-    assert len(env.unwrapped.scene.model.geom("pallet_0").name) > 0
+    # The scene holds the drawn course: one box per pallet, where the pallet is.
+    pallets = info_a["terrain"]["pallets"]
+    model = env.unwrapped.scene.model
+    boxes = [model.geom(i) for i in range(model.ngeom) if model.geom(i).name.startswith("pallet_")]
+    assert len(boxes) == len(pallets) >= 1
+    for box, pallet in zip(boxes, pallets, strict=True):
+        np.testing.assert_allclose(box.pos, [*pallet["center"], pallet["height"] / 2])
+        np.testing.assert_allclose(box.size, [pallet["size"][0] / 2, pallet["size"][1] / 2,
+                                              pallet["height"] / 2])
 
 
 @pytest.mark.slow
@@ -223,3 +239,32 @@ def test_rgb_array_rendering():
     frame = env.render()
     assert frame.shape == (480, 640, 3) and frame.dtype == np.uint8 and frame.std() > 5
     env.close()
+
+
+def placed(env, roll_pitch, height_m):
+    """``env`` after one standing tick from its settled stance moved to base height
+    ``height_m`` [m] and turned by (roll, pitch) [rad]."""
+    import dataclasses
+
+    from gaitor_env.rotations import matrix_to_quat, so3_exp
+
+    roll, pitch = roll_pitch
+    state = env.scene.state()
+    rot = so3_exp(np.array([roll, 0.0, 0.0])) if roll else so3_exp(np.array([0.0, pitch, 0.0]))
+    env.scene.place(dataclasses.replace(state, base_pos=np.array([0.0, 0.0, height_m]),
+                                        base_quat=matrix_to_quat(rot)))
+    return env.step(STAND)
+
+
+@pytest.mark.parametrize("roll_pitch, height_m, reason", [
+    ((1.0, 0.0), 0.6, "tilt"), ((0.0, -1.0), 0.6, "tilt"),  # beyond 0.8 rad, legs in the air
+    ((0.0, 0.5), 0.40, "body_contact"),  # nose down: the base's front touches the ground
+    ((0.0, 0.5), 0.45, ""),  # the same attitude 5 cm higher: nothing touches
+    ((0.7, 0.0), 0.6, ""),  # rolled, but within 0.8 rad
+])
+def test_tilt_and_body_contact_terminate_with_their_reason(roll_pitch, height_m, reason):
+    env = make(terrain=TerrainSpec.flat(), command={"vx": 0.0, "gait": 1.0}).unwrapped
+    env.reset(seed=0)
+    _, _, terminated, _, info = placed(env, roll_pitch, height_m)
+    assert info["termination_reason"] == reason and terminated == bool(reason)
+    assert env.scene.body_contact() == (reason == "body_contact")

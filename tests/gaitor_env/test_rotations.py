@@ -46,3 +46,17 @@ def test_so3_log_inverts_exp(rng, scale):
     vecs = rng.normal(size=(20, 3))
     vecs *= scale / np.linalg.norm(vecs, axis=1, keepdims=True)
     np.testing.assert_allclose(so3_log(so3_exp(vecs)), vecs, atol=1e-9)
+
+
+@pytest.mark.parametrize("roll, pitch, yaw", [(0.3, 0.0, 0.0), (0.0, -0.4, 0.0),
+                                              (0.5, -0.3, 1.2), (-1.1, 0.7, -2.5),
+                                              (2.8, 1.3, 0.4)])
+def test_roll_pitch_yaw_at_known_attitudes(roll, pitch, yaw):
+    """R = Rz(yaw) Ry(pitch) Rx(roll) gives back (roll, pitch, yaw), on the one-quaternion
+    path and the batched one."""
+    rot = (so3_exp(np.array([0.0, 0.0, yaw])) @ so3_exp(np.array([0.0, pitch, 0.0]))
+           @ so3_exp(np.array([roll, 0.0, 0.0])))
+    q = matrix_to_quat(rot)
+    np.testing.assert_allclose(roll_pitch_yaw(q), [roll, pitch, yaw], atol=1e-12)
+    np.testing.assert_allclose(roll_pitch_yaw(np.stack([q, -q])), [[roll, pitch, yaw]] * 2,
+                               atol=1e-12)
