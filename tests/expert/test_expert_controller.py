@@ -50,13 +50,30 @@ def test_climbs_a_ten_centimetre_pallet(run_controller):
     assert summary["success_by_height"]["5-10 cm"]["success_rate"] == 1.0
 
 
+class _Stand:
+    """Holds the nominal stance: the score a robot gets for staying up without walking."""
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        from gaitor_env import constants as C
+        from gaitor_env.action import encode_action
+
+        return encode_action(C.NOMINAL_JOINT_POS, np.zeros(12), np.zeros(12))[None], None
+
+
 @pytest.mark.slow
 def test_stable_baselines3_evaluate_policy_runs_the_expert():
-    env = gym.make(gaitor_env.ENV_ID, terrain=FLAT, command={"vx": 0.3, "gait": 1.0},
-                   max_episode_steps=400)
-    mean_reward, _ = evaluate_policy(ExpertController(gait="trot"), env, n_eval_episodes=1,
-                                     warn=False)
-    assert mean_reward > 0.5 * 400  # alive and roughly tracking for the whole second
+    """Over 2 s at 0.3 m/s, standing scores about 1.16 per step (alive, yaw tracking, part
+    of the velocity term); the trotting expert about 1.41: it must beat standing by 0.15 per
+    step, measured in the same run."""
+    steps = 800
+    scores = {}
+    for name, policy in (("stand", _Stand()), ("expert", ExpertController(gait="trot"))):
+        env = gym.make(gaitor_env.ENV_ID, terrain=FLAT, command={"vx": 0.3, "gait": 1.0},
+                       max_episode_steps=steps)
+        scores[name], _ = evaluate_policy(policy, env, n_eval_episodes=1, warn=False)
+    assert scores["stand"] > 1.0 * steps  # it stays up the whole episode
+    assert scores["expert"] > scores["stand"] + 0.15 * steps
+    assert scores["expert"] > 1.3 * steps
 
 
 @pytest.mark.slow

@@ -37,14 +37,30 @@ def test_scenarios_draw_the_pallet_gaits_at_their_speeds_and_cadences():
 
 
 def test_rewards_prefer_clear_footholds():
+    """Each reward term at footholds placed by the course's geometry, not by the reward: the
+    middle of a pallet earns the full clearance, its edge none and the straddle penalty; the
+    heuristic foothold is within reach, one a metre beyond it is not; a correction costs its
+    squared size."""
     env = FootholdEnv()
-    clear, edge = [], []
-    for seed in range(200):
-        env.reset(seed=seed)
-        _, reward, terminated, _, info = env.step(np.zeros(2))
-        assert terminated
-        (edge if info["reward_clearance"] < 0.3 else clear).append(reward)
-    assert np.mean(clear) > np.mean(edge) + 0.3
+    c = env.config
+    env.reset(seed=0)
+    pallet = env.terrain.pallets[0]
+    assert min(pallet.size) / 2 >= c.clearance_full_m
+    centre = np.array(pallet.center)
+    edge = centre + pallet.size[0] / 2 * np.array([np.cos(pallet.yaw), np.sin(pallet.yaw)])
+    zero = np.zeros(2)
+    middle, rim = env.reward_terms(centre, zero), env.reward_terms(edge, zero)
+    assert middle["clearance"] == 1.0 and middle["flat"] == 0.0
+    assert rim["clearance"] == pytest.approx(0.0, abs=1e-9) and rim["flat"] == -c.flat_penalty
+    assert middle["reach"] == rim["reach"]
+    ahead = env.base[env.leg]
+    assert env.reward_terms(ahead, zero)["reach"] == 0.0
+    assert env.reward_terms(ahead + [1.0, 0.0], zero)["reach"] == -c.reach_penalty
+    costly = env.reward_terms(ahead, np.array([1.0, -0.5]))["correction"]
+    assert costly == pytest.approx(-1.25 * c.correction_cost)
+    _, reward, terminated, _, info = env.step(zero)
+    assert terminated and reward == pytest.approx(sum(v for k, v in info.items()
+                                                      if k.startswith("reward_")))
 
 
 def test_a_few_hundred_ppo_steps_run_and_export(tmp_path):

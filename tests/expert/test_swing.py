@@ -10,7 +10,10 @@ TARGET = np.array([[0.2, 0.3, 0.155]])  # a step up onto a 12.5 cm pallet
 def test_min_jerk_is_a_smooth_blend():
     b, db, ddb = min_jerk(np.array([0.0, 0.5, 1.0]))
     np.testing.assert_allclose(b, [0, 0.5, 1])
-    np.testing.assert_allclose(db[[0, 2]], 0) and np.testing.assert_allclose(ddb[[0, 2]], 0)
+    np.testing.assert_allclose(db[[0, 2]], 0, atol=1e-12)  # at rest at both ends
+    np.testing.assert_allclose(ddb[[0, 2]], 0, atol=1e-12)
+    assert db[1] == pytest.approx(1.875)  # 30 u^2 (1 - u)^2 at u = 1/2: the peak rate
+    assert ddb[1] == pytest.approx(0.0, abs=1e-12)  # the inflection at mid-swing
 
 
 def test_apex_clears_the_terrain_under_the_path():

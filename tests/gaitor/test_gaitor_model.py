@@ -135,7 +135,24 @@ def test_checkpoint_round_trip_and_malicious_pickle(arrays, tmp_path):
     # phase stage.
     variance = np.asarray(metrics["posterior_variance_before_phase_stage"])
     assert variance[list(bundle.latent_dims)].max() <= np.sort(variance)[1] + 1e-9
-    assert metrics["validation_contact_accuracy"] > 0.3
+    # The loaded networks and normaliser give, on the training's validation windows (drawn
+    # first from its seeded generator), the metrics the training measured; a fresh network
+    # does not.
+    from gaitor.training import evaluate_vae
+
+    window = WindowConfig()
+    _, val_eps = gdata.split_episodes(len(arrays.starts), window)
+    val_ends = gdata.window_ends(arrays, val_eps, window, stride=1)
+    val_ends = np.random.default_rng(0).choice(val_ends, size=min(500, len(val_ends)),
+                                               replace=False)
+    again = evaluate_vae(bundle.vae, arrays, val_ends, bundle.normalizer, window)
+    assert again["contact_accuracy"] == pytest.approx(metrics["validation_contact_accuracy"],
+                                                      abs=1e-6)
+    assert again["mse"] == pytest.approx(metrics["validation_mse"], rel=1e-5)
+    torch.manual_seed(1)
+    fresh = evaluate_vae(GaitorVAE(GaitorConfig.for_window(window)), arrays, val_ends,
+                         bundle.normalizer, window)
+    assert abs(fresh["mse"] - again["mse"]) > 0.01 * again["mse"]
 
     class Evil:
         def __reduce__(self):
