@@ -73,6 +73,32 @@ def test_geco_moves_beta_the_right_way():
     assert violated.beta < 1e-2 < met.beta
 
 
+def test_geco_step_moving_average_fixed_point_and_bounds():
+    """log(beta) moves by -step * constraint / target, the constraint being the moving
+    average of MSE - target (the first update takes it whole); at the target beta stays;
+    beta stays within [beta_min, beta_max]."""
+    import math
+
+    config = LossConfig(reconstruction_target=0.1, beta_init=1e-2, geco_step=0.05,
+                        geco_smoothing=0.9)
+    geco = GECO(config)
+    assert geco.update(0.3) == pytest.approx(1e-2 * math.exp(-0.05 * 0.2 / 0.1))
+    assert geco.constraint == pytest.approx(0.2)
+    beta = geco.beta
+    geco.update(0.0)  # the average moves a tenth of the way to -0.1
+    assert geco.constraint == pytest.approx(0.9 * 0.2 + 0.1 * -0.1)
+    assert geco.beta == pytest.approx(beta * math.exp(-0.05 * 0.17 / 0.1))
+    at_target = GECO(config)
+    for _ in range(5):
+        assert at_target.update(0.1) == pytest.approx(1e-2)
+    low, high = GECO(config), GECO(config)
+    for _ in range(2000):
+        low.update(10.0)
+        high.update(0.0)
+    assert low.beta == config.beta_min and high.beta == config.beta_max
+    assert low.state_dict() == {"beta": config.beta_min, "constraint": low.constraint}
+
+
 def test_planner_polar_conventions():
     phi, radius = latent_phase_radius(torch.tensor([1.0]), torch.tensor([0.0]))
     assert float(phi) == pytest.approx(np.pi / 2) and float(radius) == pytest.approx(1.0)

@@ -1,5 +1,7 @@
 """The WBC reference from the decoded motion (gaitor.reference)."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -109,3 +111,32 @@ def test_a_swing_foot_before_a_riser_is_held_and_lifted(model):
     free.reset(tick)
     ref, _ = free.build(tick, standing_motion(tick, contacts), footholds)
     assert ref.foot_pos[0, 2] < 0.12  # without the guard it stays where decoded
+
+
+def test_the_landing_guard_acts_only_where_feet_stand_on_different_heights(model):
+    """LF in swing, decoded 10 cm up and predicted to land in 5 ticks. On flat ground (feet
+    and footholds at one height) its reference stays where decoded; with RH's next foothold
+    on a 12 cm pallet it is brought down under the landing ceiling."""
+    cfg = GaitorPolicyConfig()
+    contacts = np.full((20, 4), 0.9)
+    contacts[:5, 0] = 0.1  # LF lands in 5 ticks
+    heights = np.where(HeightMapConfig().local_points()[..., 0] < -0.6, 0.12, 0.0)
+    refs = {}
+    off = dataclasses.replace(cfg, landing_speed_mps=0.0)
+    for name, grid, config in (("flat", None, cfg), ("pallet", heights, cfg),
+                               ("unguarded", None, off)):
+        builder, tick = ReferenceBuilder(config, R), tick_input(model, grid)
+        builder.reset(tick)
+        motion = standing_motion(tick, contacts)
+        motion.feet[:, 0, 2] += 0.10
+        footholds = tick.dyn.foot_pos.copy()
+        footholds[:, 2] = R
+        if name == "pallet":
+            footholds[3] = [-0.7, footholds[3, 1], 0.12 + R]
+        refs[name], _ = builder.build(tick, motion, footholds)
+    decoded_z = refs["unguarded"].foot_pos[0, 2]
+    np.testing.assert_array_equal(refs["flat"].foot_pos, refs["unguarded"].foot_pos)
+    ceiling = R - cfg.landing_depth_m + cfg.landing_speed_mps * 5 * DT
+    assert decoded_z > ceiling + 0.05
+    assert refs["pallet"].foot_pos[0, 2] == pytest.approx(ceiling, abs=1e-6)
+    assert refs["pallet"].foot_vel[0, 2] <= -cfg.landing_speed_mps

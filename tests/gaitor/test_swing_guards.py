@@ -70,3 +70,27 @@ def test_landing_brings_a_swing_foot_down_to_the_sensed_ground():
         np.testing.assert_array_equal(new[0][leg], pos[leg])
         np.testing.assert_array_equal(new[1][leg], vel[leg])
         np.testing.assert_array_equal(new[2][leg], acc[leg])
+
+
+def test_riser_guard_leaves_a_foot_that_does_not_step_up():
+    """A swing foot 3 cm before a 12 cm riser whose next foothold is on the ground before the
+    riser is not stepping up: the guard leaves it, though the riser is within its look-ahead."""
+    grid = HeightMapConfig()
+    height_map = HeightMap(np.where(grid.local_points()[..., 0] > 0.30, 0.12, 0.0),
+                           np.zeros(2), 0.0, grid)
+    r = FOOT_RADIUS_M
+    feet = np.tile([0.27, 0.2, r + 0.05], (4, 1))
+    footholds = np.tile([0.29, 0.2, r], (4, 1))  # on the ground, 1 cm before the riser
+    pos, vel, acc = feet.copy(), np.tile([0.5, 0.0, -0.1], (4, 1)), np.ones((4, 3))
+    new = [pos.copy(), vel.copy(), acc.copy()]
+    held = lift_before_travel(height_map, feet, height_map.height_at(feet[:, :2]),
+                              np.ones(4, dtype=bool), footholds, *new, radius=r,
+                              clearance=0.03, lookahead=0.04)
+    assert not held.any()
+    for got, want in zip(new, (pos, vel, acc), strict=True):
+        np.testing.assert_array_equal(got, want)
+    footholds[:, :] = [0.40, 0.2, 0.12 + r]  # the same foot stepping onto the riser is held
+    held = lift_before_travel(height_map, feet, height_map.height_at(feet[:, :2]),
+                              np.ones(4, dtype=bool), footholds, *new, radius=r,
+                              clearance=0.03, lookahead=0.04)
+    assert held.all()
