@@ -198,3 +198,20 @@ def test_the_policy_s_tick_record_is_typed():
     assert issubclass(GaitorTick, TickRecord)
     fields = {f.name for f in dataclasses.fields(GaitorTick)}
     assert {"phase", "latent", "footholds", "planned_joint_pos", "gave_up"} <= fields
+
+
+@pytest.mark.slow
+def test_climbs_onto_a_ten_centimetre_pallet(run_controller):
+    """The trot at 0.5 m/s onto the 10 cm pallet of the expert's climb test (1.0-2.2 m),
+    the goal line on top of it at 1.9 m: Gaitor gets there standing (about 4.9 s), its hind
+    feet up on the pallet and its base over it."""
+    from gaitor_env.terrain import Pallet
+
+    onto = TerrainSpec(pallets=(Pallet((1.6, 0.0), (1.2, 1.6), 0.10),), goal_x=1.9)
+    result, log = run_controller(GaitorPolicy.load(), {"vx": 0.5, "gait": 1.0}, terrain=onto)
+    assert result.success and not result.fell and result.termination_reason == ""
+    assert result.distance_m > 1.85 and result.seconds < 7.0
+    feet = log.array("foot_world")[-1]  # (4, 3) at the goal line
+    hind = feet[[1, 3]]  # LH, RH: the front feet may be stepping off the far end already
+    assert ((hind[:, 0] > 1.0) & (hind[:, 0] < 2.2)).all() and (hind[:, 2] > 0.11).all()
+    assert log.array("base_pos")[-1, 2] > 0.10 + 0.4
