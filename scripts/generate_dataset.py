@@ -26,6 +26,8 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=defaults.seed)
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--episode-lines", action="store_true",
+                   help="print one JSON line per finished episode (kept or rejected) to stdout")
     p.add_argument("--config", default=None,
                    help='JSON overrides of GenerationConfig fields, e.g. \'{"pace_seconds": 10}\'')
     args = p.parse_args()
@@ -40,10 +42,15 @@ def main() -> None:
         p.error(f"--config: {err}")
     try:
         summary = generate(config, args.out, workers=args.workers, resume=args.resume,
-                           progress=not args.no_progress)
+                           progress=not args.no_progress,
+                           on_episode=_print_line if args.episode_lines else None)
     except DatasetError as err:
         sys.exit(f"error: {err}")
     print(json.dumps(summary, indent=2))
+
+
+def _print_line(episode: dict) -> None:
+    print(json.dumps({"episode": episode}), flush=True)
 
 
 if __name__ == "__main__":

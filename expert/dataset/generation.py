@@ -15,6 +15,7 @@ import json
 import multiprocessing
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -244,8 +245,12 @@ def _prepare(out: Path, config: GenerationConfig, resume: bool) -> tuple[set, li
 
 
 def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
-             resume: bool = False, progress: bool = True) -> dict:
-    """Generate (or continue) a dataset in ``out``; returns the run's summary."""
+             resume: bool = False, progress: bool = True,
+             on_episode: Callable[[dict], None] | None = None) -> dict:
+    """Generate (or continue) a dataset in ``out``; returns the run's summary.
+
+    ``on_episode`` is called with each finished episode's summary (kept or rejected), once
+    its file or its line in the rejected log is on disk: the run's progress signal."""
     out = Path(out)
     done, rejected = _prepare(out, config, resume)
     kept_s = _kept_seconds(out, config)  # [s] per gait, of the episodes already kept
@@ -253,7 +258,7 @@ def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
     with _Progress(config.minutes, progress) as bar:
         bar.advance(sum(kept_s.values()))
         simulated, new_rejected = _run_tasks(config, out / EPISODES_DIR, done, kept_s, workers,
-                                             bar)
+                                             bar, on_episode)
     wall = time.time() - started
     _assemble(out, config)
     return {
@@ -307,7 +312,8 @@ def _task_stream(config: GenerationConfig, done: set):
 
 
 def _run_tasks(config: GenerationConfig, episodes_dir: Path, done: set, kept_s: dict,
-               workers: int, bar: _Progress) -> tuple[float, int]:
+               workers: int, bar: _Progress,
+               on_episode: Callable[[dict], None] | None = None) -> tuple[float, int]:
     """Run tasks until ``config.minutes`` are kept, adding to ``kept_s`` and logging the
     rejected ones; returns the simulated seconds and the count of rejected episodes."""
     target_s = 60.0 * config.minutes
@@ -332,6 +338,8 @@ def _run_tasks(config: GenerationConfig, episodes_dir: Path, done: set, kept_s: 
             else:
                 rejected += 1
                 _log_rejected(log, result)
+            if on_episode is not None:
+                on_episode(result)
     finally:
         log.close()
         if pool is not None:

@@ -6,7 +6,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import gymnasium as gym
@@ -17,7 +16,11 @@ import pytest
 import gaitor_env  # registers the env
 from expert.dataset import GenerationConfig, make_task
 from gaitor_env.dataset import DatasetReader, validate
-from gaitor_env.dataset.storage import finished_episode_files, parse_episode_file_name
+from gaitor_env.dataset.storage import (
+    episode_file_name,
+    finished_episode_files,
+    parse_episode_file_name,
+)
 from gaitor_env.errors import DatasetError
 from gaitor_env.gaits import GAIT_LABELS
 
@@ -94,7 +97,7 @@ def test_tasks_are_deterministic_and_mixed():
 
 def run_generator(out, minutes, resume=False):
     cmd = [sys.executable, str(ROOT / "scripts" / "generate_dataset.py"), "--minutes", str(minutes),
-           "--out", str(out), "--workers", "1", "--no-progress",
+           "--out", str(out), "--workers", "1", "--no-progress", "--episode-lines",
            "--config", json.dumps({"gait_mix": ["pace"], "pace_seconds": 3.0})]
     if resume:
         cmd.append("--resume")
@@ -105,11 +108,18 @@ def run_generator(out, minutes, resume=False):
 def test_killed_generator_resumes_without_loss_or_duplicates(tmp_path):
     out = tmp_path / "killed"
     proc = run_generator(out, 0.15)
-    deadline = time.time() + 240
-    while not finished_episode_files(out) and time.time() < deadline:
-        time.sleep(0.2)
+    # The generator's own progress signal: one line per finished episode, printed once the
+    # episode is on disk. No clock here: pytest-timeout stops a generator that never reports.
+    kept = None
+    while kept is None:
+        line = proc.stdout.readline()
+        assert line, f"the generator ended before finishing an episode: {proc.stderr.read()}"
+        episode = json.loads(line)["episode"]
+        kept = episode if episode["kept"] else None
     os.kill(proc.pid, signal.SIGKILL)  # mid-run: the next episode is in flight
     proc.wait()
+    assert episode_file_name(kept["index"], kept["seed"]) in {
+        p.name for p in finished_episode_files(out)}
     before = {p.name for p in finished_episode_files(out)}
     assert before and not (out / "data" / "main_data.hdf5").exists()
     for name in before:  # every file under a final name is complete
