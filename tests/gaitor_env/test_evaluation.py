@@ -24,6 +24,7 @@ class Fixed:
         return self.action, None
 
 
+@pytest.mark.slow
 def test_a_falling_episode_is_a_fall_and_no_success(run_controller):
     """Every drive at the end of its range throws the robot over within 0.2 s."""
     result, log = run_controller(Fixed(-np.ones(36)), STILL, seconds=3.0)
@@ -35,6 +36,7 @@ def test_a_falling_episode_is_a_fall_and_no_success(run_controller):
     assert summary["fall_rate"] == 1.0 and summary["success_rate"] == 0.0
 
 
+@pytest.mark.slow
 def test_standing_on_a_course_times_out_and_standing_on_flat_ground_succeeds(run_controller):
     """Standing still does not reach a course's goal: a timeout, neither a fall nor a
     success; on flat ground, where success means staying up, the same policy succeeds."""
