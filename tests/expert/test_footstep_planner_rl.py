@@ -37,14 +37,30 @@ def test_scenarios_draw_the_pallet_gaits_at_their_speeds_and_cadences():
 
 
 def test_rewards_prefer_clear_footholds():
+    """Each reward term at footholds placed by the course's geometry, not by the reward: the
+    middle of a pallet earns the full clearance, its edge none and the straddle penalty; the
+    heuristic foothold is within reach, one a metre beyond it is not; a correction costs its
+    squared size."""
     env = FootholdEnv()
-    clear, edge = [], []
-    for seed in range(200):
-        env.reset(seed=seed)
-        _, reward, terminated, _, info = env.step(np.zeros(2))
-        assert terminated
-        (edge if info["reward_clearance"] < 0.3 else clear).append(reward)
-    assert np.mean(clear) > np.mean(edge) + 0.3
+    c = env.config
+    env.reset(seed=0)
+    pallet = env.terrain.pallets[0]
+    assert min(pallet.size) / 2 >= c.clearance_full_m
+    centre = np.array(pallet.center)
+    edge = centre + pallet.size[0] / 2 * np.array([np.cos(pallet.yaw), np.sin(pallet.yaw)])
+    zero = np.zeros(2)
+    middle, rim = env.reward_terms(centre, zero), env.reward_terms(edge, zero)
+    assert middle["clearance"] == 1.0 and middle["flat"] == 0.0
+    assert rim["clearance"] == pytest.approx(0.0, abs=1e-9) and rim["flat"] == -c.flat_penalty
+    assert middle["reach"] == rim["reach"]
+    ahead = env.base[env.leg]
+    assert env.reward_terms(ahead, zero)["reach"] == 0.0
+    assert env.reward_terms(ahead + [1.0, 0.0], zero)["reach"] == -c.reach_penalty
+    costly = env.reward_terms(ahead, np.array([1.0, -0.5]))["correction"]
+    assert costly == pytest.approx(-1.25 * c.correction_cost)
+    _, reward, terminated, _, info = env.step(zero)
+    assert terminated and reward == pytest.approx(sum(v for k, v in info.items()
+                                                      if k.startswith("reward_")))
 
 
 def test_a_few_hundred_ppo_steps_run_and_export(tmp_path):
@@ -123,3 +139,30 @@ def test_the_planner_runs_its_layers_on_the_shared_runner_bit_for_bit():
             x = np.tanh(x)
     np.testing.assert_array_equal(planner.act(obs), np.clip(x, -1.0, 1.0))
     assert np.abs(x).max() > 0.01  # the actor does correct the footholds
+
+
+def test_a_correction_is_taken_only_where_it_is_flat_and_within_reach():
+    """An actor that always moves the footholds 7.5 cm ahead: on flat ground every foot
+    takes the correction; with a pallet edge at x = 0.525 the front feet (heuristic footholds
+    at x = 0.42, corrected onto the edge) keep the heuristic ones, the hind feet (on flat
+    ground) still take it."""
+    from expert.footstep import HeuristicFootstepPlanner
+    from gaitor_env.terrain import Pallet, TerrainSpec
+
+    from .test_footstep import sensed, state
+
+    size = FootholdEnv().layout.size
+    ahead = RLFootstepPlanner([(np.zeros((8, size)), np.zeros(8)),
+                               (np.zeros((2, 8)), np.array([0.5, 0.0]))])
+    command = np.array([0, 0, 0, 1, 1 / 0.72])
+    shift = np.array([0.5 * ahead.env_config.max_dx_m, 0.0, 0.0])
+    flat = sensed(TerrainSpec.flat())
+    heuristic = HeuristicFootstepPlanner().plan(state(), command, flat)
+    np.testing.assert_allclose(ahead.plan(state(), command, flat), heuristic + shift, atol=1e-9)
+    edge = sensed(TerrainSpec(pallets=(Pallet((1.125, 0.0), (1.2, 2.0), 0.1),), goal_x=3.0,
+                              start=(-1.0, 0.0, 0.0)))
+    heuristic = HeuristicFootstepPlanner().plan(state(), command, edge)
+    np.testing.assert_allclose(heuristic[:, 0], [0.42, -0.45, 0.42, -0.45], atol=1e-9)
+    planned = ahead.plan(state(), command, edge)
+    np.testing.assert_allclose(planned[[0, 2]], heuristic[[0, 2]], atol=1e-9)
+    np.testing.assert_allclose(planned[[1, 3]], heuristic[[1, 3]] + shift, atol=1e-9)

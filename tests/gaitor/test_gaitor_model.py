@@ -73,6 +73,32 @@ def test_geco_moves_beta_the_right_way():
     assert violated.beta < 1e-2 < met.beta
 
 
+def test_geco_step_moving_average_fixed_point_and_bounds():
+    """log(beta) moves by -step * constraint / target, the constraint being the moving
+    average of MSE - target (the first update takes it whole); at the target beta stays;
+    beta stays within [beta_min, beta_max]."""
+    import math
+
+    config = LossConfig(reconstruction_target=0.1, beta_init=1e-2, geco_step=0.05,
+                        geco_smoothing=0.9)
+    geco = GECO(config)
+    assert geco.update(0.3) == pytest.approx(1e-2 * math.exp(-0.05 * 0.2 / 0.1))
+    assert geco.constraint == pytest.approx(0.2)
+    beta = geco.beta
+    geco.update(0.0)  # the average moves a tenth of the way to -0.1
+    assert geco.constraint == pytest.approx(0.9 * 0.2 + 0.1 * -0.1)
+    assert geco.beta == pytest.approx(beta * math.exp(-0.05 * 0.17 / 0.1))
+    at_target = GECO(config)
+    for _ in range(5):
+        assert at_target.update(0.1) == pytest.approx(1e-2)
+    low, high = GECO(config), GECO(config)
+    for _ in range(2000):
+        low.update(10.0)
+        high.update(0.0)
+    assert low.beta == config.beta_min and high.beta == config.beta_max
+    assert low.state_dict() == {"beta": config.beta_min, "constraint": low.constraint}
+
+
 def test_planner_polar_conventions():
     phi, radius = latent_phase_radius(torch.tensor([1.0]), torch.tensor([0.0]))
     assert float(phi) == pytest.approx(np.pi / 2) and float(radius) == pytest.approx(1.0)
@@ -135,7 +161,24 @@ def test_checkpoint_round_trip_and_malicious_pickle(arrays, tmp_path):
     # phase stage.
     variance = np.asarray(metrics["posterior_variance_before_phase_stage"])
     assert variance[list(bundle.latent_dims)].max() <= np.sort(variance)[1] + 1e-9
-    assert metrics["validation_contact_accuracy"] > 0.3
+    # The loaded networks and normaliser give, on the training's validation windows (drawn
+    # first from its seeded generator), the metrics the training measured; a fresh network
+    # does not.
+    from gaitor.training import evaluate_vae
+
+    window = WindowConfig()
+    _, val_eps = gdata.split_episodes(len(arrays.starts), window)
+    val_ends = gdata.window_ends(arrays, val_eps, window, stride=1)
+    val_ends = np.random.default_rng(0).choice(val_ends, size=min(500, len(val_ends)),
+                                               replace=False)
+    again = evaluate_vae(bundle.vae, arrays, val_ends, bundle.normalizer, window)
+    assert again["contact_accuracy"] == pytest.approx(metrics["validation_contact_accuracy"],
+                                                      abs=1e-6)
+    assert again["mse"] == pytest.approx(metrics["validation_mse"], rel=1e-5)
+    torch.manual_seed(1)
+    fresh = evaluate_vae(GaitorVAE(GaitorConfig.for_window(window)), arrays, val_ends,
+                         bundle.normalizer, window)
+    assert abs(fresh["mse"] - again["mse"]) > 0.01 * again["mse"]
 
     class Evil:
         def __reduce__(self):
