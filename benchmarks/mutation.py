@@ -30,13 +30,68 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 MUTANTS = ROOT / "mutants"
-EXCLUDED_FUNCTIONS = {"expert.rl_footstep.x_train": "PPO training (stable-baselines3 run)"}
+EXCLUDED_FUNCTIONS = {
+    "expert.rl_footstep.x_train": "PPO training (stable-baselines3 run)",
+    # runs once when expert.wbc.qp is imported, before mutmut picks a mutant to activate
+    "expert.wbc.qp.x__import_baseline_proxsuite": "import-time build choice",
+}
 KILLED = {1, 3, 36, -24, 24, 152, 255}  # killed, pytest internal error, timeouts
 SURVIVED = {0, 5, 33}  # survived, no tests
 TIMEOUTS = {36, -24, 24, 152, 255}
 
 # mutant -> why it cannot change behaviour (triaged by hand; docs/results.md lists them)
-EQUIVALENT: dict[str, str] = {}
+EQUIVALENT: dict[str, str] = {
+    'gaitor_env.evaluation.x_summarize__mutmut_27':
+        "`if n or True`: np.mean([]) is NaN, the else branch's value",
+    'gaitor_env.evaluation.x_summarize__mutmut_34':
+        'same as _27 for fall_rate',
+    'gaitor_env.evaluation.x_summarize__mutmut_65':
+        'same as _27 for tracking_rmse_rad',
+    'gaitor_env.evaluation.x_summarize__mutmut_105':
+        'same as _27 for policy_ms_per_tick',
+    'gaitor_env.evaluation.x_summarize__mutmut_93':
+        '`< 0.04` -> `<=`: a measured edge distance never ties at 0.04',
+    'gaitor_env.height_map.x_inpaint__mutmut_49':
+        'NaN -> None where count == 0: only count > 0 cells are filled',
+    'gaitor_env.height_map.x_inpaint__mutmut_53':
+        '`count > 0` -> `>=` in the mean: only count > 0 cells are filled',
+    'gaitor_env.height_map.xǁHeightMapǁfrom_observation__mutmut_3':
+        'dtype dropped: HeightMap() converts base_xy to float, yaw via float()',
+    'gaitor_env.height_map.xǁHeightMapǁfrom_observation__mutmut_5':
+        'same as _3',
+    'gaitor_env.height_map.xǁHeightMapǁfrom_observation__mutmut_17':
+        'pose[:3]: HeightMap() keeps base_xy[:2]',
+    'gaitor_env.rotations.x_matrix_to_quat__mutmut_3':
+        'dtype dropped: the arithmetic is float for any numeric input',
+    'gaitor_env.rotations.x_matrix_to_quat__mutmut_5':
+        'same as _3',
+    'gaitor_env.rotations.x_matrix_to_quat__mutmut_59':
+        'clamp 1e-12 -> 1+1e-12: the largest candidate is >= 1 (the four sum to 4)',
+    'gaitor_env.rotations.x_matrix_to_quat__mutmut_183':
+        'x * (+-1) -> x / (+-1): identical',
+    'gaitor_env.rotations.x_matrix_to_quat__mutmut_191':
+        'w < 0 -> w <= 0: at w == 0 both signs are the same rotation, both w >= 0',
+    'gaitor_env.rotations.x_so3_exp__mutmut_3':
+        'dtype dropped: the arithmetic is float for any numeric input',
+    'gaitor_env.rotations.x_so3_exp__mutmut_5':
+        'same as _3',
+    'gaitor_env.rotations.x_so3_exp__mutmut_54':
+        'angle < 1e-8 -> <=: both branches agree to 1e-16 at the threshold',
+    'gaitor_env.rotations.x_so3_exp__mutmut_66':
+        'inner where (guards 0/0): the outer where takes 1.0 there',
+    'gaitor_env.rotations.x_so3_exp__mutmut_72':
+        'same as _66',
+    'gaitor_env.rotations.x_so3_exp__mutmut_85':
+        'same as _66 for b',
+    'gaitor_env.rotations.x_so3_exp__mutmut_91':
+        'same as _66 for b',
+    'gaitor_env.rotations.x_so3_exp__mutmut_74':
+        'b (of hat^2, < 1e-16 where small) becomes (1 - cos)/1 ~ 0 there: invisible',
+    'gaitor_env.rotations.x_so3_exp__mutmut_80':
+        'b = 1.5 where small multiplies hat^2 < 1e-16: below double precision',
+    'expert.wbc.qp.xǁQPSolverǁ_solve_qpsolvers__mutmut_20':
+        'message text only (the match= is on the unwrapped text; XX-wrapped still matches)',
+}
 
 
 def module_of(key: str) -> str:
