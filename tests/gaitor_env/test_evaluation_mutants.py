@@ -210,7 +210,7 @@ def test_the_summary_counts_rates_bins_and_means():
     assert s["edge_clearance_cm"]["mean"] == pytest.approx(28 / 3)
     assert s["touchdowns_within_4cm_of_edge"] == 1
     assert s["duty_factors"] == pytest.approx([0.5 + 0.2 / 3] * 4)
-    assert s["policy_ms_per_tick"] == pytest.approx(5 / 3)
+    assert s["timings"]["policy_ms_per_tick"] == pytest.approx(5 / 3)
     assert s["episodes"][1] == {"seed": 1, "success": False, "fell": True,
                                 "termination_reason": "tilt", "distance_m": 1.235,
                                 "seconds": 2.5, "max_height_cm": 8.0, "mean_speed_mps": 0.2,
@@ -221,7 +221,7 @@ def test_an_empty_summary_says_so_without_failing():
     s = E.summarize([])
     assert s["episodes_run"] == 0 and s["episodes"] == [] and s["duty_factors"] == []
     assert math.isnan(s["success_rate"]) and math.isnan(s["fall_rate"])
-    assert math.isnan(s["tracking_rmse_rad"]) and math.isnan(s["policy_ms_per_tick"])
+    assert math.isnan(s["tracking_rmse_rad"]) and math.isnan(s["timings"]["policy_ms_per_tick"])
     assert s["mean_speed_mps"] == 0.0 and s["commanded_speed_mps"] == 0.0
     assert s["swing_height_cm"]["n"] == 0 and s["touchdowns_within_4cm_of_edge"] == 0
 
