@@ -13,7 +13,7 @@ def report(monkeypatch, path, workers: int) -> tuple[str, dict]:
     """The report (JSON text without its timings) and the timings of one short evaluation."""
     monkeypatch.setattr(sys, "argv", [
         "evaluate.py", "--controller", "expert", "gaitor", "--episodes", "2",
-        "--max-seconds", "1.5", "--workers", str(workers), "--json", str(path)])
+        "--max-seconds", "1.0", "--workers", str(workers), "--json", str(path)])
     evaluate_cli.main()
     data = json.loads(path.read_text())
     timings = {name: summary.pop("timings") for name, summary in data.items()}
