@@ -13,7 +13,7 @@ def report(monkeypatch, path, workers: int) -> tuple[str, dict]:
     """The report (JSON text without its timings) and the timings of one short evaluation."""
     monkeypatch.setattr(sys, "argv", [
         "evaluate.py", "--controller", "expert", "gaitor", "--episodes", "2",
-        "--max-seconds", "1.0", "--workers", str(workers), "--json", str(path)])
+        "--max-seconds", "1.5", "--workers", str(workers), "--json", str(path)])
     evaluate_cli.main()
     data = json.loads(path.read_text())
     timings = {name: summary.pop("timings") for name, summary in data.items()}
@@ -28,4 +28,5 @@ def test_reports_repeat_byte_for_byte_with_one_or_two_workers(monkeypatch, tmp_p
     assert first == again == two_workers
     assert set(timings) == {"gaitor", "expert (rl footsteps)"}
     assert all(t["policy_ms_per_tick"] > 0 for t in timings.values())
-    assert '"tracking_rmse_rad"' in first and '"episodes_run": 2' in first
+    assert json.loads(first)["gaitor"]["tracking_rmse_rad"] > 0  # (measured after its 1 s skip)
+    assert json.loads(first)["gaitor"]["episodes_run"] == 2
