@@ -91,7 +91,8 @@ def test_reference_holds_stance_feet_and_follows_the_swing():
     moved = FEET + 0.05  # measured feet; stance ones are held where they landed
     pos, vel, acc = part.reference(moved)
     np.testing.assert_array_equal(pos[1:], FEET[1:])
-    np.testing.assert_array_equal(vel[1:], 0.0) and np.testing.assert_array_equal(acc[1:], 0.0)
+    np.testing.assert_array_equal(vel[1:], 0.0)
+    np.testing.assert_array_equal(acc[1:], 0.0)
     assert pos[0, 2] == pytest.approx(0.115)
     span = SwingConfig().travel_end - SwingConfig().travel_start  # 0.75 of the swing
     b, db, _ = min_jerk(np.array([(0.5 - SwingConfig().travel_start) / span]))
