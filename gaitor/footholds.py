@@ -11,8 +11,7 @@ from gaitor.policy_config import FootholdSource
 from gaitor.runtime import GaitorRuntime
 from gaitor.tick_input import TickInput
 from gaitor_env.constants import NUM_LEGS
-from gaitor_env.rotations import roll_pitch_yaw, rot2d
-from gaitor_env.state import RobotState
+from gaitor_env.rotations import rot2d
 
 
 class FootholdPredictor:
@@ -63,35 +62,34 @@ class FootholdPredictor:
             stride = self.stride
             if (tick_index % stride == stride // 2 or self._decoded_xy is None
                     or self._stance_changed):
-                self._decoded_xy = self.decoded_footholds(tick.robot, gait, tick.command)
+                self._decoded_xy = self.decoded_footholds(tick, gait)
             xy = self._decoded_xy
         else:
-            xy = self._nominal(tick.robot, gait, tick.command)
+            xy = self._nominal(tick, gait)
         heights = tick.height_map.height_at(xy)
         return np.column_stack([xy, heights + self.foot_radius])
 
-    def _nominal(self, robot: RobotState, gait: Gait, command: np.ndarray) -> np.ndarray:
+    def _nominal(self, tick: TickInput, gait: Gait) -> np.ndarray:
         """(4, 2) [m] the expert's nominal footholds at the clock's phase."""
-        yaw = float(roll_pitch_yaw(robot.base_quat)[2])
-        fs = FootstepState(robot, yaw, np.zeros((NUM_LEGS, 3)), gait, self._clock.phi,
+        command = tick.command
+        fs = FootstepState(tick.robot, tick.yaw, np.zeros((NUM_LEGS, 3)), gait, self._clock.phi,
                            1.0 / float(command[4]), self.foot_radius, gait.base_height_m)
         return nominal_footholds(fs, command.astype(float))
 
-    def decoded_footholds(self, robot: RobotState, gait: Gait,
-                          command: np.ndarray) -> np.ndarray:
+    def decoded_footholds(self, tick: TickInput, gait: Gait) -> np.ndarray:
         """(4, 2) [m] world frame: where Gaitor puts each foot at its next touchdown.
 
-        The touchdown is timed by the gait clock in ``gait`` at the cadence ``command[4]``;
+        The touchdown is timed by the gait clock in ``gait`` at the cadence ``tick.command[4]``;
         the foot is decoded at the latent phase of that touchdown
         (:meth:`GaitorRuntime.own_feet_at`), and the base moved on by the command (v_x, v_y,
         yaw rate) meanwhile. The decoded feet are in the base frame; its small tilt is
         neglected here.
         """
+        robot, command, yaw = tick.robot, tick.command, tick.yaw
         period = 1.0 / float(command[4])
         t = gait.time_to_touchdown(self._clock.phi, period)  # (4,) [s]
         own = self._runtime.own_feet_at(self._runtime.phi + 2 * np.pi * t / period)
         # the rotations to each foot's heading at its touchdown, and to the base's now
-        yaw = float(roll_pitch_yaw(robot.base_quat)[2])
         rot = rot2d(np.append(yaw + float(command[2]) * t, yaw))
         moved = robot.base_pos[:2] + np.outer(t, rot[-1] @ command[:2])
         return moved + (rot[:-1] @ own[:, :, None])[:, :, 0]

@@ -25,7 +25,7 @@ from gaitor.swing_guards import RISER_M, land_on_sensed_ground, lift_before_trav
 from gaitor.tick_input import TickInput
 from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
 from gaitor_env.height_map import HeightMap
-from gaitor_env.rotations import roll_pitch_yaw, rotation_yaw_pitch, so3_exp
+from gaitor_env.rotations import rotation_yaw_pitch, so3_exp
 
 FootTargets = tuple[np.ndarray, np.ndarray, np.ndarray]  # (4, 3) each: pos, vel, acc (world)
 
@@ -63,7 +63,7 @@ class ReferenceBuilder:
     def reset(self, tick: TickInput) -> None:
         """Start an episode at the observation ``tick``: the yaw reference at the base's, the
         support terrain under the feet."""
-        self.yaw = float(roll_pitch_yaw(tick.robot.base_quat)[2])
+        self.yaw = tick.yaw
         self.support.reset(float(tick.dyn.foot_pos[:, 2].mean()) - self.foot_radius)
 
     def advance(self, yaw_rate: float) -> None:

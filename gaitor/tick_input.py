@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 
 from expert.kinematics import Dynamics, RobotModel
+from expert.measured import Measured
 from gaitor.state import instant_features
 from gaitor_env.height_map import HeightMap, HeightMapCache
 from gaitor_env.rotations import quat_to_matrix
@@ -20,6 +21,7 @@ class TickInput:
     robot: RobotState  # the measured floating-base state
     rot: np.ndarray  # (3, 3) base to world
     dyn: Dynamics  # the robot's kinematics and dynamics at ``robot`` (world frame)
+    yaw: float  # [rad] base yaw
     instant: np.ndarray  # (56,) float32 the instantaneous part of x_k
     command: np.ndarray  # (5,) float32 (v_x, v_y [m/s], yaw rate [rad/s], gait label, cadence [Hz])
     gait: np.float32  # the gait label clipped to [-1, 1]
@@ -29,11 +31,12 @@ class TickInput:
     def from_observation(cls, obs: dict, model: RobotModel, maps: HeightMapCache) -> TickInput:
         """Read a ``GaitorPallet-v0`` observation; ``model`` gives the dynamics, ``maps`` the
         height map (rebuilt only when a new scan arrives)."""
-        robot = RobotState.from_observation(obs)
+        measured = Measured.from_observation(obs, model)
+        robot = measured.robot
         command = np.asarray(obs["command"], dtype=np.float32)
-        return cls(robot=robot, rot=quat_to_matrix(robot.base_quat), dyn=model.dynamics(robot),
-                   instant=instant_features(obs).astype(np.float32), command=command,
-                   gait=np.float32(np.clip(command[3], -1.0, 1.0)), height_map=maps.get(obs))
+        return cls(robot=robot, rot=quat_to_matrix(robot.base_quat), dyn=measured.dyn,
+                   yaw=measured.yaw, instant=instant_features(obs).astype(np.float32),
+                   command=command, gait=np.float32(np.clip(command[3], -1.0, 1.0)), height_map=maps.get(obs))
 
 
 __all__ = ["TickInput"]

@@ -32,7 +32,8 @@ def tick_input(yaw=np.pi / 2, command=(0.4, 0.0, 0.0, 1.0, 1.25), ground_m=0.05)
     robot = RobotState(np.array([1.0, 2.0, 0.55]), quat, np.zeros(3), np.zeros(3),
                        np.zeros(12), np.zeros(12))
     height_map = HeightMap(np.full(HeightMapConfig().shape, ground_m), robot.base_pos[:2], yaw)
-    return TickInput(robot=robot, rot=np.eye(3), dyn=None, instant=np.zeros(56, np.float32),
+    return TickInput(robot=robot, rot=np.eye(3), dyn=None, yaw=yaw,
+                     instant=np.zeros(56, np.float32),
                      command=np.asarray(command, dtype=np.float32),
                      gait=np.float32(command[3]), height_map=height_map)
 

@@ -32,7 +32,7 @@ def tick_input(model, heights=None):
     robot = RobotState(np.array([0.0, 0.0, 0.6]), np.array([1.0, 0, 0, 0]), np.zeros(3),
                        np.zeros(3), NOMINAL_JOINT_POS.copy(), np.zeros(12))
     heights = np.zeros(HeightMapConfig().shape) if heights is None else heights
-    return TickInput(robot=robot, rot=np.eye(3), dyn=model.dynamics(robot),
+    return TickInput(robot=robot, rot=np.eye(3), dyn=model.dynamics(robot), yaw=0.0,
                      instant=np.zeros(56, np.float32),
                      command=np.asarray(COMMAND, dtype=np.float32), gait=np.float32(1.0),
                      height_map=HeightMap(heights, np.zeros(2), 0.0))
