@@ -36,7 +36,8 @@ class TickInput:
         command = np.asarray(obs["command"], dtype=np.float32)
         return cls(robot=robot, rot=quat_to_matrix(robot.base_quat), dyn=measured.dyn,
                    yaw=measured.yaw, instant=instant_features(obs).astype(np.float32),
-                   command=command, gait=np.float32(np.clip(command[3], -1.0, 1.0)), height_map=maps.get(obs))
+                   command=command, gait=np.float32(np.clip(command[3], -1.0, 1.0)),
+                   height_map=maps.get(obs))
 
 
 __all__ = ["TickInput"]
