@@ -70,7 +70,7 @@ class BaseReference:
     rot: np.ndarray  # (3, 3) base to world
     ang_vel: np.ndarray  # (3,) [rad/s] world
     base_pos: np.ndarray  # (3,) [m] world, the base origin that goes with com_pos
-    control_pitch: float  # [rad] front minus hind foothold heights over their distance
+    foothold_pitch: float  # [rad] front minus hind foothold heights over their distance
     sway_offset: np.ndarray  # (2,) [m] world, the pace's planned COM offset from its centre
     # line (zero for trot and crawl)
     sway_velocity: np.ndarray  # (2,) [m/s] world, the gait's planned deviation from the
@@ -196,7 +196,7 @@ class BaseMotionPlanner:
             com_acc = com_acc + shift_acc
         return BaseReference(com_pos=com_pos, com_vel=com_vel, com_acc=com_acc, rot=rot,
                              ang_vel=np.array([0.0, 0.0, yaw_rate]), base_pos=self.pos.copy(),
-                             control_pitch=pitch_c, sway_offset=sway_pos,
+                             foothold_pitch=pitch_c, sway_offset=sway_pos,
                              sway_velocity=sway_vel)
 
     def _pace_sway(self, gait: Gait, phase: float, period_s: float, feet: np.ndarray,

@@ -76,7 +76,7 @@ class ExpertTick(TickRecord):
     swing_progress: np.ndarray  # (4,), 0 in stance
     footholds: np.ndarray  # (4, 3) [m] next touchdown of each foot centre, world
     foothold_terrain: np.ndarray  # (4,) [m] sensed terrain height under the footholds
-    control_pitch: float  # [rad]
+    foothold_pitch: float  # [rad] nose-up angle of the support (base_motion.foothold_pitch)
     commanded_joint_vel: np.ndarray  # (12,) [rad/s]
     torques: np.ndarray  # (12,) [N·m] feed-forward
 
@@ -167,7 +167,7 @@ class ExpertController(Policy):
             stance=legs.stance, swing_progress=legs.swing_progress,
             footholds=legs.footholds.copy(),
             foothold_terrain=legs.footholds[:, 2] - self.foot_radius,
-            control_pitch=motion.control_pitch,
+            foothold_pitch=motion.foothold_pitch,
             planned_joint_pos=motion.reference.joint_pos.copy(), commanded_joint_pos=q_des,
             commanded_joint_vel=qd_des, torques=tau, qp_failed=failed,
             qp_failures=self._guard.failures, gave_up=self._guard.gave_up)

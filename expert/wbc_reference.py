@@ -28,7 +28,7 @@ class PlannedMotion:
     """What the expert planned for one tick."""
 
     reference: WBCReference  # for the WBC; its joint_pos (12,) [rad] are the planned joints
-    control_pitch: float  # [rad] front minus hind support heights over their distance
+    foothold_pitch: float  # [rad] front minus hind support heights over their distance
 
 
 class WBCReferenceBuilder:
@@ -83,7 +83,7 @@ class WBCReferenceBuilder:
                            foot_acc=feet_acc, joint_pos=self.joint_pos, max_normal_force=caps,
                            com_xy_stiff=gait.name == "crawl",
                            friction_coefficient=gait.friction_coefficient)
-        return PlannedMotion(reference=ref, control_pitch=base.control_pitch)
+        return PlannedMotion(reference=ref, foothold_pitch=base.foothold_pitch)
 
     def _base(self, measured: Measured, command: np.ndarray, timing: GaitTiming,
               legs: LegStates) -> BaseReference:

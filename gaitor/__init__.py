@@ -3,12 +3,13 @@ controller built on it (Mitchell et al., CoRL 2024)."""
 
 import importlib
 
-from gaitor.checkpoint import GaitorBundle, load_checkpoint, save_checkpoint
-from gaitor.model import GaitorConfig, GaitorVAE, LatentPlanner
-
-# Imported on first use: the policy pulls in the whole expert (pinocchio, the WBC), and the
-# policy itself needs none of the training code.
-_LAZY = {"GaitorPolicy": "gaitor.policy", "GaitorPolicyConfig": "gaitor.policy",
+# Imported on first use: the model and checkpoints need torch, the policy pulls in the whole
+# expert (pinocchio, the WBC) and needs none of the training code, and the command lines of
+# gaitor.cli need none of it to start.
+_LAZY = {"GaitorBundle": "gaitor.checkpoint", "load_checkpoint": "gaitor.checkpoint",
+         "save_checkpoint": "gaitor.checkpoint", "GaitorConfig": "gaitor.model",
+         "GaitorVAE": "gaitor.model", "LatentPlanner": "gaitor.model",
+         "GaitorPolicy": "gaitor.policy", "GaitorPolicyConfig": "gaitor.policy_config",
          "GaitorTick": "gaitor.policy", "TrainConfig": "gaitor.training",
          "train_gaitor": "gaitor.training"}
 

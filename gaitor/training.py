@@ -5,7 +5,7 @@ latent planner by behavioural cloning; the result is written by
 Between the two, beyond the paper, a fine-tuning stage (``TrainConfig.phase_epochs``) adds a
 phase-consistency term: once z0, z1 are identified, the encoder is asked to turn them at the
 expert's gait-phase rate, as the deployed planner does
-(:func:`gaitor.losses.phase_rotation_loss`). Why: docs/experiments.md.
+(:func:`gaitor.losses.phase_rotation_loss`; docs/experiments.md#phase-stage).
 """
 
 from __future__ import annotations

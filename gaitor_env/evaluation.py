@@ -146,8 +146,6 @@ def _result(seed, course, cmd0, log, info, terminated, clipped, policy,
 
 def _worker(args) -> list[EpisodeResult]:
     make_policy, seeds, env_kwargs, terrain, command, max_seconds = args
-    import gaitor_env  # noqa: F401  (registers the env in the worker process)
-
     env = gym.make(ENV_ID, **env_kwargs).unwrapped
     policy = make_policy()
     return [run_episode(env, policy, s, terrain=terrain, command=command,

@@ -1,7 +1,8 @@
 """The per-gait numbers of the project, defined once: label, cadence and commanded speeds.
 
-Commands, the foothold env, dataset generation, the evaluation, the latent analysis, the demo
-and the expert's gait schedules all read their per-gait defaults from :data:`GAIT_TABLE`.
+Commands, the foothold env, dataset generation, the evaluation's command line, the latent
+analysis, the demo and the expert's gait schedules all read their per-gait defaults from
+:data:`GAIT_TABLE`.
 """
 
 from __future__ import annotations
@@ -75,11 +76,14 @@ def gait_spec(name: str) -> GaitSpec:
     return GAIT_TABLE[name]
 
 
+_BY_LABEL = sorted(GAIT_NAMES, key=GAIT_LABELS.__getitem__)  # pace, crawl, trot
+_BY_LABEL_LABELS = [GAIT_LABELS[g] for g in _BY_LABEL]
+
+
 def between_gaits(label: float, values: dict[str, float]) -> float:
     """A per-gait value ``{"trot": .., "crawl": .., "pace": ..}`` at a continuous gait label,
     piecewise-linear between pace (-1), crawl (0) and trot (1)."""
-    names = sorted(GAIT_NAMES, key=GAIT_LABELS.__getitem__)
-    return float(np.interp(label, [GAIT_LABELS[g] for g in names], [values[g] for g in names]))
+    return float(np.interp(label, _BY_LABEL_LABELS, [values[g] for g in _BY_LABEL]))
 
 
 def speed_ranges(gaits: tuple[GaitName, ...] = GAIT_NAMES) -> tuple[tuple[str, float, float], ...]:

@@ -1,4 +1,4 @@
-"""Locomotion metrics of ../shared/DESIGN.md, computed from per-tick episode logs.
+"""The project's locomotion metrics, computed from per-tick episode logs.
 
 Every function takes plain arrays (ticks first, at the 400 Hz control rate), so the expert's and
 Gaitor's evaluations, the benchmarks and the tests all compute the same numbers.
@@ -140,7 +140,7 @@ def height_bin_order(label: str) -> float:
 
 
 def height_bin(height_m: float) -> str:
-    """Label of the DESIGN.md height bin of a course's highest pallet ("flat" for none)."""
+    """Label of the height bin of a course's highest pallet ("flat" for none)."""
     cm = 100 * height_m
     if cm <= 0:
         return "flat"

@@ -50,7 +50,9 @@ class Policy:
         return (action[None] if batch else action), state
 
 
-def last_tick(policy) -> TickRecord | None:
-    """The record of ``policy``'s last tick; None for a policy of another kind (e.g. a
-    stable-baselines3 model), which reports none."""
-    return policy.last_tick if isinstance(policy, Policy) else None
+def last_tick(policy: object) -> TickRecord | None:
+    """The record of ``policy``'s last tick: its ``last_tick`` where that is a
+    :class:`TickRecord` (a :class:`Policy`, or any predictor that keeps one); None for one
+    that reports none (e.g. a stable-baselines3 model)."""
+    tick = getattr(policy, "last_tick", None)
+    return tick if isinstance(tick, TickRecord) else None

@@ -145,9 +145,7 @@ _WORKER: dict = {}
 def _worker_init() -> None:
     import gymnasium as gym
 
-    import gaitor_env  # registers the env
-
-    env = gym.make(gaitor_env.ENV_ID).unwrapped
+    env = gym.make(ENV_ID).unwrapped
     _WORKER["env"] = env
     _WORKER["experts"] = {}  # (gait, planner) -> ExpertController, made on first use
 

@@ -4,14 +4,13 @@
 :meth:`WBCProblem.to_qpsolvers` gives the same problem as a ``qpsolvers.Problem`` (one-sided
 inequalities), which is what a failure carries and what the ``"qpsolvers"`` backend solves.
 The default backend keeps one warm-started ``proxsuite.proxqp.dense.QP`` per problem shape: the
-same solver qpsolvers calls "proxqp", without rebuilding it every tick
-(docs/experiments.md#deterministic-qp).
+same solver qpsolvers calls "proxqp", without rebuilding it every tick.
 
 proxsuite ships three builds and, on import, takes the AVX-512 or AVX2 one where the CPU has
 it. Those give solutions that differ in the last bits between solves of the same problem,
 depending on where their buffers happen to lie in memory, and a closed loop amplifies that
 into different runs. This module loads the baseline build, which gives the same bits every
-time at the same speed on the WBC's small problems (see docs/experiments.md#deterministic-qp).
+time (docs/experiments.md#deterministic-qp).
 """
 
 from __future__ import annotations

@@ -72,7 +72,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     if args.policy_config is not None:
         if "gaitor" not in args.controller:
             p.error("--policy-config configures Gaitor; add gaitor to --controller")
-        from gaitor.policy import GaitorPolicyConfig
+        from gaitor.policy_config import GaitorPolicyConfig
 
         try:
             GaitorPolicyConfig().with_overrides(args.policy_config)

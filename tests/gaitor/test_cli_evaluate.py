@@ -43,3 +43,13 @@ def test_policy_config_reaches_the_gaitor_policy():
     # the fields not named keep the shipped settings
     assert policy.config.wbc.dynamic_com_kd_xy == 12.0
     assert policy.config.unload_s == 0.04
+
+
+def test_the_command_line_starts_without_torch():
+    # an expert-only evaluation needs no torch (gaitor's package imports it on first use)
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", "import sys, gaitor.cli.evaluate; "
+                           "print('torch' in sys.modules)"], capture_output=True, text=True)
+    assert done.stdout.strip() == "False", done.stderr
