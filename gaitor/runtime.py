@@ -89,6 +89,7 @@ class GaitorRuntime:
     def reset(self, history: StateHistory) -> None:
         """Start an episode: encode ``history`` at once; the phase starts at the next
         :meth:`latents`, where the encoding is."""
+        self.encoder.reset()
         self.mean = self.encoder(history.encoder_input())
         self.z_g, self.phi, self.radius, self.context = None, None, 0.0, None
 

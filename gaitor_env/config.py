@@ -11,8 +11,8 @@ Config = TypeVar("Config")
 def with_overrides(config: Config, overrides: dict[str, Any], where: str = "config") -> Config:
     """A copy of the dataclass ``config`` with ``overrides`` in place of the fields they name.
 
-    A nested dataclass field takes a dict of its own fields; a list is taken for a tuple
-    field, and an int for a float field. ``where`` names the config in the errors.
+    A nested dataclass field takes a dict of its own fields; a (nested) list is taken for a
+    (nested) tuple field, and an int for a float field. ``where`` names the config in the errors.
 
     Raises:
         TypeError: if ``overrides`` is not a dict, or a value is not of its field's type.
@@ -37,13 +37,19 @@ def _field_value(current: Any, value: Any, where: str) -> Any:
     if dataclasses.is_dataclass(current):
         value = with_overrides(current, value, where)
     elif isinstance(current, tuple) and isinstance(value, list):
-        value = tuple(value)
+        value = _as_tuple(value)
     elif isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if not isinstance(value, type(current)):
         raise TypeError(f"{where}: expected {type(current).__name__} like {current!r}, "
                         f"got {value!r}")
     return value
+
+
+
+def _as_tuple(value: list) -> tuple:
+    """A (nested) list as a (nested) tuple, as JSON cannot write tuples."""
+    return tuple(_as_tuple(v) if isinstance(v, list) else v for v in value)
 
 
 __all__ = ["with_overrides"]

@@ -14,6 +14,7 @@ import os
 import sys
 
 from expert.dataset import GenerationConfig, generate
+from gaitor_env.config import with_overrides
 from gaitor_env.errors import DatasetError
 
 
@@ -33,12 +34,11 @@ def main() -> None:
     args = p.parse_args()
     if args.minutes <= 0 or args.workers < 1:
         p.error("--minutes must be > 0 and --workers >= 1")
-    overrides = json.loads(args.config) if args.config else {}
     try:
-        config = GenerationConfig(minutes=args.minutes, seed=args.seed, **{
-            k: tuple(tuple(x) if isinstance(x, list) else x for x in v) if isinstance(v, list)
-            else v for k, v in overrides.items()})
-    except TypeError as err:
+        overrides = json.loads(args.config) if args.config else {}
+        config = with_overrides(GenerationConfig(minutes=args.minutes, seed=args.seed),
+                                overrides, "GenerationConfig")
+    except (json.JSONDecodeError, TypeError, ValueError) as err:
         p.error(f"--config: {err}")
     try:
         summary = generate(config, args.out, workers=args.workers, resume=args.resume,

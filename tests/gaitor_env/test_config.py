@@ -45,3 +45,12 @@ def test_bad_overrides_name_where_they_are():
         with_overrides(Outer(), [("steps", 1)])
     with pytest.raises(ValueError, match="steps must be >= 0"):  # the config's own check
         with_overrides(Outer(), {"steps": -1})
+
+
+def test_nested_lists_become_nested_tuples():
+    from expert.dataset import GenerationConfig
+
+    config = with_overrides(GenerationConfig(), {"speeds": [["trot", 0.3, 0.5]],
+                                                 "segment_s": [1, 2]})
+    assert config.speeds == (("trot", 0.3, 0.5),) and config.segment_s == (1, 2)
+    assert config.to_dict()["speeds"] == [["trot", 0.3, 0.5]]
