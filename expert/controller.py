@@ -137,7 +137,7 @@ class ExpertController(Policy):
         timing = self._timer.advance(command[4], self._legs.waits_for_late_foot)
         lifted = self._legs.update(timing, measured.contact, measured.feet)
         height_map = self._maps.get(obs)
-        if self._footholds.due(lifted):
+        if self._footholds.tick(lifted):
             state = self._motion.footstep_state(measured, timing)
             self._footholds.replan(state, command, height_map, self._legs)
         motion = self._motion.update(measured, command, timing, self._legs)

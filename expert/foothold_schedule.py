@@ -40,7 +40,7 @@ class FootholdScheduler:
         """Restart the tick count."""
         self.ticks = 0  # ticks since the episode started
 
-    def due(self, lifted: np.ndarray) -> bool:
+    def tick(self, lifted: np.ndarray) -> bool:
         """Count this tick; whether to re-plan now (a leg in ``lifted`` (4,) bool lifted off
         this tick, or the re-planning period is up)."""
         self.ticks += 1

@@ -82,7 +82,9 @@ class GaitTimer:
 
     @property
     def stepping(self) -> bool:
-        """The start delay was over at the last tick."""
+        """The start delay was over at the last tick (``>=``: at the tick that ends the delay
+        the velocity correction starts while the timing of that tick still counts as
+        :attr:`GaitTiming.standing`, as the expert always did)."""
         return self.elapsed_s >= self.start_delay_s
 
     def advance(self, cadence_hz: float, waits_for_late_foot: LateFootTest) -> GaitTiming:

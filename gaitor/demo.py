@@ -26,6 +26,7 @@ from gaitor.transition import (
 from gaitor_env.constants import CONTROL_DT_S
 from gaitor_env.evaluation import run_episode, side_by_side, summarize
 from gaitor_env.gaits import GAIT_TABLE
+from gaitor_env.io import atomic_path
 from gaitor_env.pallet_env import GaitorPalletEnv
 from gaitor_env.plotting import plot_course, save_figure
 
@@ -103,9 +104,9 @@ def _write_gif(env: GaitorPalletEnv, snapshots: list[np.ndarray], path: Path) ->
         env.close()
     if not frames:
         return None
-    path.parent.mkdir(parents=True, exist_ok=True)
-    frames[0].save(path, save_all=True, append_images=frames[1:],
-                   duration=int(round(1e3 * FRAME_PERIOD_S)), loop=0)
+    with atomic_path(path) as tmp:
+        frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
+                       duration=int(round(1e3 * FRAME_PERIOD_S)), loop=0)
     return path
 
 

@@ -19,9 +19,10 @@ from gaitor.state import STATE_DIM
 @dataclasses.dataclass(frozen=True)
 class GaitorConfig:
     state_dim: int = STATE_DIM  # x_k
-    history: int = 80  # N encoder states (50 Hz)
-    horizon: int = 20  # M decoder states (400 Hz)
-    terrain_history: int = 80  # X_g samples (400 Hz)
+    # the window's sizes (checked against the window at training and loading)
+    history: int = WindowConfig.history  # N encoder states (50 Hz)
+    horizon: int = WindowConfig.horizon  # M decoder states (400 Hz)
+    terrain_history: int = WindowConfig.terrain_history  # X_g samples (400 Hz)
     terrain_dim: int = 2  # X_g channels
     latent_dim: int = 10  # z_r
     terrain_latent_dim: int = 10  # z_g

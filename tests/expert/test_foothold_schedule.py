@@ -45,11 +45,11 @@ def swinging_legs(progress):
 def test_due_every_eighth_tick_and_at_every_lift_off():
     part = scheduler()
     none, one = np.zeros(4, dtype=bool), np.array([False, True, False, False])
-    due = [part.due(none) for _ in range(24)]
+    due = [part.tick(none) for _ in range(24)]
     assert [k + 1 for k, d in enumerate(due) if d] == [8, 16, 24]
-    assert part.due(one)
+    assert part.tick(one)
     part.reset()
-    assert part.ticks == 0 and not part.due(none)
+    assert part.ticks == 0 and not part.tick(none)
 
 
 def test_freeze_and_height_lock_decide_which_footholds_move():
