@@ -19,19 +19,14 @@ def policy():
     return GaitorPolicy.load()
 
 
-def run(policy, command, seconds, seed=0):
-    env = gym.make(gaitor_env.ENV_ID, terrain=TerrainSpec.flat(), command=command,
-                   max_episode_steps=int(seconds * 400) + 1)
-    obs, _ = env.reset(seed=seed)
-    contacts, fell = [], False
-    for tick in range(int(seconds * 400)):
-        action, _ = policy.predict(obs, episode_start=np.array([tick == 0]))
-        obs, _, terminated, _, info = env.step(action)
-        contacts.append(obs["foot_contact"].copy())
-        if terminated:
-            fell = True
-            break
-    return np.array(contacts), fell, obs
+@pytest.fixture
+def run(run_controller):
+    """``run(policy, command, seconds)``: an episode on flat ground through the evaluation's
+    loop; (contacts (T, 4), fell, the final base position (3,) [m])."""
+    def episode(policy, command, seconds, seed=0):
+        result, log = run_controller(policy, command, seconds, seed=seed)
+        return log.array("contact"), result.fell, log.array("base_pos")[-1]
+    return episode
 
 
 def test_shipped_weights_load_weights_only():
@@ -40,17 +35,17 @@ def test_shipped_weights_load_weights_only():
 
 
 @pytest.mark.slow
-def test_walks_three_seconds_of_flat_trot(policy):
-    contacts, fell, obs = run(policy, {"vx": 0.4, "gait": 1.0}, 3.0)
+def test_walks_three_seconds_of_flat_trot(policy, run):
+    contacts, fell, base = run(policy, {"vx": 0.4, "gait": 1.0}, 3.0)
     assert not fell
-    assert obs["base_pos"][0] > 0.5  # it walked forward
+    assert base[0] > 0.5  # it walked forward
     lags = metrics.phase_lags(contacts)
     assert lags[1] == pytest.approx(0.5, abs=0.15)  # LH half a cycle behind LF: a trot
     assert policy.last_tick.qp_failures < 20
 
 
 @pytest.mark.slow
-def test_gait_label_changes_the_contact_schedule(policy):
+def test_gait_label_changes_the_contact_schedule(policy, run):
     trot, fell_t, _ = run(policy, {"vx": 0.3, "gait": 1.0}, 3.0)
     crawl, fell_c, _ = run(policy, {"vx": 0.15, "gait": 0.0}, 3.0)
     assert not fell_t and not fell_c
@@ -71,16 +66,16 @@ def test_shipped_decoder_passes_through_intermediate_gaits(policy):
 
 
 @pytest.mark.slow
-def test_staged_encoder_walks_like_the_per_tick_one():
+def test_staged_encoder_walks_like_the_per_tick_one(run):
     per_tick = GaitorPolicy.load(config=dataclasses.replace(GaitorPolicyConfig(), encoder_stages=1))
     staged = GaitorPolicy.load()
     assert staged.config.encoder_stages == 16
     ends = []
     for p in (per_tick, staged):
-        contacts, fell, obs = run(p, {"vx": 0.4, "gait": 1.0}, 2.0)
-        assert not fell and obs["base_pos"][0] > 0.4
+        contacts, fell, base = run(p, {"vx": 0.4, "gait": 1.0}, 2.0)
+        assert not fell and base[0] > 0.4
         assert metrics.phase_lags(contacts)[1] == pytest.approx(0.5, abs=0.15)
-        ends.append(obs["base_pos"])
+        ends.append(base)
     # z0, z1 come from the planner every tick; the other eight dimensions and z_g change
     # slowly, so encoding both at 25 Hz leaves the walk where it was (1.1 mm apart after 2 s
     # when measured; encoder_stages=1 evaluates both encoders at every tick).
