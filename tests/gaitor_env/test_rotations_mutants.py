@@ -45,3 +45,13 @@ def test_composing_rotations_matches_the_product_of_their_matrices():
     a, b = BRANCH_QUATS[0], BRANCH_QUATS[3]
     np.testing.assert_allclose(quat_to_matrix(quat_mul(a, b)),
                                quat_to_matrix(a) @ quat_to_matrix(b), atol=1e-12)
+
+
+def test_so3_log_clamps_a_trace_rounded_past_its_range():
+    """A product of rotations can have (trace - 1) / 2 a few ulp past 1 or -1: the angle is
+    then 0 or pi, not a domain error (per tick) or NaN (batch)."""
+    identity = np.eye(3) * (1 + 1e-12)
+    half_turn = np.diag([1.0, -1.0, -1.0]) * (1 + 1e-12)
+    for rot in (identity, half_turn):
+        np.testing.assert_array_equal(so3_log(rot), np.zeros(3))
+        np.testing.assert_array_equal(so3_log(np.stack([rot, np.eye(3)])), np.zeros((2, 3)))
