@@ -55,3 +55,11 @@ def test_so3_log_clamps_a_trace_rounded_past_its_range():
     for rot in (identity, half_turn):
         np.testing.assert_array_equal(so3_log(rot), np.zeros(3))
         np.testing.assert_array_equal(so3_log(np.stack([rot, np.eye(3)])), np.zeros((2, 3)))
+
+
+def test_so3_log_of_a_tiny_rotation_keeps_its_series_term():
+    """At 0.9 µrad sin < 1e-6 takes the series 1/2 + angle^2 / 12 of angle / (2 sin angle):
+    the angle comes back to a few ulp (a wrong series term is off by 1e-14 to 1e-7)."""
+    rot = so3_exp([0.0, 0.0, 9e-7])
+    np.testing.assert_allclose(so3_log(rot), [0.0, 0.0, 9e-7], rtol=2e-15, atol=0)
+    np.testing.assert_allclose(so3_log(rot[None]), [[0.0, 0.0, 9e-7]], rtol=2e-15, atol=0)
