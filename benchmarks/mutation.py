@@ -47,7 +47,7 @@ EQUIVALENT: dict[str, str] = {
         'same as _27 for fall_rate',
     'gaitor_env.evaluation.x_summarize__mutmut_65':
         'same as _27 for tracking_rmse_rad',
-    'gaitor_env.evaluation.x_summarize__mutmut_105':
+    'gaitor_env.evaluation.x_summarize__mutmut_106':
         'same as _27 for policy_ms_per_tick',
     'gaitor_env.evaluation.x_summarize__mutmut_93':
         '`< 0.04` -> `<=`: a measured edge distance never ties at 0.04',
@@ -89,6 +89,76 @@ EQUIVALENT: dict[str, str] = {
         'b (of hat^2, < 1e-16 where small) becomes (1 - cos)/1 ~ 0 there: invisible',
     'gaitor_env.rotations.x_so3_exp__mutmut_80':
         'b = 1.5 where small multiplies hat^2 < 1e-16: below double precision',
+    'expert.wbc.qp.xǁWBCProblemǁfrom_terms__mutmut_8':
+        'reshape(-2): numpy takes any negative size as the one to infer',
+    'expert.wbc.controller.xǁWholeBodyControllerǁsolve__mutmut_35':
+        'reshape(-2, 3): same as from_terms _8',
+    'expert.wbc.tasks.xǁSwingFootTaskǁcost__mutmut_16':
+        'reshape(-2, NV): same as from_terms _8',
+    'expert.wbc.controller.xǁWholeBodyControllerǁ_knee_acceleration_bounds__mutmut_27':
+        'clip(low, None, cap) for clip(low, -1e20, cap): low is finite, far above -1e20',
+    'expert.wbc.controller.xǁWholeBodyControllerǁ_knee_acceleration_bounds__mutmut_35':
+        'clip(high, -cap, None) for (.., 1e20): same as _27',
+    'expert.wbc.unloading.x_unloading_caps__mutmut_13':
+        'ramp clip without its upper 1: an unloading foot has to_liftoff < unload_s (ratio < 1)',
+    'expert.wbc.unloading.x_unloading_caps__mutmut_19':
+        'upper clip 2 for 1: same as _13',
+    'gaitor_env.evaluation.x__result__mutmut_4':
+        "info.get('termination_reason', None): None and '' are both falsy before the `or`",
+    'gaitor_env.evaluation.x__result__mutmut_6':
+        'same as _4 (get without a default)',
+    'gaitor_env.evaluation.x__result__mutmut_24':
+        "bool(info.get('success', None)) is False like the default False",
+    'gaitor_env.evaluation.x__result__mutmut_26':
+        'same as _24 (get without a default)',
+    'gaitor_env.evaluation.x__result__mutmut_44':
+        'guard of an empty log: an episode logs >= 1 tick (max_seconds=0 fails in metrics first)',
+    'gaitor_env.evaluation.x__result__mutmut_52':
+        'same as _44 (its else value)',
+    'gaitor_env.evaluation.x__result__mutmut_133':
+        'same as _44: seconds > 0 in every episode',
+    'gaitor_env.evaluation.x__result__mutmut_135':
+        'same as _133 (its else value)',
+    'gaitor_env.evaluation.x__result__mutmut_146':
+        'same as _44: the contact log is never empty',
+    'gaitor_env.evaluation.x__result__mutmut_149':
+        'same as _146 for phase_lags',
+    'gaitor_env.evaluation.x__result__mutmut_84':
+        '`if planned or True`: tracking_rmse of no rows is NaN, the else value',
+    'gaitor_env.evaluation.x__result__mutmut_143':
+        '`< 0.3` -> `<=`: a measured edge distance never ties at 0.3',
+    'gaitor_env.evaluation.x_map_seeds__mutmut_21':
+        'Pool(None) for Pool(workers): more processes, the same results in seed order',
+    'gaitor_env.evaluation.x_map_seeds__mutmut_22':
+        "the platform's start method for 'spawn': the same results (tests spawn no threads)",
+    'gaitor_env.rotations.x_so3_log__mutmut_3':
+        'dtype dropped: the arithmetic is float for any numeric input',
+    'gaitor_env.rotations.x_so3_log__mutmut_5':
+        'same as _3',
+    'gaitor_env.rotations.x_so3_log__mutmut_7':
+        'the per-tick branch skipped: the batch formulas give the same vector (to 1 ulp)',
+    'gaitor_env.rotations.x_so3_log__mutmut_8':
+        'same as _7',
+    'gaitor_env.rotations.x_so3_log__mutmut_37':
+        'sin > 1e-6 -> >=: both branches agree to 1e-13 at the threshold',
+    'gaitor_env.rotations.x_so3_log__mutmut_108':
+        'same as _37 in the batch branch',
+    'expert.rl_footstep.xǁRLFootstepPlannerǁ__init____mutmut_11':
+        "bias dtype dropped: the checkpoint's biases are float arrays, the MLP's arithmetic float",
+    'expert.rl_footstep.xǁRLFootstepPlannerǁ__init____mutmut_13':
+        'same as _11',
+    'expert.rl_footstep.xǁRLFootstepPlannerǁact__mutmut_9':
+        'observation dtype dropped: the MLP arithmetic is float for any numeric input',
+    'expert.rl_footstep.xǁRLFootstepPlannerǁact__mutmut_11':
+        'same as _9',
+    'expert.rl_footstep.xǁRLFootstepPlannerǁload__mutmut_9':
+        'map_location None: the checkpoint holds CPU tensors',
+    'expert.rl_footstep.xǁRLFootstepPlannerǁload__mutmut_12':
+        'same as _9',
+    'expert.rl_footstep.xǁRLFootstepPlannerǁload__mutmut_10':
+        "weights_only=None: torch's default is True",
+    'expert.rl_footstep.xǁRLFootstepPlannerǁload__mutmut_13':
+        'same as _10 (argument dropped)',
     'expert.wbc.qp.xǁQPSolverǁ_solve_qpsolvers__mutmut_20':
         'message text only (the match= is on the unwrapped text; XX-wrapped still matches)',
 }

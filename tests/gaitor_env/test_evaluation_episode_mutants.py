@@ -48,11 +48,13 @@ def test_policy_time_is_the_mean_over_the_ticks(make_env, monkeypatch):
     clock = [100.0]
     monkeypatch.setattr(time, "perf_counter", lambda: clock[0])
     policy = Recorder(clock, spend_s=0.003)
-    result, _ = E.run_episode(make_env(), policy, 0, max_seconds=10 * E.CONTROL_DT_S)
-    assert result.policy_ms_per_tick == pytest.approx(3.0, rel=1e-9)
+    for ticks in (10, 1):
+        result, _ = E.run_episode(make_env(), policy, 0, max_seconds=ticks * E.CONTROL_DT_S)
+        assert result.policy_ms_per_tick == pytest.approx(3.0, rel=1e-9)
 
 
 def test_a_limp_robot_clips_no_torque(make_env):
     env = make_env(kp_nm_per_rad=0.0, kd_nms_per_rad=0.0)
     result, _ = E.run_episode(env, Recorder(), 0, max_seconds=20 * E.CONTROL_DT_S)
     assert result.torque_clipped == 0 and not result.fell
+    assert result.edge_clearances_m == []  # standing: no touchdown, no edge distance
