@@ -73,3 +73,33 @@ def test_the_cache_rebuilds_only_for_a_new_scan():
     moved = cache.get(observation(np.full(config.shape, 0.05), [0.5, 0.0, 0.0]))
     assert moved is not first and moved.height_at(np.array([0.5, 0.0])) == pytest.approx(0.05)
     assert cache.get(observation(np.zeros(config.shape), [0.5, 0.0, 0.0])) is moved
+
+
+@pytest.mark.parametrize("radius", [0.06, 0.1])
+def test_span_grids_take_the_cells_within_the_radius_plus_half_a_cell(radius):
+    """Min/max filters of a random map against a brute-force disk of cells (the map's edge
+    cells repeat outward); r = 1.5 and 2.5 cells put cells exactly on the disk's rim."""
+    config = HeightMapConfig(length_m=0.4, width_m=0.32, resolution_m=0.04)
+    heights = 0.5 + np.random.default_rng(3).uniform(-0.1, 0.1, config.shape)
+    hm = HeightMap(heights, np.zeros(2), 0.0, config)
+    low, high = hm._span_grids(radius)
+    r = radius / 0.04
+    nx, ny = heights.shape
+    for i in range(nx):
+        for j in range(ny):
+            window = [heights[min(max(i + di, 0), nx - 1), min(max(j + dj, 0), ny - 1)]
+                      for di in range(-4, 5) for dj in range(-4, 5)
+                      if di * di + dj * dj <= (r + 0.5) ** 2]
+            assert (low[i, j], high[i, j]) == (min(window), max(window))
+
+
+def test_span_grids_are_computed_once_per_radius(monkeypatch):
+    config = HeightMapConfig(length_m=0.4, width_m=0.32, resolution_m=0.04)
+    hm = HeightMap(np.zeros(config.shape), np.zeros(2), 0.0, config)
+    calls = []
+    original = hm._span_grids
+    monkeypatch.setattr(hm, "_span_grids", lambda radius: calls.append(radius) or original(radius))
+    for _ in range(3):
+        hm.local_span_at(np.zeros((1, 2)), 0.07)
+    hm.local_span_at(np.zeros((1, 2)), 0.1)
+    assert calls == [0.07, 0.1]
