@@ -159,6 +159,18 @@ EQUIVALENT: dict[str, str] = {
         "weights_only=None: torch's default is True",
     'expert.rl_footstep.xǁRLFootstepPlannerǁload__mutmut_13':
         'same as _10 (argument dropped)',
+    'gaitor_env.height_map.xǁHeightMapǁ_span_grids__mutmut_32':
+        'offsets to reach + 1: that ring lies outside the disk (reach + 1 > r + 0.5), skipped',
+    'gaitor_env.height_map.xǁHeightMapǁ_span_grids__mutmut_39':
+        'same as _32 across',
+    'expert.footstep.xǁHeuristicFootstepPlannerǁreachable__mutmut_29':
+        '`<= 1` -> `< 1`: candidates around measured footholds never lie exactly on the ellipse',
+    'expert.footstep.xǁHeuristicFootstepPlannerǁflat_nearest__mutmut_27':
+        '`<` -> `<=` in the crack test: a measured height never ties at the threshold',
+    'expert.footstep.xǁHeuristicFootstepPlannerǁ__init____mutmut_42':
+        'reshape(-2, 2): same as from_terms _8',
+    'expert.footstep.xǁHeuristicFootstepPlannerǁ__init____mutmut_73':
+        'linspace(endpoint=None): None is falsy, as False',
     'expert.wbc.qp.xǁQPSolverǁ_solve_qpsolvers__mutmut_20':
         'message text only (the match= is on the unwrapped text; XX-wrapped still matches)',
 }

@@ -147,3 +147,17 @@ def test_moving_a_foothold_must_be_in_reach_at_touchdown_and_at_lift_off():
     mask = HeuristicFootstepPlanner(config).reachable(state, moving)
     assert mask((at_td + [0.1, 0.0])[:, None, :]).all()
     assert not mask((at_td + [0.25, 0.0])[:, None, :]).any()  # only the lift-off reaches it
+
+
+def test_a_candidate_spanning_exactly_the_flatness_tolerance_is_acceptable():
+    state = dataclasses.replace(footstep_state((0.0, 0.0, 0.0)), sway_velocity=np.zeros(2),
+                                sway_offset=np.zeros(2))
+    neutral, _ = neutral_points(state, np.zeros(5))
+
+    def step(points):
+        return 0.5 + np.where(points[..., 0] > neutral[:, None, None, 0] + 0.05, 2**-7, 0.0)
+
+    planner = HeuristicFootstepPlanner(HeuristicPlannerConfig(flatness_tol_m=2**-7))
+    assert planner.acceptable(neutral[:, None, :], state, np.zeros(5), step).all()
+    assert not planner.acceptable(neutral[:, None, :] + [0.0, 0.3], state, np.zeros(5),
+                                  step).any()  # flat there, but out of reach
