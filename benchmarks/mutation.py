@@ -171,6 +171,28 @@ EQUIVALENT: dict[str, str] = {
         'reshape(-2, 2): same as from_terms _8',
     'expert.footstep.xǁHeuristicFootstepPlannerǁ__init____mutmut_73':
         'linspace(endpoint=None): None is falsy, as False',
+    'expert.wbc.controller.x__pyramid__mutmut_2':
+        'dtype None: mu is a float (config or course friction), the rows are float64 either way',
+    'expert.wbc.controller.x__pyramid__mutmut_4':
+        'same as _2 (dtype dropped)',
+    'expert.wbc.qp.xǁWBCProblemǁto_qpsolvers__mutmut_2':
+        '`> -1e20/2` -> `>=`: bounds are -1e20 or physical (|b| < 1e5), never -5e19',
+    'expert.wbc.qp.xǁWBCProblemǁto_qpsolvers__mutmut_5':
+        '-1e20/3 for -1e20/2: same as _2',
+    'expert.wbc.qp.xǁWBCProblemǁto_qpsolvers__mutmut_7':
+        'same as _2 for the upper side',
+    'expert.wbc.qp.xǁWBCProblemǁto_qpsolvers__mutmut_9':
+        'same as _5 for the upper side',
+    'gaitor_env.evaluation.x__result__mutmut_76':
+        '`if touchdowns or True`: edge_distance of no points is empty too',
+    'gaitor_env.evaluation.x_evaluate__mutmut_1':
+        'workers default 2 for 1: the same results in seed order, in spawned processes',
+    'gaitor_env.evaluation.x_run_episode__mutmut_26':
+        'terminated starts True: overwritten on the first tick, and every episode has one',
+    'gaitor_env.height_map.x_inpaint__mutmut_15':
+        'np.pad(constant_values=None) pads a float grid with NaN as well',
+    'gaitor_env.rotations.x_matrix_to_quat__mutmut_55':
+        "take_along_axis without axis: numpy's default axis is -1, the one given",
     'expert.wbc.qp.xǁQPSolverǁ_solve_qpsolvers__mutmut_20':
         'message text only (the match= is on the unwrapped text; XX-wrapped still matches)',
 }

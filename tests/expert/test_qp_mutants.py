@@ -78,3 +78,22 @@ def test_one_stance_foot_is_pulled_toward_the_whole_weight():
     from expert.wbc.tasks import ForceTask
 
     np.testing.assert_array_equal(ForceTask(1e-4).cost(1, 500.0).target, [0.0, 0.0, 500.0])
+
+
+def test_to_qpsolvers_keeps_only_the_finite_sides_of_the_inequalities():
+    problem = WBCProblem.from_terms(2, [CostTerm(None, np.array([1.0, 2.0]), 1.0)],
+                                    np.ones((1, 2)), np.array([1.0]), np.eye(2),
+                                    np.array([-1e20, -10.0]), np.array([1e20, 0.4]))
+    qp = problem.to_qpsolvers()
+    np.testing.assert_array_equal(qp.G, [[0.0, 1.0], [0.0, -1.0]])
+    np.testing.assert_array_equal(qp.h, [0.4, 10.0])
+
+
+def test_the_qpsolvers_backend_refuses_a_non_finite_solution(monkeypatch):
+    import qpsolvers
+
+    found = qpsolvers.Solution(qpsolvers.Problem(np.eye(2), np.zeros(2)))
+    found.found, found.x = True, np.array([np.nan, 0.0])
+    monkeypatch.setattr(qpsolvers, "solve_problem", lambda *args, **kwargs: found)
+    with pytest.raises(WBCInfeasible, match="qpsolvers/proxqp found no solution"):
+        QPSolver("qpsolvers").solve(box_problem([10.0, 10.0]))

@@ -95,3 +95,12 @@ def test_mean_reward_averages_one_step_per_seeded_scenario():
         rewards.append(env.step(act(obs[None])[0])[1])
     assert len(set(rewards)) == 3  # three different scenarios
     assert mean_reward(act, episodes=3, seed=42) == pytest.approx(np.mean(rewards), rel=1e-12)
+
+
+def test_a_checkpoint_with_pickled_code_is_refused(tmp_path):
+    import pickle
+
+    path = tmp_path / "planner.pt"
+    torch.save({"format": CHECKPOINT_FORMAT, "config": types.SimpleNamespace()}, path)
+    with pytest.raises(pickle.UnpicklingError):
+        RLFootstepPlanner.load(path)

@@ -58,3 +58,12 @@ def test_a_limp_robot_clips_no_torque(make_env):
     result, _ = E.run_episode(env, Recorder(), 0, max_seconds=20 * E.CONTROL_DT_S)
     assert result.torque_clipped == 0 and not result.fell
     assert result.edge_clearances_m == []  # standing: no touchdown, no edge distance
+
+
+def test_evaluate_makes_its_env_with_the_given_kwargs():
+    """Without drive gains the robot falls at once; with the env's defaults it would stand."""
+    import gaitor_env
+
+    kwargs = {"kp_nm_per_rad": 0.0, "kd_nms_per_rad": 0.0, "terrain": gaitor_env.TerrainSpec.flat()}
+    (result,) = E.evaluate(Recorder, [0], env_kwargs=kwargs, max_seconds=1.0)
+    assert result.fell and result.seconds < 0.5 and result.max_height_m == 0.0

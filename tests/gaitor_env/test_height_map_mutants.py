@@ -103,3 +103,7 @@ def test_span_grids_are_computed_once_per_radius(monkeypatch):
         hm.local_span_at(np.zeros((1, 2)), 0.07)
     hm.local_span_at(np.zeros((1, 2)), 0.1)
     assert calls == [0.07, 0.1]
+
+
+def test_a_grid_with_no_valid_cell_is_flat_ground_of_its_shape():
+    np.testing.assert_array_equal(inpaint(np.full((2, 3), np.nan)), np.zeros((2, 3)))
