@@ -193,6 +193,34 @@ EQUIVALENT: dict[str, str] = {
         'np.pad(constant_values=None) pads a float grid with NaN as well',
     'gaitor_env.rotations.x_matrix_to_quat__mutmut_55':
         "take_along_axis without axis: numpy's default axis is -1, the one given",
+    'gaitor_env.height_map.xǁHeightMapǁ_interpolate__mutmut_3':
+        'dtype dropped: the offsets from the float base_xy are float for any numeric input',
+    'gaitor_env.height_map.xǁHeightMapǁ_interpolate__mutmut_5':
+        'same as _3',
+    'gaitor_env.height_map.xǁHeightMapǁ__init____mutmut_5':
+        'heights dtype dropped: interpolation and the min/max grids are float arithmetic',
+    'gaitor_env.height_map.xǁHeightMapǁ__init____mutmut_7':
+        'same as _5',
+    'gaitor_env.height_map.xǁHeightMapǁ__init____mutmut_10':
+        'base_xy dtype dropped: only used in float arithmetic',
+    'gaitor_env.height_map.xǁHeightMapǁ__init____mutmut_12':
+        'same as _10',
+    'gaitor_env.height_map.xǁHeightMapǁ__init____mutmut_13':
+        'base_xy[:3]: only base_xy[0] and [1] are read',
+    'gaitor_env.terrain.xǁTerrainSpecǁ_local__mutmut_4':
+        'dtype dropped: the arithmetic is float for any numeric input',
+    'gaitor_env.terrain.xǁTerrainSpecǁ_local__mutmut_6':
+        'same as _4',
+    'gaitor_env.terrain.xǁTerrainSpecǁ_local__mutmut_10':
+        'reshape to (-2, 1, ...): same as from_terms _8',
+    'gaitor_env.terrain.xǁTerrainSpecǁedge_distance__mutmut_3':
+        'dtype dropped: same as _local _4',
+    'gaitor_env.terrain.xǁTerrainSpecǁedge_distance__mutmut_5':
+        'same as _3',
+    'gaitor_env.terrain.xǁTerrainSpecǁedge_distance__mutmut_47':
+        '`ox <= 0` -> `<`: on an edge (ox == 0) the inside and outside distances are both 0',
+    'gaitor_env.terrain.xǁTerrainSpecǁedge_distance__mutmut_49':
+        'same as _47 for oy',
     'expert.wbc.qp.xǁQPSolverǁ_solve_qpsolvers__mutmut_20':
         'message text only (the match= is on the unwrapped text; XX-wrapped still matches)',
 }

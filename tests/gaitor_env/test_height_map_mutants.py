@@ -107,3 +107,19 @@ def test_span_grids_are_computed_once_per_radius(monkeypatch):
 
 def test_a_grid_with_no_valid_cell_is_flat_ground_of_its_shape():
     np.testing.assert_array_equal(inpaint(np.full((2, 3), np.nan)), np.zeros((2, 3)))
+
+
+def test_heights_past_the_map_are_those_of_its_edge_cells():
+    config = HeightMapConfig(length_m=0.4, width_m=0.32, resolution_m=0.04)  # 11 x 9 cells
+    heights = np.arange(99.0).reshape(11, 9) / 100
+    hm = HeightMap(heights, np.zeros(2), 0.0, config)
+    x0, y0 = config.origin
+    far = np.array([[x0 - 1.0, y0 - 1.0], [x0 + 2.0, y0 + 2.0], [x0 + 2.0, y0 - 1.0],
+                    [x0 - 1.0, y0 + 2.0], [x0 + 0.08, y0 - 3.0]])
+    np.testing.assert_allclose(hm.height_at(far), [0.0, 0.98, 0.9, 0.08, 0.18], atol=1e-12)
+
+
+def test_a_map_of_the_wrong_shape_says_both_shapes():
+    with pytest.raises(ValueError, match=r"^height map of shape \(3, 3\) does not match the "
+                       r"config's \(41, 26\)$"):
+        HeightMap(np.zeros((3, 3)), np.zeros(2), 0.0)

@@ -1,8 +1,9 @@
 """A course's JSON text and the errors of reading one name the file."""
 
+import numpy as np
 import pytest
 
-from gaitor_env.terrain import Pallet, TerrainSpec
+from gaitor_env.terrain import Pallet, RandomCourseConfig, TerrainSpec
 
 
 def test_a_course_is_written_as_indented_json(tmp_path):
@@ -57,3 +58,23 @@ def test_a_pallet_read_alone_is_named_pallet():
         Pallet.from_dict({**PALLET, "height": float("nan")})
     with pytest.raises(ValueError, match=r"^pallet is missing key\(s\) \['size'\]"):
         Pallet.from_dict({"center": [0, 0], "height": 0.1})
+
+
+def test_coerce_names_what_it_got():
+    with pytest.raises(TypeError, match="^terrain must be a TerrainSpec, a dict, a JSON path or "
+                       "None, got int$"):
+        TerrainSpec.coerce(3)
+
+
+def test_flat_ground_is_infinitely_far_from_any_edge_at_any_batch_shape():
+    distance = TerrainSpec.flat().edge_distance(np.zeros((2, 3, 2)))
+    assert distance.shape == (2, 3) and (distance == np.inf).all()
+
+
+def test_random_courses_need_a_generator_and_keep_their_yaw_range():
+    config = RandomCourseConfig(max_yaw_rad=0.1)
+    with pytest.raises(TypeError, match="^rng must be a numpy Generator, got int$"):
+        config.sample(42)
+    rng = np.random.default_rng(5)
+    yaws = [p.yaw for _ in range(20) for p in config.sample(rng).pallets]
+    assert max(np.abs(yaws)) <= 0.1 and min(yaws) < -0.02 and max(yaws) > 0.02
