@@ -221,6 +221,22 @@ EQUIVALENT: dict[str, str] = {
         '`ox <= 0` -> `<`: on an edge (ox == 0) the inside and outside distances are both 0',
     'gaitor_env.terrain.xǁTerrainSpecǁedge_distance__mutmut_49':
         'same as _47 for oy',
+    'gaitor_env.rotations.x_quat_mul__mutmut_9':
+        'dtype dropped: the products are float for any numeric input',
+    'gaitor_env.rotations.x_quat_mul__mutmut_11':
+        'same as _9',
+    'gaitor_env.rotations.x_quat_mul__mutmut_23':
+        'same as _9 for b',
+    'gaitor_env.rotations.x_quat_mul__mutmut_25':
+        'same as _9 for b',
+    'gaitor_env.terrain.x__footprints_overlap__mutmut_9':
+        'roll +1: every edge and its normal flip sign; the separating-axis test is symmetric',
+    'gaitor_env.terrain.xǁRandomCourseConfigǁsample__mutmut_59':
+        "rng.uniform(-1): numpy's default high is 1.0, the one given",
+    'gaitor_env.terrain.xǁRandomCourseConfigǁsample__mutmut_70':
+        '`<` -> `<=` on rng.random(): a draw equal to the probability has probability 0',
+    'gaitor_env.terrain.xǁRandomCourseConfigǁsample__mutmut_42':
+        '`>` -> `>=`: a course length drawn exactly at the limit has probability 0',
     'expert.wbc.qp.xǁQPSolverǁ_solve_qpsolvers__mutmut_20':
         'message text only (the match= is on the unwrapped text; XX-wrapped still matches)',
 }

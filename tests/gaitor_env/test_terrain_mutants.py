@@ -78,3 +78,52 @@ def test_random_courses_need_a_generator_and_keep_their_yaw_range():
     rng = np.random.default_rng(5)
     yaws = [p.yaw for _ in range(20) for p in config.sample(rng).pallets]
     assert max(np.abs(yaws)) <= 0.1 and min(yaws) < -0.02 and max(yaws) > 0.02
+
+
+def test_random_courses_place_pallets_one_after_another_along_x():
+    """Each pallet starts where the previous one ends (touching) or 0.6-1.2 m further (a gap),
+    both happen; none ends past max_course_length_m; centres within +-0.15 m across; the goal
+    0.8 m past the last pallet; the config's friction."""
+    config = RandomCourseConfig(friction=0.8, max_course_length_m=5.0)
+    rng = np.random.default_rng(11)
+    gaps, ys = [], []
+    for _ in range(40):
+        course = config.sample(rng)
+        extents = [p.x_extent() for p in course.pallets]
+        assert 0.9 <= extents[0][0] <= 1.3 and max(e[1] for e in extents) <= 5.0
+        gaps += [b[0] - a[1] for a, b in zip(extents[:-1], extents[1:], strict=True)]
+        ys += [p.center[1] for p in course.pallets]
+        assert course.goal_x == pytest.approx(max(e[1] for e in extents) + 0.8)
+        assert course.friction == 0.8
+    touching = [g for g in gaps if abs(g) < 1e-9]
+    assert touching and all(0.6 <= g <= 1.2 for g in gaps if abs(g) >= 1e-9)
+    assert len(touching) < len(gaps)
+    assert max(np.abs(ys)) <= 0.15 and min(ys) < -0.05 and max(ys) > 0.05
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+@pytest.mark.parametrize("order", [1, -1])
+@pytest.mark.parametrize("overlap, accepted", [(0.0, True), (0.5e-9, True), (1e-3, False)])
+def test_pallets_may_touch_within_a_nanometre_but_not_overlap(axis, order, overlap, accepted):
+    """2 m squares side by side along x or y, in either order: a shared edge, or an overlap
+    below the tolerance (1e-9 m), is touching; 1 mm is an overlap."""
+    shift = np.zeros(2)
+    shift[axis] = order * (2.0 - overlap)
+    a = Pallet((5.0, 0.0), (2.0, 2.0), 0.1)
+    b = Pallet(tuple(np.array([5.0, 0.0]) + shift), (2.0, 2.0), 0.05)
+    if accepted:
+        TerrainSpec(pallets=(a, b), goal_x=10.0)
+    else:
+        with pytest.raises(ValueError, match="overlap"):
+            TerrainSpec(pallets=(a, b), goal_x=10.0)
+
+
+def test_pallet_checks_and_flat_ground_defaults():
+    TerrainSpec(pallets=(Pallet((2.0, 0.0), (1.0, 1.0), 0.125),), goal_x=3.0)  # the highest
+    with pytest.raises(ValueError, match=r"^pallets\[0\] must be a Pallet, got dict$"):
+        TerrainSpec(pallets=({"center": [2, 0]},), goal_x=3.0)
+    with pytest.raises(ValueError,
+                       match=r"^pallets\[0\]\.size must be positive, got \[1\.0, 0\.0\]$"):
+        TerrainSpec(pallets=(Pallet((2.0, 0.0), (1.0, 0.0), 0.1),), goal_x=3.0)
+    assert TerrainSpec.flat() == TerrainSpec(pallets=(), goal_x=100.0, friction=1.0)
+    assert TerrainSpec.flat(friction=0.6).friction == 0.6
