@@ -237,6 +237,10 @@ EQUIVALENT: dict[str, str] = {
         '`<` -> `<=` on rng.random(): a draw equal to the probability has probability 0',
     'gaitor_env.terrain.xǁRandomCourseConfigǁsample__mutmut_42':
         '`>` -> `>=`: a course length drawn exactly at the limit has probability 0',
+    'gaitor_env.rotations.x_roll_pitch_yaw__mutmut_3':
+        'dtype dropped: the arithmetic is float for any numeric input',
+    'gaitor_env.rotations.x_roll_pitch_yaw__mutmut_5':
+        'same as _3',
     'expert.wbc.qp.xǁQPSolverǁ_solve_qpsolvers__mutmut_20':
         'message text only (the match= is on the unwrapped text; XX-wrapped still matches)',
 }

@@ -63,3 +63,17 @@ def test_so3_log_of_a_tiny_rotation_keeps_its_series_term():
     rot = so3_exp([0.0, 0.0, 9e-7])
     np.testing.assert_allclose(so3_log(rot), [0.0, 0.0, 9e-7], rtol=2e-15, atol=0)
     np.testing.assert_allclose(so3_log(rot[None]), [[0.0, 0.0, 9e-7]], rtol=2e-15, atol=0)
+
+
+def test_roll_pitch_yaw_at_a_pitch_rounded_past_90_degrees_and_on_a_3d_batch():
+    """A quaternion a few ulp off unit length at pitch +-90 deg: the sine is clamped to +-1,
+    not a domain error (per tick) or NaN (batch); a (3, 1, 4) batch keeps its shape."""
+    from gaitor_env.rotations import roll_pitch_yaw
+
+    h = math.sqrt(0.5) * (1 + 1e-12)
+    for quat, pitch in (([h, 0.0, h, 0.0], math.pi / 2), ([h, 0.0, -h, 0.0], -math.pi / 2)):
+        assert roll_pitch_yaw(np.array(quat))[1] == pitch
+        assert roll_pitch_yaw(np.array([quat, [1.0, 0, 0, 0]]))[0, 1] == pitch
+    batch = np.tile([math.cos(0.2), 0.0, 0.0, math.sin(0.2)], (3, 1, 1))
+    np.testing.assert_allclose(roll_pitch_yaw(batch), np.tile([0.0, 0.0, 0.4], (3, 1, 1)),
+                               atol=1e-12)
