@@ -77,3 +77,8 @@ def test_roll_pitch_yaw_at_a_pitch_rounded_past_90_degrees_and_on_a_3d_batch():
     batch = np.tile([math.cos(0.2), 0.0, 0.0, math.sin(0.2)], (3, 1, 1))
     np.testing.assert_allclose(roll_pitch_yaw(batch), np.tile([0.0, 0.0, 0.4], (3, 1, 1)),
                                atol=1e-12)
+
+
+def test_quat_to_matrix_takes_integer_quaternions():
+    np.testing.assert_array_equal(quat_to_matrix([1, 0, 0, 0]), np.eye(3))
+    np.testing.assert_array_equal(quat_to_matrix([0, 0, 0, 1]), np.diag([-1.0, -1.0, 1.0]))
