@@ -241,6 +241,16 @@ EQUIVALENT: dict[str, str] = {
         'dtype dropped: the arithmetic is float for any numeric input',
     'gaitor_env.rotations.x_roll_pitch_yaw__mutmut_5':
         'same as _3',
+    'gaitor_env.terrain.xǁTerrainSpecǁheight_at__mutmut_3':
+        'dtype dropped: the arithmetic is float for any numeric input',
+    'gaitor_env.terrain.xǁTerrainSpecǁheight_at__mutmut_5':
+        'same as _3',
+    'gaitor_env.terrain.xǁTerrainSpecǁheight_at__mutmut_11':
+        'one point skips its fast path: the batch path gives the same height',
+    'gaitor_env.terrain.xǁTerrainSpecǁheight_at__mutmut_22':
+        'local point zeros(3) for zeros(2): only its [..., 0] and [..., 1] are read',
+    'gaitor_env.terrain.xǁTerrainSpecǁheight_at__mutmut_23':
+        'yaw 1 for 0 of a zero local offset: a rotated zero is zero',
     'expert.wbc.qp.xǁQPSolverǁ_solve_qpsolvers__mutmut_20':
         'message text only (the match= is on the unwrapped text; XX-wrapped still matches)',
 }

@@ -69,6 +69,8 @@ def test_coerce_names_what_it_got():
 def test_flat_ground_is_infinitely_far_from_any_edge_at_any_batch_shape():
     distance = TerrainSpec.flat().edge_distance(np.zeros((2, 3, 2)))
     assert distance.shape == (2, 3) and (distance == np.inf).all()
+    heights = TerrainSpec.flat().height_at(np.ones((2, 3, 2)))
+    assert heights.shape == (2, 3) and not heights.any()
 
 
 def test_random_courses_need_a_generator_and_keep_their_yaw_range():
