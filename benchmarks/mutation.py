@@ -251,6 +251,27 @@ EQUIVALENT: dict[str, str] = {
         'local point zeros(3) for zeros(2): only its [..., 0] and [..., 1] are read',
     'gaitor_env.terrain.xǁTerrainSpecǁheight_at__mutmut_23':
         'yaw 1 for 0 of a zero local offset: a rotated zero is zero',
+    'gaitor_env.terrain.xǁTerrainSpecǁheight_at__mutmut_24':
+        'reach 1 for 0: the reach only skips far pallets, a larger one gives the same heights',
+    'gaitor_env.terrain.xǁTerrainSpecǁheight_at__mutmut_32':
+        'reshape to (-2, 1, ...): same as from_terms _8',
+    'gaitor_env.height_map.xǁHeightMapSensorǁ__init____mutmut_6':
+        'a larger reach (norm of all cells): same as height_at _24',
+    'gaitor_env.height_map.xǁHeightMapSensorǁ__init____mutmut_8':
+        'same as _6',
+    'gaitor_env.height_map.xǁHeightMapSensorǁ__init____mutmut_9':
+        'norm along the cells of a row (> the largest cell radius): same as _6',
+    'gaitor_env.height_map.xǁHeightMapSensorǁ__init____mutmut_10':
+        'same as _9 along a column',
+    'gaitor_env.height_map.xǁHeightMapSensorǁmeasure__mutmut_11':
+        'no early return with a generator and no noise: no noise, no dropout, a clip of heights '
+        'within +-1 m',
+    'gaitor_env.height_map.xǁHeightMapSensorǁmeasure__mutmut_15':
+        'noise 0 is not == 1: no early return, then no noise, no dropout, the clip of _11',
+    'gaitor_env.rotations.x_quat_from_yaw__mutmut_4':
+        'dtype dropped: halving is float for any numeric input',
+    'gaitor_env.rotations.x_quat_from_yaw__mutmut_6':
+        'same as _4',
     'expert.wbc.qp.xǁQPSolverǁ_solve_qpsolvers__mutmut_20':
         'message text only (the match= is on the unwrapped text; XX-wrapped still matches)',
 }

@@ -123,3 +123,14 @@ def test_a_map_of_the_wrong_shape_says_both_shapes():
     with pytest.raises(ValueError, match=r"^height map of shape \(3, 3\) does not match the "
                        r"config's \(41, 26\)$"):
         HeightMap(np.zeros((3, 3)), np.zeros(2), 0.0)
+
+
+def test_the_sensor_adds_noise_without_dropout():
+    config = HeightMapConfig(noise_std_m=0.01)
+    sensor = HeightMapSensor(config)
+    from gaitor_env.terrain import TerrainSpec
+
+    course = TerrainSpec.flat()
+    exact = sensor.measure(course, np.zeros(2), 0.0)
+    noisy = sensor.measure(course, np.zeros(2), 0.0, np.random.default_rng(0))
+    assert not exact.any() and 0.008 < noisy.std() < 0.012

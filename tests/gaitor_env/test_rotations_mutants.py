@@ -82,3 +82,10 @@ def test_roll_pitch_yaw_at_a_pitch_rounded_past_90_degrees_and_on_a_3d_batch():
 def test_quat_to_matrix_takes_integer_quaternions():
     np.testing.assert_array_equal(quat_to_matrix([1, 0, 0, 0]), np.eye(3))
     np.testing.assert_array_equal(quat_to_matrix([0, 0, 0, 1]), np.diag([-1.0, -1.0, 1.0]))
+
+
+def test_quat_from_yaw_on_a_batch():
+    from gaitor_env.rotations import quat_from_yaw
+
+    np.testing.assert_allclose(quat_from_yaw(np.array([0.0, math.pi])),
+                               [[1.0, 0, 0, 0], [0.0, 0, 0, 1.0]], atol=1e-15)

@@ -129,3 +129,9 @@ def test_pallet_checks_and_flat_ground_defaults():
         TerrainSpec(pallets=(Pallet((2.0, 0.0), (1.0, 0.0), 0.1),), goal_x=3.0)
     assert TerrainSpec.flat() == TerrainSpec(pallets=(), goal_x=100.0, friction=1.0)
     assert TerrainSpec.flat(friction=0.6).friction == 0.6
+
+
+def test_a_point_on_a_pallets_edge_is_on_the_pallet():
+    course = TerrainSpec(pallets=(Pallet((2.0, 0.0), (1.0, 1.0), 0.1),), goal_x=3.0)
+    np.testing.assert_array_equal(course.height_at(np.array([[2.5, 0.0], [2.0, -0.5]])),
+                                  [0.1, 0.1])
