@@ -263,15 +263,17 @@ EQUIVALENT: dict[str, str] = {
         'norm along the cells of a row (> the largest cell radius): same as _6',
     'gaitor_env.height_map.xǁHeightMapSensorǁ__init____mutmut_10':
         'same as _9 along a column',
-    'gaitor_env.height_map.xǁHeightMapSensorǁmeasure__mutmut_11':
-        'no early return with a generator and no noise: no noise, no dropout, a clip of heights '
-        'within +-1 m',
     'gaitor_env.height_map.xǁHeightMapSensorǁmeasure__mutmut_15':
-        'noise 0 is not == 1: no early return, then no noise, no dropout, the clip of _11',
+        'with a generator and no noise: no early return, then neither noise nor dropout, and a '
+        'clip of heights within +-1 m',
     'gaitor_env.rotations.x_quat_from_yaw__mutmut_4':
         'dtype dropped: halving is float for any numeric input',
     'gaitor_env.rotations.x_quat_from_yaw__mutmut_6':
         'same as _4',
+    'gaitor_env.rotations.x_quat_to_matrix__mutmut_3':
+        "dtype dropped: mujoco's binding converts an integer quaternion to float (tested)",
+    'gaitor_env.rotations.x_quat_to_matrix__mutmut_5':
+        'same as _3',
     'expert.wbc.qp.xǁQPSolverǁ_solve_qpsolvers__mutmut_20':
         'message text only (the match= is on the unwrapped text; XX-wrapped still matches)',
 }

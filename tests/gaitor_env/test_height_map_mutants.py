@@ -37,7 +37,8 @@ def test_inpainting_keeps_complete_grids_as_floats_and_empty_ones_flat():
     whole = inpaint(np.array([[1, 2], [3, 4]]))
     assert whole.dtype == float
     np.testing.assert_array_equal(whole, [[1.0, 2.0], [3.0, 4.0]])
-    np.testing.assert_array_equal(inpaint(np.full((2, 3), np.nan)), np.zeros((2, 3)))
+    filled = inpaint(np.full((2, 3), np.nan))
+    assert filled.shape == (2, 3) and not filled.any()
 
 
 def test_inpainting_stops_after_its_iteration_cap():
@@ -106,7 +107,8 @@ def test_span_grids_are_computed_once_per_radius(monkeypatch):
 
 
 def test_a_grid_with_no_valid_cell_is_flat_ground_of_its_shape():
-    np.testing.assert_array_equal(inpaint(np.full((2, 3), np.nan)), np.zeros((2, 3)))
+    filled = inpaint(np.full((2, 3), np.nan))
+    assert filled.shape == (2, 3) and not filled.any()
 
 
 def test_heights_past_the_map_are_those_of_its_edge_cells():
