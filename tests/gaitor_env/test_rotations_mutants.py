@@ -45,3 +45,47 @@ def test_composing_rotations_matches_the_product_of_their_matrices():
     a, b = BRANCH_QUATS[0], BRANCH_QUATS[3]
     np.testing.assert_allclose(quat_to_matrix(quat_mul(a, b)),
                                quat_to_matrix(a) @ quat_to_matrix(b), atol=1e-12)
+
+
+def test_so3_log_clamps_a_trace_rounded_past_its_range():
+    """A product of rotations can have (trace - 1) / 2 a few ulp past 1 or -1: the angle is
+    then 0 or pi, not a domain error (per tick) or NaN (batch)."""
+    identity = np.eye(3) * (1 + 1e-12)
+    half_turn = np.diag([1.0, -1.0, -1.0]) * (1 + 1e-12)
+    for rot in (identity, half_turn):
+        np.testing.assert_array_equal(so3_log(rot), np.zeros(3))
+        np.testing.assert_array_equal(so3_log(np.stack([rot, np.eye(3)])), np.zeros((2, 3)))
+
+
+def test_so3_log_of_a_tiny_rotation_keeps_its_series_term():
+    """At 0.9 µrad sin < 1e-6 takes the series 1/2 + angle^2 / 12 of angle / (2 sin angle):
+    the angle comes back to a few ulp (a wrong series term is off by 1e-14 to 1e-7)."""
+    rot = so3_exp([0.0, 0.0, 9e-7])
+    np.testing.assert_allclose(so3_log(rot), [0.0, 0.0, 9e-7], rtol=2e-15, atol=0)
+    np.testing.assert_allclose(so3_log(rot[None]), [[0.0, 0.0, 9e-7]], rtol=2e-15, atol=0)
+
+
+def test_roll_pitch_yaw_at_a_pitch_rounded_past_90_degrees_and_on_a_3d_batch():
+    """A quaternion a few ulp off unit length at pitch +-90 deg: the sine is clamped to +-1,
+    not a domain error (per tick) or NaN (batch); a (3, 1, 4) batch keeps its shape."""
+    from gaitor_env.rotations import roll_pitch_yaw
+
+    h = math.sqrt(0.5) * (1 + 1e-12)
+    for quat, pitch in (([h, 0.0, h, 0.0], math.pi / 2), ([h, 0.0, -h, 0.0], -math.pi / 2)):
+        assert roll_pitch_yaw(np.array(quat))[1] == pitch
+        assert roll_pitch_yaw(np.array([quat, [1.0, 0, 0, 0]]))[0, 1] == pitch
+    batch = np.tile([math.cos(0.2), 0.0, 0.0, math.sin(0.2)], (3, 1, 1))
+    np.testing.assert_allclose(roll_pitch_yaw(batch), np.tile([0.0, 0.0, 0.4], (3, 1, 1)),
+                               atol=1e-12)
+
+
+def test_quat_to_matrix_takes_integer_quaternions():
+    np.testing.assert_array_equal(quat_to_matrix([1, 0, 0, 0]), np.eye(3))
+    np.testing.assert_array_equal(quat_to_matrix([0, 0, 0, 1]), np.diag([-1.0, -1.0, 1.0]))
+
+
+def test_quat_from_yaw_on_a_batch():
+    from gaitor_env.rotations import quat_from_yaw
+
+    np.testing.assert_allclose(quat_from_yaw(np.array([0.0, math.pi])),
+                               [[1.0, 0, 0, 0], [0.0, 0, 0, 1.0]], atol=1e-15)
