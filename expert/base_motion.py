@@ -132,15 +132,7 @@ class BaseMotionPlanner:
         self.config = config
         self.dt = dt_s
         self._start_delay = start_delay_s
-        self.support = SupportTerrain(config, dt_s)
-
-    @property
-    def terrain_z(self) -> float:
-        return self.support.terrain_z
-
-    @property
-    def pitch(self) -> float:
-        return self.support.pitch
+        self.support = SupportTerrain(config, dt_s)  # the base's terrain height and pitch
 
     def reset(self, base_pos: np.ndarray, yaw: float, terrain_z: float) -> None:
         self.t = 0.0
@@ -178,13 +170,13 @@ class BaseMotionPlanner:
             self.pos[:2] = base_pos[:2]
         support, pitch_c = self.support.update(feet, footholds, stance, foot_radius_m)
         self.pos[2] = self.support.base_height(gait.base_height_m, support)
-        rot = rotation_yaw_pitch(self.yaw, self.pitch)
+        rot = rotation_yaw_pitch(self.yaw, self.support.pitch)
 
         com_pos, com_vel, com_acc = self.pos + com_offset, vel, np.zeros(3)
         sway_vel, sway_pos = np.zeros(2), np.zeros(2)
         if gait.name == "pace":
-            y, vy, ay = self._pace_sway(gait, phase, period_s, feet, com_pos[2] - self.terrain_z,
-                                        start_progress)
+            com_height = com_pos[2] - self.support.terrain_z
+            y, vy, ay = self._pace_sway(gait, phase, period_s, feet, com_height, start_progress)
             lateral = np.array([-math.sin(self.yaw), math.cos(self.yaw), 0.0])
             com_pos, com_vel, com_acc = com_pos + y * lateral, com_vel + vy * lateral, ay * lateral
             sway_vel, sway_pos = vy * lateral[:2], y * lateral[:2]

@@ -20,7 +20,7 @@ import dataclasses
 import numpy as np
 
 from expert.base_motion import BaseMotionConfig
-from expert.foothold_schedule import FootholdScheduler
+from expert.foothold_schedule import FootholdRules, FootholdScheduler
 from expert.footstep import FootstepPlanner
 from expert.gait_timing import GaitTimer, GaitTiming
 from expert.gaits import Gait, gait_by_name, nearest_gait
@@ -108,8 +108,9 @@ class ExpertController(Policy):
         self._timer = GaitTimer(c.start_delay_s, c.max_wait_s)
         self._legs = LegStates(c.early_touchdown_progress, self.foot_radius, c.swing)
         self._footholds = FootholdScheduler(
-            planner_by_name(planner) if isinstance(planner, str) else planner, c.replan_ticks,
-            c.freeze_progress, c.height_lock_progress, c.height_lock_tol_m)
+            planner_by_name(planner) if isinstance(planner, str) else planner,
+            FootholdRules(c.replan_ticks, c.freeze_progress, c.height_lock_progress,
+                          c.height_lock_tol_m))
         self._motion = WBCReferenceBuilder(self.robot, c.base, c.start_delay_s, c.unload_s,
                                            c.wbc, self.foot_radius)
         self._guard = GuardedWBC(self.wbc, c.max_qp_failures)

@@ -7,6 +7,8 @@ keep the old one's height: the base has no time left to adapt to another.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from expert.footstep import FootstepPlanner, FootstepState
@@ -14,26 +16,23 @@ from expert.legs import LegStates
 from gaitor_env.height_map import HeightMap
 
 
+@dataclasses.dataclass(frozen=True)
+class FootholdRules:
+    """When footholds are re-planned and which new ones are taken."""
+
+    replan_ticks: int = 8  # re-plan every this many ticks (and at every lift-off)
+    freeze_progress: float = 0.7  # a swing's foothold is fixed from this swing progress on
+    height_lock_progress: float = 0.4  # from here on a new foothold must keep the height ...
+    height_lock_tol_m: float = 0.02  # [m] ... within this
+
+
 class FootholdScheduler:
-    """Re-plans the footholds of :class:`~expert.legs.LegStates`; :meth:`reset` at every
-    episode start.
+    """Re-plans the footholds of :class:`~expert.legs.LegStates` with ``planner`` by
+    ``rules``; :meth:`reset` at every episode start."""
 
-    Args:
-        planner: the footstep planner.
-        replan_ticks: re-plan every this many ticks (and at every lift-off).
-        freeze_progress: a swing's foothold is fixed from this swing progress on.
-        height_lock_progress: from this swing progress on, a new foothold must keep the
-            current one's height ...
-        height_lock_tol_m: [m] ... within this.
-    """
-
-    def __init__(self, planner: FootstepPlanner, replan_ticks: int, freeze_progress: float,
-                 height_lock_progress: float, height_lock_tol_m: float) -> None:
+    def __init__(self, planner: FootstepPlanner, rules: FootholdRules) -> None:
         self.planner = planner
-        self.replan_ticks = replan_ticks
-        self.freeze_progress = freeze_progress
-        self.height_lock_progress = height_lock_progress
-        self.height_lock_tol_m = height_lock_tol_m
+        self.rules = rules
         self.reset()
 
     def reset(self) -> None:
@@ -44,7 +43,7 @@ class FootholdScheduler:
         """Count this tick; whether to re-plan now (a leg in ``lifted`` (4,) bool lifted off
         this tick, or the re-planning period is up)."""
         self.ticks += 1
-        return bool(lifted.any() or self.ticks % self.replan_ticks == 0)
+        return bool(lifted.any() or self.ticks % self.rules.replan_ticks == 0)
 
     def replan(self, state: FootstepState, command: np.ndarray, height_map: HeightMap,
                legs: LegStates) -> None:
@@ -58,6 +57,7 @@ class FootholdScheduler:
         """(4,) bool: the legs whose foothold may move to ``plan`` (4, 3) [m]: stance legs,
         and swinging legs before the freeze whose new foothold keeps the height once the
         height lock is on."""
-        locked = legs.swinging & (legs.progress >= self.height_lock_progress) & (
-            np.abs(plan[:, 2] - legs.footholds[:, 2]) > self.height_lock_tol_m)
-        return (~legs.swinging | (legs.progress < self.freeze_progress)) & ~locked
+        rules = self.rules
+        locked = legs.swinging & (legs.progress >= rules.height_lock_progress) & (
+            np.abs(plan[:, 2] - legs.footholds[:, 2]) > rules.height_lock_tol_m)
+        return (~legs.swinging | (legs.progress < rules.freeze_progress)) & ~locked

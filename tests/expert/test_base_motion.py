@@ -43,7 +43,8 @@ def test_base_height_keeps_every_hip_within_reach():
                              period_s=0.72, feet=feet, footholds=feet, stance=np.ones(4, bool),
                              com_offset=np.zeros(3), foot_radius_m=0.03)
     cfg = planner.config
-    hips_z = ref.base_pos[2] - np.array([1, -1, 1, -1]) * cfg.hip_x_m * math.sin(planner.pitch)
+    drop = cfg.hip_x_m * math.sin(planner.support.pitch)
+    hips_z = ref.base_pos[2] - np.array([1, -1, 1, -1]) * drop
     assert (hips_z - feet[:, 2] <= cfg.max_hip_height_m + 1e-6).all()
     assert (hips_z - feet[:, 2] >= cfg.min_hip_height_m - 1e-6).all()
 

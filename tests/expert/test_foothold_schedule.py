@@ -1,6 +1,6 @@
 import numpy as np
 
-from expert.foothold_schedule import FootholdScheduler
+from expert.foothold_schedule import FootholdRules, FootholdScheduler
 from expert.footstep import FootstepState
 from expert.gait_timing import GaitTiming
 from expert.gaits import TROT
@@ -29,8 +29,9 @@ class FlatMap:
 
 
 def scheduler(planner=None):
-    return FootholdScheduler(planner or FixedPlanner(FEET), replan_ticks=8, freeze_progress=0.7,
-                             height_lock_progress=0.4, height_lock_tol_m=0.02)
+    rules = FootholdRules(replan_ticks=8, freeze_progress=0.7, height_lock_progress=0.4,
+                          height_lock_tol_m=0.02)
+    return FootholdScheduler(planner or FixedPlanner(FEET), rules)
 
 
 def swinging_legs(progress):
