@@ -34,6 +34,36 @@ def encode_action(q_des: np.ndarray, qd_des: np.ndarray, tau_ff: np.ndarray) -> 
     return np.clip(action, -1.0, 1.0)
 
 
+class DriveCommand:
+    """:func:`decode_action` fused with the drives' set-point ``kp q_des + kd qd_des + tau_ff``.
+
+    The arithmetic is :func:`decode_action`'s and then the drives', operation by operation, so
+    the set-point is bit-identical to computing it from the decoded targets; it runs in scratch
+    buffers of its own, without allocating. ``kp`` [N·m/rad] and ``kd`` [N·m·s/rad] are the
+    drives' gains.
+    """
+
+    def __init__(self, kp: float, kd: float):
+        n = NUM_JOINTS
+        self._scales = np.repeat([Q_RANGE_RAD, QD_RANGE_RADPS, TAU_RANGE_NM], n)  # (36,)
+        self._gains = np.empty(2 * n)  # kp for the 12 targets, kd for the 12 velocities
+        self._work = np.empty(ACTION_DIM)  # scaled action, then the three terms
+        self._q, self._qd, self._tau = self._work[:n], self._work[n:2 * n], self._work[2 * n:]
+        self._q_qd = self._work[:2 * n]
+        self.set_gains(kp, kd)
+
+    def set_gains(self, kp: float, kd: float) -> None:
+        self._gains[:NUM_JOINTS], self._gains[NUM_JOINTS:] = kp, kd
+
+    def set_point(self, action: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Write the set-point (12,) [N·m] of a (36,) normalised float action into ``out``."""
+        np.multiply(self._scales, action, out=self._work)
+        np.add(NOMINAL_JOINT_POS, self._q, out=self._q)  # q_des
+        np.multiply(self._gains, self._q_qd, out=self._q_qd)  # kp q_des, kd qd_des
+        np.add(self._q, self._qd, out=out)
+        return np.add(out, self._tau, out=out)
+
+
 def decode_action(action: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(q_des, qd_des, tau_ff), each (12,), in physical units from a (36,) normalised action."""
     action = np.asarray(action, dtype=float)

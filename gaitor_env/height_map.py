@@ -66,6 +66,7 @@ class HeightMapSensor:
     def __init__(self, config: HeightMapConfig = HeightMapConfig()):
         self.config = config
         self._local = config.local_points()  # (nx, ny, 2) [m]
+        self._xs, self._ys = self._local[:, 0, 0], self._local[0, :, 1]  # (nx,), (ny,) [m]
         self._reach = float(np.linalg.norm(self._local, axis=-1).max())
 
     def world_points(self, base_xy: np.ndarray, yaw: float) -> np.ndarray:
@@ -77,7 +78,7 @@ class HeightMapSensor:
     def measure(self, terrain: TerrainSpec, base_xy: np.ndarray, yaw: float,
                 rng: np.random.Generator | None = None) -> np.ndarray:
         """(nx, ny) [m] sensed terrain heights; ``rng`` drives noise and dropout."""
-        heights = terrain.height_at_local(self._local, base_xy, yaw, self._reach)
+        heights = terrain.height_at_grid(self._xs, self._ys, base_xy, yaw, self._reach)
         cfg = self.config
         if rng is None or (cfg.noise_std_m == 0 and cfg.dropout_prob == 0):
             return heights

@@ -14,7 +14,7 @@ import numpy as np
 from gymnasium import spaces
 
 from gaitor_env import constants as C
-from gaitor_env.action import ACTION_DIM, ACTION_LAYOUT, decode_action
+from gaitor_env.action import ACTION_DIM, ACTION_LAYOUT
 from gaitor_env.commands import COMMAND_HIGH, COMMAND_LOW, CommandSchedule, random_command
 from gaitor_env.height_map import HeightMapConfig, HeightMapSensor
 from gaitor_env.rotations import quat_from_yaw, quat_mul, quat_to_matrix, roll_pitch_yaw
@@ -182,6 +182,8 @@ class GaitorPalletEnv(gym.Env):
         self._push_ticks, self._push_force = 0, np.zeros(3)  # an external push in progress
         self._renderer = None
         self._viewer = None
+        self._reward_names = {k: f"reward_{k}" for k, _ in config.reward_weights}
+        self._ones_per_leg = np.ones(C.NUM_LEGS)
 
     # --- spaces ---------------------------------------------------------------------------
 
@@ -272,35 +274,38 @@ class GaitorPalletEnv(gym.Env):
         self._push_ticks = max(1, int(round(seconds / self.config.control_dt_s)))
 
     def step(self, action: np.ndarray) -> tuple[dict, float, bool, bool, dict]:
-        q_des, qd_des, tau_ff = decode_action(self._check_action(action))
-        cfg = self.config
+        action = self._check_action(action)
         scene = self.scene
         pushing = self._push_ticks > 0
         if pushing:
             scene.set_base_force(self._push_force)
             self._push_ticks -= 1
-        clipped = scene.apply(q_des, qd_des, tau_ff)
+        clipped = scene.apply_action(action)
         if pushing and self._push_ticks == 0:
             scene.set_base_force(np.zeros(3))
         self._ticks += 1
         diverged = scene.diverged()
         obs = self._observation()
-        state = self._state
-        terms = self._reward_terms(obs, scene.foot_velocities_xy())
+        terms = self._reward_terms(obs, scene.foot_speeds_xy(self._feet))
         reward = float(sum(terms.values()))
-        reason = "diverged" if diverged else self._fall_reason(state)
-        success = bool(not reason and state.base_pos[0] >= self.terrain.goal_x)
-        terminated = bool(reason) or (success and cfg.terminate_on_success)
-        info = {f"reward_{k}": v for k, v in terms.items()}
+        x = obs["base_pos"][0].item()
+        reason = "diverged" if diverged else self._fall_reason(obs["base_pos"], *self._rpy[:2])
+        success = bool(not reason and x >= self.terrain.goal_x)
+        terminated = bool(reason) or (success and self.config.terminate_on_success)
+        names = self._reward_names
+        info = {names[k]: v for k, v in terms.items()}
         info.update(torque_clipped=clipped, success=success, termination_reason=reason,
                     diverged=diverged, shank_contact=scene.shank_contact(),
-                    distance=float(state.base_pos[0] - self.terrain.start[0]))
+                    distance=float(x - self.terrain.start[0]))
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, False, info
 
     def _check_action(self, action) -> np.ndarray:
+        """The action as a (36,) float array; a ValueError that says what is wrong with it."""
         action = np.asarray(action, dtype=float)
+        if action.shape == (ACTION_DIM,) and np.abs(action).max() <= 1.0 + 1e-6:
+            return action  # the usual case; NaN fails the comparison and is reported below
         if action.shape != (ACTION_DIM,):
             raise ValueError(f"action must have shape ({ACTION_DIM},) = {ACTION_LAYOUT}; got "
                              f"shape {action.shape}")
@@ -316,53 +321,61 @@ class GaitorPalletEnv(gym.Env):
     # --- observation, reward, termination -------------------------------------------------
 
     def _observation(self) -> dict:
-        scene = self.scene
-        state = self._state = scene.state()
-        if self._ticks % self.config.height_map_period_ticks == 0:
-            yaw = roll_pitch_yaw(state.base_quat)[2]
-            self._scan = self._sensor.measure(self.terrain, state.base_pos[:2], yaw,
-                                              self.np_random)
-            self._scan_pose = np.array([state.base_pos[0], state.base_pos[1], yaw])
+        """The observation of the current state; keeps this tick's foot positions [m] (4, 3),
+        world frame, and (roll, pitch, yaw) [rad] for the reward and the termination."""
+        scene, cfg = self.scene, self.config
+        base_pos, base_quat, lin_vel, ang_vel, joint_pos, joint_vel = scene.state_arrays()
+        self._rpy = rpy = roll_pitch_yaw(base_quat).tolist()
+        if self._ticks % cfg.height_map_period_ticks == 0:
+            self._scan = self._sensor.measure(self.terrain, base_pos[:2], rpy[2], self.np_random)
+            self._scan_pose = np.array([base_pos[0], base_pos[1], rpy[2]])
         force = scene.foot_forces()
-        t = self._ticks * self.config.control_dt_s
+        self._feet = feet = scene.foot_positions()
+        t = self._ticks * cfg.control_dt_s
         return {
-            "base_pos": state.base_pos,
-            "base_quat": state.base_quat,
-            "base_lin_vel": state.base_lin_vel,
-            "base_ang_vel": state.base_ang_vel,
-            "joint_pos": state.joint_pos,
-            "joint_vel": state.joint_vel,
+            "base_pos": base_pos,
+            "base_quat": base_quat,
+            "base_lin_vel": lin_vel,
+            "base_ang_vel": ang_vel,
+            "joint_pos": joint_pos,
+            "joint_vel": joint_vel,
             "joint_torque": scene.joint_torques(),
-            "foot_pos_base": (scene.foot_positions() - state.base_pos) @ scene.base_rotation(),
+            "foot_pos_base": np.dot(feet - base_pos, scene.base_rotation()),
             "foot_force": force,
-            "foot_contact": (force[:, 2] > self.config.contact_force_threshold_n).astype(np.int8),
+            "foot_contact": (force[:, 2] > cfg.contact_force_threshold_n).view(np.int8),
             "height_map": self._scan.copy(),
             "height_map_pose": self._scan_pose.copy(),
             "command": self.schedule.at(t),
             "time": np.array([t]),
         }
 
-    def _reward_terms(self, obs: dict, foot_vel_xy: np.ndarray) -> dict[str, float]:
+    def _reward_terms(self, obs: dict, foot_speeds: list[float]) -> dict[str, float]:
+        """Weighted reward terms of ``obs``; ``foot_speeds``: each foot's horizontal speed [m/s]
+        over the tick."""
         sigma2 = self.config.reward_tracking_sigma ** 2
-        vx, vy, yaw_rate = obs["command"][:3].tolist()
-        lin = obs["base_lin_vel"]
-        lin_err = (lin[0] - vx) ** 2 + (lin[1] - vy) ** 2
-        yaw_err = (obs["base_ang_vel"][2] - yaw_rate) ** 2
+        vx, vy, yaw_rate, *_ = obs["command"].tolist()
+        lin_x, lin_y, _ = obs["base_lin_vel"].tolist()
+        lin_err = (lin_x - vx) ** 2 + (lin_y - vy) ** 2
+        yaw_err = (obs["base_ang_vel"].tolist()[2] - yaw_rate) ** 2
         torque = obs["joint_torque"]
+        # Contact-weighted speeds, summed by the same BLAS dot as speeds @ contact would be.
+        weighted = np.array([s * c for s, c in zip(foot_speeds, obs["foot_contact"].tolist(),
+                                                   strict=True)])
         raw = {
             "tracking_lin": math.exp(-lin_err / sigma2),
             "tracking_yaw": math.exp(-yaw_err / sigma2),
             "alive": 1.0,
-            "effort": -float(torque @ torque),
-            "slip": -float(np.sqrt((foot_vel_xy ** 2).sum(axis=1)) @ obs["foot_contact"]),
+            "effort": -float(np.dot(torque, torque)),
+            "slip": -float(np.dot(weighted, self._ones_per_leg)),
         }
         return {k: w * raw[k] for k, w in self.config.reward_weights}
 
-    def _fall_reason(self, state: RobotState) -> str:
-        ground = float(self.terrain.height_at(state.base_pos[:2]))
-        if state.base_pos[2] - ground < self.config.min_base_height_m:
+    def _fall_reason(self, base_pos: np.ndarray, roll: float, pitch: float) -> str:
+        """Why the robot has fallen ("" if it has not), from its base position (3,) [m], world
+        frame, and its base roll and pitch [rad]."""
+        x, y, z = base_pos.tolist()
+        if z - self.terrain.height_at_point(x, y) < self.config.min_base_height_m:
             return "base_low"
-        roll, pitch, _ = roll_pitch_yaw(state.base_quat)
         if max(abs(roll), abs(pitch)) > self.config.max_tilt_rad:
             return "tilt"
         if self.scene.body_contact():

@@ -7,10 +7,13 @@ millisecond), so every episode simulates exactly the boxes of its :class:`Terrai
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
 from gaitor_env import constants as C
+from gaitor_env.action import DriveCommand
 from gaitor_env.robot import TERRAIN_CONAFFINITY, TERRAIN_CONTYPE, build_robot_spec, urdf_facts
 from gaitor_env.state import MujocoLayout, RobotState
 from gaitor_env.terrain import TerrainSpec
@@ -36,6 +39,9 @@ class Scene:
         self._robot_spec = self._robot(config)
         self._kp = config.kp_nm_per_rad
         self._kd = config.kd_nms_per_rad
+        self._drive_command = DriveCommand(self._kp, self._kd)
+        self._rot = np.empty((3, 3))  # scratch: the base rotation of the latest state
+        self._rot_flat = self._rot.reshape(9)
         self.set_terrain(terrain)
 
     def _robot(self, config) -> mujoco.MjSpec:
@@ -83,6 +89,7 @@ class Scene:
         self._saturation = self.torque_limits - 1e-9
         self.terrain = terrain
         self._index_geoms()
+        self._view_data()
         self._warnings = 0
         self._prev_feet = self.foot_positions()
 
@@ -98,6 +105,29 @@ class Scene:
         adr = self.layout.foot_sensor_adr
         self._force_index = adr[:, None] + np.arange(1, 4)  # (4, 3) into sensordata
         self._found_index = adr
+        self._fall_list = self._fall_geom.tolist()
+        self._shank_list = self._shank_geom.tolist()
+
+    def _view_data(self) -> None:
+        """Views into this MjData (rebuilt with it) and per-tick scratch, for the hot path."""
+        d = self.data
+        self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
+        layout = self.layout  # free joint, then the joints in JOINT_NAMES order
+        self._qpos_order = np.r_[layout.free_qpos:layout.free_qpos + 7, layout.joint_qpos]
+        self._qvel_order = np.r_[layout.free_qvel:layout.free_qvel + 6, layout.joint_qvel]
+        self._actuator_force = d.actuator_force
+        self._warning_count = d.warning.number  # (mjNWARNING,) live counters
+        self._ones_qpos, self._ones_qvel = np.ones(self.model.nq), np.ones(self.model.nv)
+        self._sites_flat = d.site_xpos.reshape(-1)
+        self._foot_flat = (3 * self.layout.foot_sites[:, None] + np.arange(3)).reshape(-1)
+        self._base_xmat = d.xmat[self.layout.base_body].reshape(3, 3)
+        adr = self.layout.foot_sensor_adr
+        contiguous = (adr == adr[0] + 4 * np.arange(C.NUM_LEGS)).all()
+        self._force_view = (d.sensordata[adr[0]:adr[0] + 16].reshape(4, 4)[:, 1:]
+                            if contiguous else None)  # (4, 3) view, or index when scattered
+        self._peaks = np.zeros((self.config.substeps, C.NUM_JOINTS))  # |torque| per substep
+        self._peak_rows = list(self._peaks)
+        self._saturation_min = float(self._saturation.min())
 
     # --- state ----------------------------------------------------------------------------
 
@@ -110,7 +140,16 @@ class Scene:
         self._prev_feet = self.foot_positions()
 
     def state(self) -> RobotState:
-        return self.layout.state(self.data.qpos, self.data.qvel)
+        return RobotState(*self.state_arrays())
+
+    def state_arrays(self) -> tuple[np.ndarray, ...]:
+        """The fields of :meth:`state` as fresh arrays, in RobotState's order, without the
+        RobotState: (base_pos (3,), base_quat (4,), base_lin_vel (3,), base_ang_vel (3,),
+        joint_pos (12,), joint_vel (12,)), same values as :meth:`MujocoLayout.state`."""
+        q, v = self._qpos[self._qpos_order], self._qvel[self._qvel_order]  # fresh copies
+        quat = q[3:7]
+        mujoco.mju_quat2Mat(self._rot_flat, quat)  # as quat_to_matrix does it
+        return q[:3], quat, np.dot(self._rot.T, v[:3]), v[3:6], q[7:], v[6:]
 
     def settle_stance(self) -> RobotState:
         """Nominal stance settled on flat ground at the origin, facing +x.
@@ -152,6 +191,7 @@ class Scene:
 
     def _set_gains(self, kp: float, kd: float) -> None:
         self._kp, self._kd = kp, kd
+        self._drive_command.set_gains(kp, kd)
         self.model.actuator_biasprm[:C.NUM_JOINTS, 1:3] = [-kp, -kd]
 
     # --- stepping -------------------------------------------------------------------------
@@ -162,16 +202,28 @@ class Scene:
         Returns:
             How many joints hit the drive limit at some physics step of the tick.
         """
-        m, d = self.model, self.data
-        self._prev_feet = self.foot_positions()
         # Actuators are the model's first 12, in JOINT_NAMES order (checked in set_terrain).
-        d.ctrl[:C.NUM_JOINTS] = self._kp * q_des + self._kd * qd_des + tau_ff
-        force = d.actuator_force
-        peak = np.zeros(C.NUM_JOINTS)
-        for _ in range(self.config.substeps):
-            mujoco.mj_step(m, d)
-            np.maximum(peak, np.abs(force), out=peak)
-        return int(np.count_nonzero(peak >= self._saturation))
+        self._ctrl[:C.NUM_JOINTS] = self._kp * q_des + self._kd * qd_des + tau_ff
+        return self._run_tick()
+
+    def apply_action(self, action: np.ndarray) -> int:
+        """:meth:`apply` of a (36,) normalised float action (:mod:`gaitor_env.action`), decoded
+        with the same arithmetic as :func:`~gaitor_env.action.decode_action`."""
+        self._drive_command.set_point(action, self._ctrl)
+        return self._run_tick()
+
+    def _run_tick(self) -> int:
+        """Step the physics through one tick of the set-point in ``ctrl``; count the joints
+        whose torque reached the drive limit at some physics step."""
+        m, d, step, force = self.model, self.data, mujoco.mj_step, self._actuator_force
+        self._prev_feet = self.foot_positions()
+        for row in self._peak_rows:
+            step(m, d)
+            row[...] = force
+        peaks = np.abs(self._peaks, out=self._peaks)
+        if peaks.max() < self._saturation_min:  # no joint near its limit: the usual tick
+            return 0
+        return int(np.count_nonzero(peaks.max(axis=0) >= self._saturation))
 
     def set_base_force(self, force_world: np.ndarray) -> None:
         """Apply a constant external force [N] (3,), world frame, at the base's origin."""
@@ -180,44 +232,66 @@ class Scene:
 
     def diverged(self) -> bool:
         """True after a NaN state or a new MuJoCo warning (MuJoCo then resets the data itself)."""
-        warnings = int(self.data.warning.number.sum())
+        warnings = sum(self._warning_count.tolist())
         new = warnings > self._warnings
         self._warnings = warnings
-        return new or not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all())
+        qpos, qvel = self._qpos, self._qvel
+        # A finite sum means every entry is finite; otherwise look closer (it may overflow).
+        if math.isfinite(np.dot(qpos, self._ones_qpos) + np.dot(qvel, self._ones_qvel)):
+            return new
+        return new or not (np.isfinite(qpos).all() and np.isfinite(qvel).all())
 
     # --- named readings -------------------------------------------------------------------
 
     def base_rotation(self) -> np.ndarray:
         """(3, 3) base-to-world rotation."""
-        return self.data.xmat[self.layout.base_body].reshape(3, 3).copy()
+        return self._base_xmat.copy()
 
     def foot_positions(self) -> np.ndarray:
         """(4, 3) [m] foot-sphere centres, world frame, LEGS order."""
-        return self.data.site_xpos[self.layout.foot_sites].copy()
+        return self._sites_flat[self._foot_flat].reshape(C.NUM_LEGS, 3)
 
-    def foot_velocities_xy(self) -> np.ndarray:
-        """(4, 2) [m/s] horizontal foot velocities over the last tick, world frame."""
-        return (self.foot_positions()[:, :2] - self._prev_feet[:, :2]) / self.config.control_dt_s
+    def foot_velocities_xy(self, feet: np.ndarray | None = None) -> np.ndarray:
+        """(4, 2) [m/s] horizontal foot velocities over the last tick, world frame; ``feet``
+        is the current :meth:`foot_positions` where the caller has it already."""
+        feet = self.foot_positions() if feet is None else feet
+        return (feet[:, :2] - self._prev_feet[:, :2]) / self.config.control_dt_s
+
+    def foot_speeds_xy(self, feet: np.ndarray) -> list[float]:
+        """Horizontal speed [m/s] of each foot over the last tick, LEGS order, from the current
+        :meth:`foot_positions` ``feet`` (4, 3): the row norms of :meth:`foot_velocities_xy`,
+        with the same arithmetic in plain floats."""
+        dt = self.config.control_dt_s
+        speeds = []
+        for (x, y, _), (x0, y0, _) in zip(feet.tolist(), self._prev_feet.tolist(), strict=True):
+            vx, vy = (x - x0) / dt, (y - y0) / dt
+            speeds.append(math.sqrt(vx * vx + vy * vy))
+        return speeds
 
     def foot_forces(self) -> np.ndarray:
         """(4, 3) [N] net contact force of the terrain on each foot sphere, world frame."""
         # MuJoCo's contact sensor reports the force of the foot on the terrain.
+        if self._force_view is not None:
+            return -self._force_view
         return -self.data.sensordata[self._force_index]
 
     def joint_torques(self) -> np.ndarray:
         """(12,) [N·m] drive torques applied in the last physics step."""
-        return self.data.actuator_force.copy()
+        return self._actuator_force.copy()
 
-    def _contact_geoms(self) -> np.ndarray:
-        return self.data.contact.geom[: self.data.ncon]
+    def _contact_pairs(self) -> list[list[int]]:
+        """(geom, geom) ids of the current contacts."""
+        return self.data.contact.geom[: self.data.ncon].tolist()
 
     def body_contact(self) -> bool:
         """True while the base or a thigh (with its knee drive) touches the terrain."""
-        return bool(self._fall_geom[self._contact_geoms()].any())
+        fall = self._fall_list
+        return any(fall[a] or fall[b] for a, b in self._contact_pairs())
 
     def shank_contact(self) -> int:
         """Number of contacts between the terrain and a shank or foot adapter (not the sphere)."""
-        return int(self._shank_geom[self._contact_geoms()].any(axis=1).sum())
+        shank = self._shank_list
+        return sum(1 for a, b in self._contact_pairs() if shank[a] or shank[b])
 
     def tracking_camera(self) -> mujoco.MjvCamera:
         cam = mujoco.MjvCamera()

@@ -245,22 +245,53 @@ class TerrainSpec:
         if not self.pallets:
             return np.zeros(xy.shape[:-1])
         if xy.shape == (2,):  # one point, as the env asks every tick
-            return np.asarray(self.height_at_local(np.zeros(2), xy, 0.0, 0.0))
+            return np.asarray(self.height_at_point(float(xy[0]), float(xy[1])))
         ox, oy = self._local(xy)
         heights = self._arrays[4].reshape((-1,) + (1,) * (xy.ndim - 1))
         inside = (ox <= 0) & (oy <= 0)
         return np.max(np.where(inside, heights, 0.0), axis=0)
+
+    @functools.cached_property
+    def _boxes(self) -> tuple[tuple[float, ...], ...]:
+        """Per pallet: centre x, y [m], half length, half width [m], cos and sin of its yaw,
+        its half diagonal [m] and its height [m]."""
+        return tuple((p.center[0], p.center[1], p.size[0] / 2, p.size[1] / 2, math.cos(p.yaw),
+                      math.sin(p.yaw), math.hypot(p.size[0] / 2, p.size[1] / 2), p.height)
+                     for p in self.pallets)
+
+    def height_at_point(self, x: float, y: float) -> float:
+        """Exact terrain height [m] at the world point (``x``, ``y``) [m]: :meth:`height_at`
+        of one point, in plain floats with the same arithmetic (the env's per-tick query)."""
+        height = 0.0
+        for cx, cy, hx, hy, cos, sin, half_diagonal, top in self._boxes:
+            dx, dy = x - cx, y - cy
+            if math.hypot(dx, dy) > half_diagonal:
+                continue
+            if abs(cos * dx + sin * dy) <= hx and abs(-sin * dx + cos * dy) <= hy:
+                height = max(height, top)
+        return height
 
     def height_at_local(self, local_xy: np.ndarray, origin_xy: np.ndarray, yaw: float,
                         reach: float) -> np.ndarray:
         """Exact heights [m] at world points ``origin + R(yaw) @ local`` for ``local_xy`` (..., 2).
 
         Same values as :meth:`height_at`, computed pallet by pallet in each pallet's frame and
-        skipping pallets farther than ``reach`` (the largest ``|local_xy|``) from the origin:
-        the fast path of the height-map sensor.
+        skipping pallets farther than ``reach`` (the largest ``|local_xy|``) from the origin.
         """
-        lx0, ly0 = local_xy[..., 0], local_xy[..., 1]
-        heights = np.zeros(lx0.shape)
+        return self._heights_in_frame(local_xy[..., 0], local_xy[..., 1], origin_xy, yaw, reach)
+
+    def height_at_grid(self, xs: np.ndarray, ys: np.ndarray, origin_xy: np.ndarray, yaw: float,
+                       reach: float) -> np.ndarray:
+        """(nx, ny) :meth:`height_at_local` of the grid ``local[i, j] = (xs[i], ys[j])`` [m]
+        (xs (nx,), ys (ny,)): the same values, each pallet's rotation applied to the grid's
+        rows and columns once (the fast path of the height-map sensor)."""
+        return self._heights_in_frame(xs[:, None], ys[None, :], origin_xy, yaw, reach)
+
+    def _heights_in_frame(self, lx0: np.ndarray, ly0: np.ndarray, origin_xy: np.ndarray,
+                          yaw: float, reach: float) -> np.ndarray:
+        """Heights [m] at ``origin + R(yaw) @ (lx0, ly0)`` for local x and y arrays [m] that
+        broadcast against each other."""
+        heights = np.zeros(np.broadcast_shapes(np.shape(lx0), np.shape(ly0)))
         ox, oy = float(origin_xy[0]), float(origin_xy[1])
         for p in self.pallets:
             dx, dy = ox - p.center[0], oy - p.center[1]
@@ -273,7 +304,7 @@ class TerrainSpec:
             px, py = cp * dx + sp * dy, -sp * dx + cp * dy
             inside = ((np.abs(cr * lx0 - sr * ly0 + px) <= hx)
                       & (np.abs(sr * lx0 + cr * ly0 + py) <= hy))
-            heights[inside] = np.maximum(heights[inside], p.height)
+            np.maximum(heights, p.height, out=heights, where=inside)
         return heights
 
     def edge_distance(self, xy: np.ndarray) -> np.ndarray:
