@@ -34,6 +34,27 @@ def encode_action(q_des: np.ndarray, qd_des: np.ndarray, tau_ff: np.ndarray) -> 
     return np.clip(action, -1.0, 1.0)
 
 
+def checked_action(action, scratch: np.ndarray | None = None) -> np.ndarray:
+    """``action`` as a (36,) float array, or a ValueError that says what is wrong with it (its
+    shape, non-finite entries, entries outside [-1, 1]); ``scratch``: a (36,) buffer to use."""
+    action = np.asarray(action, dtype=float)
+    if action.shape == (ACTION_DIM,):
+        size = np.abs(action, out=scratch)
+        if size[size.argmax()] <= 1.0 + 1e-6:  # the usual case (NaN fails, reported below)
+            return action
+    if action.shape != (ACTION_DIM,):
+        raise ValueError(f"action must have shape ({ACTION_DIM},) = {ACTION_LAYOUT}; got "
+                         f"shape {action.shape}")
+    if not np.isfinite(action).all():
+        bad = np.flatnonzero(~np.isfinite(action)).tolist()
+        raise ValueError(f"action has non-finite entries at indices {bad} ({ACTION_LAYOUT})")
+    if np.abs(action).max() > 1.0 + 1e-6:
+        bad = np.flatnonzero(np.abs(action) > 1.0 + 1e-6).tolist()
+        raise ValueError(f"action entries {bad} lie outside [-1, 1] ({ACTION_LAYOUT}); build "
+                         "actions with gaitor_env.action.encode_action")
+    return action
+
+
 class DriveCommand:
     """:func:`decode_action` fused with the drives' set-point ``kp q_des + kd qd_des + tau_ff``.
 

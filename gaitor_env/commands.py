@@ -100,6 +100,7 @@ class CommandSchedule:
                              f"{self.interpolation!r}")
         table = np.stack([c.as_array() for c in self.commands])  # (K, 5)
         object.__setattr__(self, "_table", table)
+        object.__setattr__(self, "_first", table[0])
 
     @classmethod
     def constant(cls, command: Command) -> CommandSchedule:
@@ -131,7 +132,7 @@ class CommandSchedule:
     def at(self, t: float) -> np.ndarray:
         """(5,) command entries [vx, vy, yaw_rate, gait, cadence] in force at time ``t`` [s]."""
         if len(self.times) == 1:
-            return self._table[0].copy()
+            return self._first.copy()
         k = max(int(np.searchsorted(self.times, t, side="right")) - 1, 0)
         before_first = t < self.times[0]  # held, not extrapolated backwards
         if self.interpolation == "hold" or k == len(self.times) - 1 or before_first:

@@ -14,7 +14,7 @@ import numpy as np
 from gymnasium import spaces
 
 from gaitor_env import constants as C
-from gaitor_env.action import ACTION_DIM, ACTION_LAYOUT
+from gaitor_env.action import ACTION_DIM, checked_action
 from gaitor_env.commands import COMMAND_HIGH, COMMAND_LOW, CommandSchedule, random_command
 from gaitor_env.height_map import HeightMapConfig, HeightMapSensor
 from gaitor_env.rotations import quat_from_yaw, quat_mul, quat_to_matrix, roll_pitch_yaw
@@ -184,6 +184,7 @@ class GaitorPalletEnv(gym.Env):
         self._viewer = None
         self._reward_names = {k: f"reward_{k}" for k, _ in config.reward_weights}
         self._ones_per_leg = np.ones(C.NUM_LEGS)
+        self._action_size = np.empty(ACTION_DIM)  # scratch: |action|
 
     # --- spaces ---------------------------------------------------------------------------
 
@@ -288,8 +289,8 @@ class GaitorPalletEnv(gym.Env):
         obs = self._observation()
         terms = self._reward_terms(obs, scene.foot_speeds_xy(self._feet))
         reward = float(sum(terms.values()))
-        x = obs["base_pos"][0].item()
-        reason = "diverged" if diverged else self._fall_reason(obs["base_pos"], *self._rpy[:2])
+        x, y, z = obs["base_pos"].tolist()
+        reason = "diverged" if diverged else self._fall_reason(x, y, z, *self._rpy[:2])
         success = bool(not reason and x >= self.terrain.goal_x)
         terminated = bool(reason) or (success and self.config.terminate_on_success)
         names = self._reward_names
@@ -302,21 +303,7 @@ class GaitorPalletEnv(gym.Env):
         return obs, reward, terminated, False, info
 
     def _check_action(self, action) -> np.ndarray:
-        """The action as a (36,) float array; a ValueError that says what is wrong with it."""
-        action = np.asarray(action, dtype=float)
-        if action.shape == (ACTION_DIM,) and np.abs(action).max() <= 1.0 + 1e-6:
-            return action  # the usual case; NaN fails the comparison and is reported below
-        if action.shape != (ACTION_DIM,):
-            raise ValueError(f"action must have shape ({ACTION_DIM},) = {ACTION_LAYOUT}; got "
-                             f"shape {action.shape}")
-        if not np.isfinite(action).all():
-            bad = np.flatnonzero(~np.isfinite(action)).tolist()
-            raise ValueError(f"action has non-finite entries at indices {bad} ({ACTION_LAYOUT})")
-        if np.abs(action).max() > 1.0 + 1e-6:
-            bad = np.flatnonzero(np.abs(action) > 1.0 + 1e-6).tolist()
-            raise ValueError(f"action entries {bad} lie outside [-1, 1] ({ACTION_LAYOUT}); build "
-                             "actions with gaitor_env.action.encode_action")
-        return action
+        return checked_action(action, self._action_size)
 
     # --- observation, reward, termination -------------------------------------------------
 
@@ -329,8 +316,7 @@ class GaitorPalletEnv(gym.Env):
         if self._ticks % cfg.height_map_period_ticks == 0:
             self._scan = self._sensor.measure(self.terrain, base_pos[:2], rpy[2], self.np_random)
             self._scan_pose = np.array([base_pos[0], base_pos[1], rpy[2]])
-        force = scene.foot_forces()
-        self._feet = feet = scene.foot_positions()
+        self._feet, feet_base = scene.feet_in_base()
         t = self._ticks * cfg.control_dt_s
         return {
             "base_pos": base_pos,
@@ -340,9 +326,9 @@ class GaitorPalletEnv(gym.Env):
             "joint_pos": joint_pos,
             "joint_vel": joint_vel,
             "joint_torque": scene.joint_torques(),
-            "foot_pos_base": np.dot(feet - base_pos, scene.base_rotation()),
-            "foot_force": force,
-            "foot_contact": (force[:, 2] > cfg.contact_force_threshold_n).view(np.int8),
+            "foot_pos_base": feet_base,
+            "foot_force": scene.foot_forces(),
+            "foot_contact": scene.foot_contact(),
             "height_map": self._scan.copy(),
             "height_map_pose": self._scan_pose.copy(),
             "command": self.schedule.at(t),
@@ -365,15 +351,14 @@ class GaitorPalletEnv(gym.Env):
             "tracking_lin": math.exp(-lin_err / sigma2),
             "tracking_yaw": math.exp(-yaw_err / sigma2),
             "alive": 1.0,
-            "effort": -float(np.dot(torque, torque)),
-            "slip": -float(np.dot(weighted, self._ones_per_leg)),
+            "effort": -float(torque.dot(torque)),
+            "slip": -float(weighted.dot(self._ones_per_leg)),
         }
         return {k: w * raw[k] for k, w in self.config.reward_weights}
 
-    def _fall_reason(self, base_pos: np.ndarray, roll: float, pitch: float) -> str:
-        """Why the robot has fallen ("" if it has not), from its base position (3,) [m], world
-        frame, and its base roll and pitch [rad]."""
-        x, y, z = base_pos.tolist()
+    def _fall_reason(self, x: float, y: float, z: float, roll: float, pitch: float) -> str:
+        """Why the robot has fallen ("" if it has not), from its base position ``x, y, z`` [m],
+        world frame, and its base roll and pitch [rad]."""
         if z - self.terrain.height_at_point(x, y) < self.config.min_base_height_m:
             return "base_low"
         if max(abs(roll), abs(pitch)) > self.config.max_tilt_rad:

@@ -41,7 +41,7 @@ class Scene:
         self._kd = config.kd_nms_per_rad
         self._drive_command = DriveCommand(self._kp, self._kd)
         self._rot = np.empty((3, 3))  # scratch: the base rotation of the latest state
-        self._rot_flat = self._rot.reshape(9)
+        self._rot_flat, self._rot_T = self._rot.reshape(9), self._rot.T
         self.set_terrain(terrain)
 
     def _robot(self, config) -> mujoco.MjSpec:
@@ -117,16 +117,22 @@ class Scene:
         self._qvel_order = np.r_[layout.free_qvel:layout.free_qvel + 6, layout.joint_qvel]
         self._actuator_force = d.actuator_force
         self._warning_count = d.warning.number  # (mjNWARNING,) live counters
-        self._ones_qpos, self._ones_qvel = np.ones(self.model.nq), np.ones(self.model.nv)
         self._sites_flat = d.site_xpos.reshape(-1)
         self._foot_flat = (3 * self.layout.foot_sites[:, None] + np.arange(3)).reshape(-1)
         self._base_xmat = d.xmat[self.layout.base_body].reshape(3, 3)
         adr = self.layout.foot_sensor_adr
         contiguous = (adr == adr[0] + 4 * np.arange(C.NUM_LEGS)).all()
-        self._force_view = (d.sensordata[adr[0]:adr[0] + 16].reshape(4, 4)[:, 1:]
-                            if contiguous else None)  # (4, 3) view, or index when scattered
+        slots = d.sensordata[adr[0]:adr[0] + 4 * C.NUM_LEGS].reshape(C.NUM_LEGS, 4)
+        # (found, fx, fy, fz) per foot; None: scattered slots, read through the indices
+        self._force_view = slots[:, 1:] if contiguous else None  # (4, 3)
+        self._found_view = slots[:, 0] if contiguous else None  # (4,) contacts per foot sphere
+        self._sensor_z = slots[:, 3] if contiguous else None  # (4,) minus the normal forces
+        self._contact_limit = np.array(-self.config.contact_force_threshold_n)
+        self._int8 = np.dtype(np.int8)
+        self._base_tiled = np.tile(np.arange(layout.free_qpos, layout.free_qpos + 3), C.NUM_LEGS)
         self._peaks = np.zeros((self.config.substeps, C.NUM_JOINTS))  # |torque| per substep
         self._peak_rows = list(self._peaks)
+        self._peaks_flat = self._peaks.reshape(-1)
         self._saturation_min = float(self._saturation.min())
 
     # --- state ----------------------------------------------------------------------------
@@ -149,7 +155,7 @@ class Scene:
         q, v = self._qpos[self._qpos_order], self._qvel[self._qvel_order]  # fresh copies
         quat = q[3:7]
         mujoco.mju_quat2Mat(self._rot_flat, quat)  # as quat_to_matrix does it
-        return q[:3], quat, np.dot(self._rot.T, v[:3]), v[3:6], q[7:], v[6:]
+        return q[:3], quat, self._rot_T.dot(v[:3]), v[3:6], q[7:], v[6:]
 
     def settle_stance(self) -> RobotState:
         """Nominal stance settled on flat ground at the origin, facing +x.
@@ -220,10 +226,10 @@ class Scene:
         for row in self._peak_rows:
             step(m, d)
             row[...] = force
-        peaks = np.abs(self._peaks, out=self._peaks)
-        if peaks.max() < self._saturation_min:  # no joint near its limit: the usual tick
+        flat = np.abs(self._peaks_flat, out=self._peaks_flat)
+        if flat[flat.argmax()] < self._saturation_min:  # no joint near its limit (NaN: look)
             return 0
-        return int(np.count_nonzero(peaks.max(axis=0) >= self._saturation))
+        return int(np.count_nonzero(np.maximum.reduce(self._peaks) >= self._saturation))
 
     def set_base_force(self, force_world: np.ndarray) -> None:
         """Apply a constant external force [N] (3,), world frame, at the base's origin."""
@@ -237,7 +243,7 @@ class Scene:
         self._warnings = warnings
         qpos, qvel = self._qpos, self._qvel
         # A finite sum means every entry is finite; otherwise look closer (it may overflow).
-        if math.isfinite(np.dot(qpos, self._ones_qpos) + np.dot(qvel, self._ones_qvel)):
+        if math.isfinite(sum(qpos.tolist()) + sum(qvel.tolist())):
             return new
         return new or not (np.isfinite(qpos).all() and np.isfinite(qvel).all())
 
@@ -256,6 +262,21 @@ class Scene:
         is the current :meth:`foot_positions` where the caller has it already."""
         feet = self.foot_positions() if feet is None else feet
         return (feet[:, :2] - self._prev_feet[:, :2]) / self.config.control_dt_s
+
+    def feet_in_base(self) -> tuple[np.ndarray, np.ndarray]:
+        """(:meth:`foot_positions` (4, 3) [m], world frame, the same points relative to the base
+        origin in the base frame (4, 3) [m]): ``(feet - base_pos) @ base_rotation()``."""
+        flat = self._sites_flat[self._foot_flat]  # (12,)
+        relative = np.subtract(flat, self._qpos[self._base_tiled]).reshape(C.NUM_LEGS, 3)
+        return flat.reshape(C.NUM_LEGS, 3), relative.dot(self._base_xmat.copy())
+
+    def foot_contact(self) -> np.ndarray:
+        """(4,) int8, 1 where a foot's normal contact force exceeds the configured threshold."""
+        if self._force_view is None:
+            force_z = self.foot_forces()[:, 2]
+            return (force_z > self.config.contact_force_threshold_n).view(np.int8)
+        # -f_z > t exactly when f_z < -t: the sensor reports minus the force on the foot.
+        return np.less(self._sensor_z, self._contact_limit).view(self._int8)
 
     def foot_speeds_xy(self, feet: np.ndarray) -> list[float]:
         """Horizontal speed [m/s] of each foot over the last tick, LEGS order, from the current
@@ -280,7 +301,13 @@ class Scene:
         return self._actuator_force.copy()
 
     def _contact_pairs(self) -> list[list[int]]:
-        """(geom, geom) ids of the current contacts."""
+        """(geom, geom) ids of the current contacts; none where every contact is one of a foot
+        sphere, which neither :meth:`body_contact` nor :meth:`shank_contact` counts."""
+        found = self._found_view
+        # Each contact pairs the terrain with one robot geom, and the foot sensors count the
+        # foot spheres' contacts: equal totals leave no other contact to look at.
+        if found is not None and self.data.ncon == sum(found.tolist()):
+            return []
         return self.data.contact.geom[: self.data.ncon].tolist()
 
     def body_contact(self) -> bool:

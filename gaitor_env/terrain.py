@@ -24,6 +24,7 @@ import numpy as np
 MAX_PALLET_HEIGHT_M = 0.125
 START_FOOTPRINT_HALF_M = (0.6, 0.4)  # half length / width of the robot's stance footprint [m]
 _OVERLAP_TOL_M = 1e-9
+_SKIP_MARGIN_M = 1e-6  # a box this close to a query point is tested point by point
 
 
 def _number(value: Any, field: str) -> float:
@@ -101,6 +102,17 @@ def _footprints_overlap(a: np.ndarray, b: np.ndarray) -> bool:
                     pb.max() <= pa.min() + _OVERLAP_TOL_M * scale:
                 return False
     return True
+
+
+def _misses(px: float, py: float, hx: float, hy: float, cos: float, sin: float,
+            extent: tuple[float, float]) -> bool:
+    """Whether no point ``(cos lx - sin ly + px, sin lx + cos ly + py)`` with ``|lx|, |ly|``
+    within ``extent`` [m] can lie on the box ``|x| <= hx, |y| <= hy`` [m], with a margin far
+    beyond rounding: skipping such a box changes no height."""
+    ex, ey = extent
+    reach_x = abs(cos) * ex + abs(sin) * ey + _SKIP_MARGIN_M
+    reach_y = abs(sin) * ex + abs(cos) * ey + _SKIP_MARGIN_M
+    return abs(px) > hx + reach_x or abs(py) > hy + reach_y
 
 
 @dataclasses.dataclass(frozen=True)
@@ -278,20 +290,26 @@ class TerrainSpec:
         Same values as :meth:`height_at`, computed pallet by pallet in each pallet's frame and
         skipping pallets farther than ``reach`` (the largest ``|local_xy|``) from the origin.
         """
-        return self._heights_in_frame(local_xy[..., 0], local_xy[..., 1], origin_xy, yaw, reach)
+        lx0, ly0 = local_xy[..., 0], local_xy[..., 1]
+        return self._heights_in_frame(lx0, ly0, lx0.shape, origin_xy, yaw, reach)
 
     def height_at_grid(self, xs: np.ndarray, ys: np.ndarray, origin_xy: np.ndarray, yaw: float,
                        reach: float) -> np.ndarray:
         """(nx, ny) :meth:`height_at_local` of the grid ``local[i, j] = (xs[i], ys[j])`` [m]
         (xs (nx,), ys (ny,)): the same values, each pallet's rotation applied to the grid's
-        rows and columns once (the fast path of the height-map sensor)."""
-        return self._heights_in_frame(xs[:, None], ys[None, :], origin_xy, yaw, reach)
+        rows and columns once, and pallets that miss the grid's rectangle skipped (the fast
+        path of the height-map sensor)."""
+        extent = (max(map(abs, xs.tolist())), max(map(abs, ys.tolist())))
+        return self._heights_in_frame(xs[:, None], ys[None, :], (len(xs), len(ys)), origin_xy,
+                                      yaw, reach, extent)
 
-    def _heights_in_frame(self, lx0: np.ndarray, ly0: np.ndarray, origin_xy: np.ndarray,
-                          yaw: float, reach: float) -> np.ndarray:
+    def _heights_in_frame(self, lx0: np.ndarray, ly0: np.ndarray, shape: tuple[int, ...],
+                          origin_xy: np.ndarray, yaw: float, reach: float,
+                          extent: tuple[float, float] | None = None) -> np.ndarray:
         """Heights [m] at ``origin + R(yaw) @ (lx0, ly0)`` for local x and y arrays [m] that
-        broadcast against each other."""
-        heights = np.zeros(np.broadcast_shapes(np.shape(lx0), np.shape(ly0)))
+        broadcast to ``shape``; ``extent``: bounds (max |lx0|, max |ly0|) [m], if known, to
+        skip the pallets that no point can reach."""
+        heights = np.zeros(shape)
         ox, oy = float(origin_xy[0]), float(origin_xy[1])
         for p in self.pallets:
             dx, dy = ox - p.center[0], oy - p.center[1]
@@ -302,6 +320,8 @@ class TerrainSpec:
             rel = yaw - p.yaw
             cr, sr = math.cos(rel), math.sin(rel)
             px, py = cp * dx + sp * dy, -sp * dx + cp * dy
+            if extent is not None and _misses(px, py, hx, hy, cr, sr, extent):
+                continue
             inside = ((np.abs(cr * lx0 - sr * ly0 + px) <= hx)
                       & (np.abs(sr * lx0 + cr * ly0 + py) <= hy))
             np.maximum(heights, p.height, out=heights, where=inside)
