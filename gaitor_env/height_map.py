@@ -14,10 +14,13 @@ grid, so they use perception, never the true terrain.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
 from gaitor_env.terrain import TerrainSpec
+
+FEW_POINTS = 32  # height queries of up to this many points run in plain floats
 
 
 @dataclasses.dataclass(frozen=True)
@@ -130,6 +133,7 @@ class HeightMap:
         self.yaw = float(yaw)
         self.config = config
         self._ranges: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._turn_yaw, self._turn = None, (0.0, 0.0)  # yaw [rad] and its (cos, sin)
 
     @classmethod
     def from_observation(cls, obs: dict,
@@ -172,20 +176,55 @@ class HeightMap:
                 np.minimum(low, window, out=low)
         return low, high
 
+    def _cos_sin(self) -> tuple[float, float]:
+        """(cos, sin) of the map's yaw, computed once per yaw."""
+        if self._turn_yaw != self.yaw:
+            c, s = np.cos(self.yaw), np.sin(self.yaw)
+            self._turn_yaw, self._turn = self.yaw, (float(c), float(s))
+        return self._turn
+
     def _interpolate(self, grid: np.ndarray, xy: np.ndarray) -> np.ndarray:
         xy = np.asarray(xy, dtype=float)
-        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        c, s = self._cos_sin()
+        if 0 < xy.size <= 2 * FEW_POINTS and xy.shape[-1] == 2:
+            few = self._interpolate_few(grid, xy, c, s)
+            if few is not None:
+                return few
         dx, dy = xy[..., 0] - self.base_xy[0], xy[..., 1] - self.base_xy[1]
         x0, y0 = self.config.origin
         res = self.config.resolution_m
         nx, ny = self.heights.shape
-        u = np.clip((c * dx + s * dy - x0) / res, 0, nx - 1)
-        v = np.clip((-s * dx + c * dy - y0) / res, 0, ny - 1)
+        # maximum then minimum: np.clip's values, as the offsets are never -0.0 (x0, y0 < 0)
+        u = np.minimum(np.maximum((c * dx + s * dy - x0) / res, 0.0), nx - 1)
+        v = np.minimum(np.maximum((-s * dx + c * dy - y0) / res, 0.0), ny - 1)
         i, j = np.minimum(u.astype(int), nx - 2), np.minimum(v.astype(int), ny - 2)
         fu, fv = u - i, v - j
+        gu, gv = 1 - fu, 1 - fv
         h = grid
-        return ((1 - fu) * (1 - fv) * h[i, j] + fu * (1 - fv) * h[i + 1, j]
-                + (1 - fu) * fv * h[i, j + 1] + fu * fv * h[i + 1, j + 1])
+        return (gu * gv * h[i, j] + fu * gv * h[i + 1, j]
+                + gu * fv * h[i, j + 1] + fu * fv * h[i + 1, j + 1])
+
+    def _interpolate_few(self, grid: np.ndarray, xy: np.ndarray, c: float,
+                         s: float) -> np.ndarray | None:
+        """:meth:`_interpolate` of a few points in plain floats, operation by operation the
+        same; None when an offset is not finite (the array path then decides)."""
+        bx, by = self.base_xy.tolist()
+        x0, y0 = self.config.origin
+        res = self.config.resolution_m
+        nx, ny = self.heights.shape
+        out = []
+        for px, py in xy.reshape(-1, 2).tolist():
+            dx, dy = px - bx, py - by
+            u, v = (c * dx + s * dy - x0) / res, (-s * dx + c * dy - y0) / res
+            if not (math.isfinite(u) and math.isfinite(v)):
+                return None
+            u, v = min(max(u, 0.0), nx - 1.0), min(max(v, 0.0), ny - 1.0)
+            i, j = min(int(u), nx - 2), min(int(v), ny - 2)
+            fu, fv = u - i, v - j
+            out.append((1 - fu) * (1 - fv) * grid.item(i, j) + fu * (1 - fv) * grid.item(i + 1, j)
+                       + (1 - fu) * fv * grid.item(i, j + 1)
+                       + fu * fv * grid.item(i + 1, j + 1))
+        return np.array(out).reshape(xy.shape[:-1])
 
 
 class HeightMapCache:

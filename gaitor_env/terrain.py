@@ -310,6 +310,7 @@ class TerrainSpec:
         broadcast to ``shape``; ``extent``: bounds (max |lx0|, max |ly0|) [m], if known, to
         skip the pallets that no point can reach."""
         heights = np.zeros(shape)
+        work = None  # scratch, allocated for the first pallet in reach
         ox, oy = float(origin_xy[0]), float(origin_xy[1])
         for p in self.pallets:
             dx, dy = ox - p.center[0], oy - p.center[1]
@@ -322,8 +323,15 @@ class TerrainSpec:
             px, py = cp * dx + sp * dy, -sp * dx + cp * dy
             if extent is not None and _misses(px, py, hx, hy, cr, sr, extent):
                 continue
-            inside = ((np.abs(cr * lx0 - sr * ly0 + px) <= hx)
-                      & (np.abs(sr * lx0 + cr * ly0 + py) <= hy))
+            if work is None:
+                work, inside, across = np.empty(shape), np.empty(shape, bool), np.empty(shape, bool)
+            # inside: |cr lx0 - sr ly0 + px| <= hx and |sr lx0 + cr ly0 + py| <= hy, in place
+            np.subtract(cr * lx0, sr * ly0, out=work)
+            work += px
+            np.less_equal(np.abs(work, out=work), hx, out=inside)
+            np.add(sr * lx0, cr * ly0, out=work)
+            work += py
+            inside &= np.less_equal(np.abs(work, out=work), hy, out=across)
             np.maximum(heights, p.height, out=heights, where=inside)
         return heights
 
