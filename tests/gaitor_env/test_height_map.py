@@ -84,3 +84,22 @@ def test_map_and_its_queries_match_the_exact_terrain_at_a_heading(yaw):
     exact = STEP.height_at(world[clear])
     assert 0.2 < exact.mean() / 0.12 < 0.8  # both the ground and the pallet are queried
     np.testing.assert_allclose(hmap.height_at(world[clear]), exact, atol=1e-9)
+
+
+def test_a_query_with_a_missing_coordinate_fails_as_before_at_any_size():
+    hmap = HeightMap(np.zeros(HeightMapConfig().shape), np.zeros(2), 0.3)
+    for n in (1, 4, 100):  # the plain-float path and the array path
+        xy = np.zeros((n, 2))
+        xy[0, 1] = np.nan
+        with pytest.raises(IndexError), pytest.warns(RuntimeWarning, match="invalid value"):
+            hmap.height_at(xy)
+
+
+def test_the_map_answers_for_its_yaw_when_the_yaw_changes():
+    heights = np.zeros(HeightMapConfig().shape)
+    heights[-1] = 0.1  # the front row
+    hmap = HeightMap(heights, np.zeros(2), 0.0)
+    assert float(hmap.height_at(np.array([0.8, 0.0]))) == 0.1
+    hmap.yaw = np.pi / 2  # now the front row lies at +y
+    assert float(hmap.height_at(np.array([0.8, 0.0]))) == 0.0
+    assert float(hmap.height_at(np.array([0.0, 0.8]))) == 0.1

@@ -18,7 +18,7 @@ import numpy as np
 from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
-from gaitor_env.height_map import HeightMap, HeightMapConfig, HeightMapSensor
+from gaitor_env.height_map import FEW_POINTS, HeightMap, HeightMapConfig, HeightMapSensor
 from gaitor_env.terrain import TerrainSpec
 
 CONFIG = HeightMapConfig()
@@ -143,3 +143,20 @@ def test_a_point_beyond_the_map_reads_the_nearest_border_cell(seed, x, y, yaw, s
     assume(np.abs(local - inside).max() > 1e-6)
     np.testing.assert_allclose(hmap.height_at(to_world(local, base, yaw)),
                                hmap.height_at(to_world(inside, base, yaw)), atol=1e-12)
+
+
+@given(SEED, BASE_X, BASE_Y, YAW, st.floats(0.1, 3.0))
+def test_a_few_points_read_what_a_large_query_reads_bit_for_bit(seed, x, y, yaw, spread):
+    rng = np.random.default_rng(seed)
+    base = np.array([x, y])
+    hmap = HeightMap(rng.uniform(-0.2, 0.2, (NX, NY)), base, yaw, CONFIG)
+    many = base + rng.normal(0, spread, (3 * FEW_POINTS, 2))  # inside, on and past the border
+    large = hmap.height_at(many)
+    for part in (many[:4], many[4:5].reshape(1, 1, 2), many[5], many[6:6 + FEW_POINTS]):
+        few = hmap.height_at(part)
+        assert few.shape == part.shape[:-1] and few.dtype == np.float64
+        i = int(np.flatnonzero((many == part.reshape(-1, 2)[0]).all(axis=1))[0])
+        np.testing.assert_array_equal(few.reshape(-1), large[i:i + few.size])
+    low, high = hmap.local_span_at(many, 0.08)
+    np.testing.assert_array_equal(hmap.local_span_at(many[:4], 0.08)[0], low[:4])
+    np.testing.assert_array_equal(hmap.local_span_at(many[:4], 0.08)[1], high[:4])

@@ -268,3 +268,26 @@ def test_tilt_and_body_contact_terminate_with_their_reason(roll_pitch, height_m,
     _, _, terminated, _, info = placed(env, roll_pitch, height_m)
     assert info["termination_reason"] == reason and terminated == bool(reason)
     assert env.scene.body_contact() == (reason == "body_contact")
+
+
+def test_reward_terms_are_the_documented_ones(rng):
+    env = make(terrain=STEP_COURSE, command={"vx": 0.4, "vy": 0.1, "yaw_rate": 0.2,
+                                             "gait": 1.0}).unwrapped
+    env.reset(seed=0)
+    for tick in range(120):
+        before = env.scene.foot_positions()
+        obs, reward, _, _, info = env.step(np.clip(STAND + rng.normal(0, 0.05, ACTION_DIM), -1, 1))
+        speed = np.linalg.norm((env.scene.foot_positions() - before)[:, :2], axis=1) / 0.0025
+        lin, yaw_rate = obs["base_lin_vel"], obs["base_ang_vel"][2]
+        expected = {
+            "tracking_lin": np.exp(-((lin[0] - 0.4) ** 2 + (lin[1] - 0.1) ** 2) / 0.25 ** 2),
+            "tracking_yaw": 0.5 * np.exp(-(yaw_rate - 0.2) ** 2 / 0.25 ** 2),
+            "alive": 0.5,
+            "effort": -2e-5 * np.sum(obs["joint_torque"] ** 2),
+            "slip": -0.5 * np.sum(speed * obs["foot_contact"]),
+        }
+        for key, value in expected.items():
+            assert info[f"reward_{key}"] == pytest.approx(value, rel=1e-12, abs=1e-15), key
+        assert reward == pytest.approx(sum(expected.values()), rel=1e-12)
+        if tick == 119:
+            assert obs["foot_contact"].sum() >= 2 and info["reward_slip"] < 0

@@ -129,3 +129,14 @@ def test_pallets_side_by_side_across_the_course_do_not_overlap():
     with pytest.raises(ValueError, match="overlap"):
         TerrainSpec(pallets=(one, Pallet((1.8, 0.3), (0.5, 0.5), 0.1, yaw=np.pi / 4)),
                     goal_x=4.0)
+
+
+def test_a_pallet_touching_the_scan_rectangle_is_on_its_edge_cells():
+    # The pallet starts at x = 0.8, the scan's last row: that row reads it, the next misses.
+    xs, ys = np.linspace(-0.8, 0.8, 41), np.linspace(-0.5, 0.5, 26)
+    touching = TerrainSpec(pallets=(Pallet((1.3, 0.0), (1.0, 1.0), 0.1),), goal_x=3.0)
+    grid = touching.height_at_grid(xs, ys, np.zeros(2), 0.0, reach=2.0)
+    assert (grid[-1] == 0.1).all() and not grid[:-1].any()
+    apart = TerrainSpec(pallets=(Pallet((1.31, 0.0), (1.0, 1.0), 0.1),), goal_x=3.0)
+    assert not apart.height_at_grid(xs, ys, np.zeros(2), 0.0, reach=2.0).any()
+    assert touching.height_at_point(0.8, 0.0) == 0.1 and touching.height_at_point(0.79, 0) == 0

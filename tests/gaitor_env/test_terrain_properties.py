@@ -208,3 +208,34 @@ def test_exact_heights_are_the_pallet_under_each_point(course, yaw):
     clear = edge.min(axis=0) > 1e-9
     np.testing.assert_array_equal(terrain.height_at_local(local, origin, yaw, reach)[clear],
                                   expected[clear])
+
+
+GRID_XS = np.linspace(-0.8, 0.8, 41)  # the height map's default rows and columns [m]
+GRID_YS = np.linspace(-0.5, 0.5, 26)
+
+
+@given(courses(), YAW, st.integers(0, 63))
+def test_the_grid_path_and_the_point_path_are_the_general_path_bit_for_bit(course, yaw, pick):
+    terrain, points = course
+    origin = points[pick]
+    local = np.stack(np.meshgrid(GRID_XS, GRID_YS, indexing="ij"), axis=-1)
+    reach = float(np.linalg.norm(local, axis=-1).max())
+    general = terrain.height_at_local(local, origin, yaw, reach)
+    np.testing.assert_array_equal(terrain.height_at_grid(GRID_XS, GRID_YS, origin, yaw, reach),
+                                  general)
+    one = [terrain.height_at_point(x, y) for x, y in points.tolist()]
+    assert one == [float(terrain.height_at_local(np.zeros(2), p, 0.0, 0.0)) for p in points]
+
+
+@given(courses(), YAW, st.integers(0, 63))
+def test_a_pallet_skipped_by_the_grid_has_no_cell_on_it(course, yaw, pick):
+    terrain, points = course
+    origin = points[pick]
+    c, s = math.cos(yaw), math.sin(yaw)
+    cells = origin + np.stack(np.meshgrid(GRID_XS, GRID_YS, indexing="ij"), -1) @ [[c, s],
+                                                                                      [-s, c]]
+    for p in terrain.pallets:
+        alone = TerrainSpec(pallets=(p,), goal_x=10.0, start=terrain.start)
+        grid = alone.height_at_grid(GRID_XS, GRID_YS, origin, yaw, reach=100.0)
+        if not grid.any():  # skipped or missed: every cell is off the pallet
+            assert not alone.height_at(cells).any()
