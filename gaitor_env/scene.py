@@ -121,12 +121,12 @@ class Scene:
         self._foot_flat = (3 * self.layout.foot_sites[:, None] + np.arange(3)).reshape(-1)
         self._base_xmat = d.xmat[self.layout.base_body].reshape(3, 3)
         adr = self.layout.foot_sensor_adr
-        contiguous = (adr == adr[0] + 4 * np.arange(C.NUM_LEGS)).all()
-        slots = d.sensordata[adr[0]:adr[0] + 4 * C.NUM_LEGS].reshape(C.NUM_LEGS, 4)
-        # (found, fx, fy, fz) per foot; None: scattered slots, read through the indices
-        self._force_view = slots[:, 1:] if contiguous else None  # (4, 3)
-        self._found_view = slots[:, 0] if contiguous else None  # (4,) contacts per foot sphere
-        self._sensor_z = slots[:, 3] if contiguous else None  # (4,) minus the normal forces
+        self._force_view = self._found_view = self._sensor_z = None  # scattered: use the index
+        if (adr == adr[0] + 4 * np.arange(C.NUM_LEGS)).all():
+            slots = d.sensordata[adr[0]:adr[0] + 4 * C.NUM_LEGS].reshape(C.NUM_LEGS, 4)
+            self._force_view = slots[:, 1:]  # (4, 3) minus the feet's contact forces [N]
+            self._found_view = slots[:, 0]  # (4,) number of contacts of each foot sphere
+            self._sensor_z = slots[:, 3]  # (4,) minus the normal forces [N]
         self._contact_limit = np.array(-self.config.contact_force_threshold_n)
         self._int8 = np.dtype(np.int8)
         self._base_tiled = np.tile(np.arange(layout.free_qpos, layout.free_qpos + 3), C.NUM_LEGS)
@@ -227,7 +227,7 @@ class Scene:
             step(m, d)
             row[...] = force
         flat = np.abs(self._peaks_flat, out=self._peaks_flat)
-        if flat[flat.argmax()] < self._saturation_min:  # no joint near its limit (NaN: look)
+        if flat[flat.argmax()] < self._saturation_min:  # no joint near its limit (NaN: count)
             return 0
         return int(np.count_nonzero(np.maximum.reduce(self._peaks) >= self._saturation))
 
@@ -257,11 +257,9 @@ class Scene:
         """(4, 3) [m] foot-sphere centres, world frame, LEGS order."""
         return self._sites_flat[self._foot_flat].reshape(C.NUM_LEGS, 3)
 
-    def foot_velocities_xy(self, feet: np.ndarray | None = None) -> np.ndarray:
-        """(4, 2) [m/s] horizontal foot velocities over the last tick, world frame; ``feet``
-        is the current :meth:`foot_positions` where the caller has it already."""
-        feet = self.foot_positions() if feet is None else feet
-        return (feet[:, :2] - self._prev_feet[:, :2]) / self.config.control_dt_s
+    def foot_velocities_xy(self) -> np.ndarray:
+        """(4, 2) [m/s] horizontal foot velocities over the last tick, world frame."""
+        return (self.foot_positions()[:, :2] - self._prev_feet[:, :2]) / self.config.control_dt_s
 
     def feet_in_base(self) -> tuple[np.ndarray, np.ndarray]:
         """(:meth:`foot_positions` (4, 3) [m], world frame, the same points relative to the base
