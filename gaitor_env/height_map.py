@@ -186,7 +186,7 @@ class HeightMap:
     def _interpolate(self, grid: np.ndarray, xy: np.ndarray) -> np.ndarray:
         xy = np.asarray(xy, dtype=float)
         c, s = self._cos_sin()
-        if 0 < xy.size <= 2 * FEW_POINTS and xy.shape[-1] == 2:
+        if 0 < xy.size <= 2 * FEW_POINTS and xy.ndim and xy.shape[-1] == 2:
             few = self._interpolate_few(grid, xy, c, s)
             if few is not None:
                 return few
