@@ -233,11 +233,11 @@ class HeightMapCache:
 
     def __init__(self, config: HeightMapConfig = HeightMapConfig()):
         self.config = config
-        self._map, self._pose = None, None
+        self._map, self._pose = None, None  # the latest map and its scan pose (as a list)
 
     def get(self, obs: dict) -> HeightMap:
-        pose = np.asarray(obs["height_map_pose"])
-        if self._map is None or not np.array_equal(pose, self._pose):
+        pose = np.asarray(obs["height_map_pose"]).tolist()  # compared entry by entry, NaN unequal
+        if self._map is None or pose != self._pose:
             self._map = HeightMap.from_observation(obs, self.config)
-            self._pose = pose.copy()
+            self._pose = pose
         return self._map

@@ -103,3 +103,16 @@ def test_the_map_answers_for_its_yaw_when_the_yaw_changes():
     hmap.yaw = np.pi / 2  # now the front row lies at +y
     assert float(hmap.height_at(np.array([0.8, 0.0]))) == 0.0
     assert float(hmap.height_at(np.array([0.0, 0.8]))) == 0.1
+
+
+def test_the_cache_compares_scan_poses_entry_by_entry():
+    from gaitor_env.height_map import HeightMapCache
+    cache = HeightMapCache()
+    heights = np.zeros(HeightMapConfig().shape)
+    first = cache.get({"height_map": heights, "height_map_pose": np.array([1.0, -0.0, 0.2])})
+    assert cache.get({"height_map": heights, "height_map_pose": [1.0, 0.0, 0.2]}) is first
+    assert cache.get({"height_map": heights, "height_map_pose": [1.0, 0.0, 0.2 + 1e-15]}) \
+        is not first
+    pose = np.array([np.nan, 0.0, 0.0])  # a pose that equals nothing: always a new map
+    nan_map = cache.get({"height_map": heights, "height_map_pose": pose})
+    assert cache.get({"height_map": heights, "height_map_pose": pose}) is not nan_map
