@@ -24,6 +24,7 @@ import numpy as np
 MAX_PALLET_HEIGHT_M = 0.125
 START_FOOTPRINT_HALF_M = (0.6, 0.4)  # half length / width of the robot's stance footprint [m]
 _OVERLAP_TOL_M = 1e-9
+_SKIP_MARGIN_M = 1e-6  # a box this close to a query point is tested point by point
 
 
 def _number(value: Any, field: str) -> float:
@@ -101,6 +102,17 @@ def _footprints_overlap(a: np.ndarray, b: np.ndarray) -> bool:
                     pb.max() <= pa.min() + _OVERLAP_TOL_M * scale:
                 return False
     return True
+
+
+def _misses(px: float, py: float, hx: float, hy: float, cos: float, sin: float,
+            extent: tuple[float, float]) -> bool:
+    """Whether no point ``(cos lx - sin ly + px, sin lx + cos ly + py)`` with ``|lx|, |ly|``
+    within ``extent`` [m] can lie on the box ``|x| <= hx, |y| <= hy`` [m], with a margin far
+    beyond rounding: skipping such a box changes no height."""
+    ex, ey = extent
+    reach_x = abs(cos) * ex + abs(sin) * ey + _SKIP_MARGIN_M
+    reach_y = abs(sin) * ex + abs(cos) * ey + _SKIP_MARGIN_M
+    return abs(px) > hx + reach_x or abs(py) > hy + reach_y
 
 
 @dataclasses.dataclass(frozen=True)
@@ -245,22 +257,60 @@ class TerrainSpec:
         if not self.pallets:
             return np.zeros(xy.shape[:-1])
         if xy.shape == (2,):  # one point, as the env asks every tick
-            return np.asarray(self.height_at_local(np.zeros(2), xy, 0.0, 0.0))
+            return np.asarray(self.height_at_point(float(xy[0]), float(xy[1])))
         ox, oy = self._local(xy)
         heights = self._arrays[4].reshape((-1,) + (1,) * (xy.ndim - 1))
         inside = (ox <= 0) & (oy <= 0)
         return np.max(np.where(inside, heights, 0.0), axis=0)
+
+    @functools.cached_property
+    def _boxes(self) -> tuple[tuple[float, ...], ...]:
+        """Per pallet: centre x, y [m], half length, half width [m], cos and sin of its yaw,
+        its half diagonal [m] and its height [m]."""
+        return tuple((p.center[0], p.center[1], p.size[0] / 2, p.size[1] / 2, math.cos(p.yaw),
+                      math.sin(p.yaw), math.hypot(p.size[0] / 2, p.size[1] / 2), p.height)
+                     for p in self.pallets)
+
+    def height_at_point(self, x: float, y: float) -> float:
+        """Exact terrain height [m] at the world point (``x``, ``y``) [m]: :meth:`height_at`
+        of one point, in plain floats with the same arithmetic (the env's per-tick query)."""
+        height = 0.0
+        for cx, cy, hx, hy, cos, sin, half_diagonal, top in self._boxes:
+            dx, dy = x - cx, y - cy
+            if math.hypot(dx, dy) > half_diagonal:
+                continue
+            if abs(cos * dx + sin * dy) <= hx and abs(-sin * dx + cos * dy) <= hy:
+                height = max(height, top)
+        return height
 
     def height_at_local(self, local_xy: np.ndarray, origin_xy: np.ndarray, yaw: float,
                         reach: float) -> np.ndarray:
         """Exact heights [m] at world points ``origin + R(yaw) @ local`` for ``local_xy`` (..., 2).
 
         Same values as :meth:`height_at`, computed pallet by pallet in each pallet's frame and
-        skipping pallets farther than ``reach`` (the largest ``|local_xy|``) from the origin:
-        the fast path of the height-map sensor.
+        skipping pallets farther than ``reach`` (the largest ``|local_xy|``) from the origin.
         """
         lx0, ly0 = local_xy[..., 0], local_xy[..., 1]
-        heights = np.zeros(lx0.shape)
+        return self._heights_in_frame(lx0, ly0, lx0.shape, origin_xy, yaw, reach)
+
+    def height_at_grid(self, xs: np.ndarray, ys: np.ndarray, origin_xy: np.ndarray, yaw: float,
+                       reach: float) -> np.ndarray:
+        """(nx, ny) :meth:`height_at_local` of the grid ``local[i, j] = (xs[i], ys[j])`` [m]
+        (xs (nx,), ys (ny,)): the same values, each pallet's rotation applied to the grid's
+        rows and columns once, and pallets that miss the grid's rectangle skipped (the fast
+        path of the height-map sensor)."""
+        extent = (max(map(abs, xs.tolist())), max(map(abs, ys.tolist())))
+        return self._heights_in_frame(xs[:, None], ys[None, :], (len(xs), len(ys)), origin_xy,
+                                      yaw, reach, extent)
+
+    def _heights_in_frame(self, lx0: np.ndarray, ly0: np.ndarray, shape: tuple[int, ...],
+                          origin_xy: np.ndarray, yaw: float, reach: float,
+                          extent: tuple[float, float] | None = None) -> np.ndarray:
+        """Heights [m] at ``origin + R(yaw) @ (lx0, ly0)`` for local x and y arrays [m] that
+        broadcast to ``shape``; ``extent``: bounds (max |lx0|, max |ly0|) [m], if known, to
+        skip the pallets that no point can reach."""
+        heights = np.zeros(shape)
+        work = None  # scratch, allocated for the first pallet in reach
         ox, oy = float(origin_xy[0]), float(origin_xy[1])
         for p in self.pallets:
             dx, dy = ox - p.center[0], oy - p.center[1]
@@ -271,9 +321,18 @@ class TerrainSpec:
             rel = yaw - p.yaw
             cr, sr = math.cos(rel), math.sin(rel)
             px, py = cp * dx + sp * dy, -sp * dx + cp * dy
-            inside = ((np.abs(cr * lx0 - sr * ly0 + px) <= hx)
-                      & (np.abs(sr * lx0 + cr * ly0 + py) <= hy))
-            heights[inside] = np.maximum(heights[inside], p.height)
+            if extent is not None and _misses(px, py, hx, hy, cr, sr, extent):
+                continue
+            if work is None:
+                work, inside, across = np.empty(shape), np.empty(shape, bool), np.empty(shape, bool)
+            # inside: |cr lx0 - sr ly0 + px| <= hx and |sr lx0 + cr ly0 + py| <= hy, in place
+            np.subtract(cr * lx0, sr * ly0, out=work)
+            work += px
+            np.less_equal(np.abs(work, out=work), hx, out=inside)
+            np.add(sr * lx0, cr * ly0, out=work)
+            work += py
+            inside &= np.less_equal(np.abs(work, out=work), hy, out=across)
+            np.maximum(heights, p.height, out=heights, where=inside)
         return heights
 
     def edge_distance(self, xy: np.ndarray) -> np.ndarray:
