@@ -7,7 +7,8 @@ expert on the seed-1 course (a fresh episode every 1600 ticks or on a fall); the
 workers for ``--ticks`` ticks in turn and sums, per part, the time each spent. It prints the
 mean us per tick of each part for A and B and their ratio B/A. Parts: the whole tick, the
 measured state (of which the rigid-body dynamics), the guarded WBC (of which the problem
-assembly and the QP solve, where the tree has them as methods), the inverse kinematics.
+assembly, ``_fill`` or else ``problem``, and the QP solve), the inverse kinematics. Times are
+the thread's CPU time, so that other processes on a shared machine count less.
 """
 
 import argparse
@@ -26,11 +27,11 @@ class _Timed:
         self.fn, self.totals, self.name = fn, totals, name
 
     def __call__(self, *args, **kwargs):
-        start = time.perf_counter()
+        start = time.thread_time()
         try:
             return self.fn(*args, **kwargs)
         finally:
-            self.totals[self.name] = self.totals.get(self.name, 0.0) + time.perf_counter() - start
+            self.totals[self.name] = self.totals.get(self.name, 0.0) + time.thread_time() - start
 
 
 def worker() -> None:
@@ -57,7 +58,8 @@ def worker() -> None:
         robot.dynamics = _Timed(robot.dynamics, totals, "dynamics")
         robot.inverse_kinematics = _Timed(robot.inverse_kinematics, totals, "ik")
         ctrl._guard.command = _Timed(ctrl._guard.command, totals, "wbc")
-        ctrl.wbc.problem = _Timed(ctrl.wbc.problem, totals, "problem")
+        assembly = "_fill" if hasattr(ctrl.wbc, "_fill") else "problem"  # what solve calls
+        setattr(ctrl.wbc, assembly, _Timed(getattr(ctrl.wbc, assembly), totals, "assembly"))
         ctrl.wbc.solver.solve = _Timed(ctrl.wbc.solver.solve, totals, "qp")
         state["ctrl"] = ctrl
         state["obs"], _ = env.reset(seed=SEED, options={"command": COMMAND})
@@ -69,10 +71,10 @@ def worker() -> None:
         for _ in range(ticks):
             if state["tick"] >= EPISODE_TICKS:
                 new_episode()
-            start = time.perf_counter()
+            start = time.thread_time()
             action, _ = state["ctrl"].predict(state["obs"],
                                               episode_start=np.array([state["tick"] == 0]))
-            totals["tick"] = totals.get("tick", 0.0) + time.perf_counter() - start
+            totals["tick"] = totals.get("tick", 0.0) + time.thread_time() - start
             state["obs"], _, terminated, _, _ = env.step(action)
             state["tick"] = EPISODE_TICKS if terminated else state["tick"] + 1
         print(json.dumps(totals), flush=True)
@@ -107,7 +109,7 @@ def main() -> None:
     ticks = args.rounds * args.ticks
     print(f"{ticks} ticks each, interleaved in {args.rounds} rounds; us per tick")
     print(f"{'part':10s} {'A':>9s} {'B':>9s} {'B/A':>6s}")
-    for part in ("tick", "measured", "dynamics", "wbc", "problem", "qp", "ik"):
+    for part in ("tick", "measured", "dynamics", "wbc", "assembly", "qp", "ik"):
         a = 1e6 * sums["A"].get(part, float("nan")) / ticks
         b = 1e6 * sums["B"].get(part, float("nan")) / ticks
         print(f"{part:10s} {a:9.1f} {b:9.1f} {b / a:6.2f}")

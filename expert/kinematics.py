@@ -17,6 +17,7 @@ from gaitor_env.robot import build_pinocchio_model
 from gaitor_env.state import RobotState
 
 _WORLD = pin.LOCAL_WORLD_ALIGNED
+_ACCELERATION = pin.KinematicLevel.ACCELERATION
 KNEE_JOINTS = np.array([3 * leg + 2 for leg in range(C.NUM_LEGS)])  # KFE indices in the joints
 KNEE_BEND_SIGN = np.where(C.LEG_IS_FRONT, -1.0, 1.0)  # front knees bend with KFE < 0
 
@@ -49,35 +50,41 @@ class RobotModel:
         self.data = self.model.createData()
         self._ik_data = self.model.createData()
         self.mass = float(pin.computeTotalMass(self.model))
-        self._zero_a = np.zeros(self.model.nv)
-        self._lower = np.tril_indices(self.model.nv, -1)
+        nv = self.model.nv
+        row, col = np.indices((nv, nv))
+        # Flat index of each entry of the symmetric mass matrix in the transpose of pinocchio's
+        # (column-major) upper triangle.
+        self._symmetric = np.where(row <= col, col * nv + row, row * nv + col)
+        leg, row, col = np.indices((C.NUM_LEGS, 3, 3))
+        # Flat index into the (4, 6, 18) frame Jacobians of each foot's linear rows on its
+        # own leg's joints.
+        self._leg_blocks = (leg * 6 + row) * nv + 6 + 3 * leg + col
+        self._eye3 = np.eye(3)
 
     def dynamics(self, state: RobotState) -> Dynamics:
-        """Mass matrix, nonlinear terms, foot and COM kinematics at ``state``."""
-        m, d = self.model, self.data
+        """Mass matrix, nonlinear terms, foot and COM kinematics at ``state``.
+
+        One pinocchio pass: ``computeAllTerms`` leaves the spatial accelerations of zero joint
+        acceleration in its data, so the drift terms J̇ v of the feet and of the COM are read
+        from the same pass.
+        """
+        m, d, feet = self.model, self.data, self.feet
         q, v = state.to_pinocchio()
         pin.computeAllTerms(m, d, q, v)  # M (upper triangle), nle, joint Jacobians, com, Jcom
-        pin.updateFramePlacements(m, d)
-        mass = d.M.copy()
-        mass[self._lower] = mass.T[self._lower]
-        jac = np.empty((C.NUM_LEGS, 3, m.nv))
-        pos = np.empty((C.NUM_LEGS, 3))
-        for i, f in enumerate(self.feet):
-            jac[i] = pin.getFrameJacobian(m, d, f, _WORLD)[:3]
-            pos[i] = d.oMf[f].translation
+        # getFrameJacobian also places its frame (d.oMf), which the positions read.
+        jac = np.array([pin.getFrameJacobian(m, d, f, _WORLD)[:3] for f in feet])  # (4, 3, 18)
+        placements = d.oMf
+        pos = np.array([placements[f].translation for f in feet])
+        drift = np.array([pin.getFrameClassicalAcceleration(m, d, f, _WORLD).linear
+                          for f in feet])
         com_jac = d.Jcom.copy()
-        # Drift terms J̇ v: kinematics again with zero acceleration.
-        pin.forwardKinematics(m, d, q, v, self._zero_a)
-        drift = np.empty((C.NUM_LEGS, 3))
-        for i, f in enumerate(self.feet):
-            drift[i] = pin.getFrameClassicalAcceleration(m, d, f, _WORLD).linear
-        pin.centerOfMass(m, d, q, v, self._zero_a, False)
+        pin.centerOfMass(m, d, _ACCELERATION, False)  # from the same pass
         rot = state.base_rot
         return Dynamics(
-            q=q, v=v, mass_matrix=mass, nonlinear=d.nle.copy(), base_rot=rot,
-            base_ang_vel_world=rot @ state.base_ang_vel, foot_pos=pos, foot_vel=jac @ v,
-            foot_jac=jac, foot_drift=drift, com=d.com[0].copy(), com_vel=d.vcom[0].copy(),
-            com_jac=com_jac, com_drift=d.acom[0].copy())
+            q=q, v=v, mass_matrix=np.take(d.M.T, self._symmetric), nonlinear=d.nle.copy(),
+            base_rot=rot, base_ang_vel_world=rot @ state.base_ang_vel, foot_pos=pos,
+            foot_vel=jac @ v, foot_jac=jac, foot_drift=drift, com=d.com[0].copy(),
+            com_vel=d.vcom[0].copy(), com_jac=com_jac, com_drift=d.acom[0].copy())
 
     def foot_positions(self, base_pos: np.ndarray, base_rot: np.ndarray,
                        joint_pos: np.ndarray) -> np.ndarray:
@@ -98,18 +105,19 @@ class RobotModel:
         own side (front KFE < 0, hind KFE > 0): near a stretched leg the Newton step would
         otherwise jump to the mirrored knee.
         """
-        m, d = self.model, self._ik_data
+        m, d, feet = self.model, self._ik_data, self.feet
         joints = np.array(joint_guess, dtype=float)
-        jac = np.empty((C.NUM_LEGS, 3, 3))
-        err = np.empty((C.NUM_LEGS, 3))
+        config = _configuration(base_pos, base_rot, joints)
         for _ in range(iterations):
-            pin.computeJointJacobians(m, d, _configuration(base_pos, base_rot, joints))
-            pin.updateFramePlacements(m, d)
-            for i, f in enumerate(self.feet):
-                err[i] = feet_world[i] - d.oMf[f].translation
-                jac[i] = pin.getFrameJacobian(m, d, f, _WORLD)[:3, 6 + 3 * i: 9 + 3 * i]
+            config[7:] = joints
+            pin.computeJointJacobians(m, d, config)
+            # getFrameJacobian also places its frame (d.oMf), which the errors read.
+            frame_jacs = np.array([pin.getFrameJacobian(m, d, f, _WORLD) for f in feet])
+            placements = d.oMf
+            err = feet_world - np.array([placements[f].translation for f in feet])  # (4, 3)
+            jac = frame_jacs.take(self._leg_blocks)  # (4, 3, 3): each foot on its own joints
             jt = np.swapaxes(jac, 1, 2)
-            step = jt @ np.linalg.solve(jac @ jt + damping * np.eye(3), err[..., None])
+            step = jt @ np.linalg.solve(jac @ jt + damping * self._eye3, err[..., None])
             joints += step.reshape(C.NUM_JOINTS)
             bend = np.maximum(KNEE_BEND_SIGN * joints[KNEE_JOINTS], min_knee_bend_rad)
             joints[KNEE_JOINTS] = KNEE_BEND_SIGN * bend

@@ -17,18 +17,19 @@ import dataclasses
 import numpy as np
 
 from expert.kinematics import KNEE_BEND_SIGN, KNEE_JOINTS, Dynamics, RobotModel
+from expert.wbc.layout import CostWeights, QPLayout
 from expert.wbc.qp import QPBackend, QPSolver, WBCProblem
 from expert.wbc.tasks import (
     NV,
     AccelerationTask,
     BaseOrientationTask,
     ComTask,
-    CostTerm,
     ForceTask,
     PostureTask,
     SwingFootTask,
+    TrackingTargets,
 )
-from gaitor_env.constants import CONTROL_DT_S, GRAVITY_MPS2, NUM_JOINTS, NUM_LEGS
+from gaitor_env.constants import CONTROL_DT_S, GRAVITY_MPS2, NUM_LEGS
 
 _INF = 1e20
 
@@ -111,12 +112,15 @@ def _pyramid(mu: float) -> np.ndarray:
 
 
 class WholeBodyController:
-    """Builds and solves the QP of one tick (see the module docstring)."""
+    """Builds and solves the QP of one tick (see the module docstring).
+
+    The QP of each stance pattern keeps its arrays (a :class:`~expert.wbc.layout.QPLayout`),
+    refilled in place every tick.
+    """
 
     def __init__(self, robot: RobotModel, config: WBCConfig = WBCConfig()):
         self.robot = robot
-        self.config = config
-        c = config
+        self.config = c = config
         self.com_task = ComTask(np.array(c.com_kp), np.array(c.com_kd), c.com_weight)
         self.dynamic_com_task = ComTask(
             np.array([c.dynamic_com_kp_xy, c.dynamic_com_kp_xy, c.com_kp[2]]),
@@ -131,83 +135,85 @@ class WholeBodyController:
         self.acceleration_task = AccelerationTask(c.acceleration_weight)
         self.solver = QPSolver(c.backend)
         self._cone = _pyramid(c.friction_coefficient)
-        self._knee_joints = KNEE_JOINTS
         self._knee_cols = 6 + KNEE_JOINTS  # their columns in x
         self._knee_sign = KNEE_BEND_SIGN
+        self._knees = list(zip(KNEE_JOINTS.tolist(), KNEE_BEND_SIGN.tolist(), strict=True))
+        self._layouts: dict[tuple, QPLayout] = {}
+        self._weights = CostWeights(
+            self.com_task.weight, self.orientation_task.weight, self.swing_task.weight,
+            self.posture_task.weight, self.acceleration_task.weight, c.relaxed_contact_weight)
+        self._targets = {stiff: TrackingTargets(com, self.orientation_task, self.swing_task,
+                                                self.posture_task)
+                         for stiff, com in ((True, self.com_task),
+                                            (False, self.dynamic_com_task))}
+        self._default_caps = np.full(NUM_LEGS, max(c.max_normal_force_n, c.min_normal_force_n))
+        # -0.0 - a is exactly -a: the negated dynamics and the torque bounds in one subtraction
+        self._bound_offsets = np.concatenate([np.full(NV + 3 * NUM_LEGS, -0.0),
+                                              np.full(12, -c.torque_limit_nm),
+                                              np.full(12, c.torque_limit_nm)])
 
     def problem(self, dyn: Dynamics, ref: WBCReference, relaxed: bool = False) -> WBCProblem:
-        """The QP of this tick (exposed for tests and for debugging a failure).
+        """The QP of this tick (exposed for tests and for debugging a failure), in arrays of
+        its own.
 
         ``relaxed`` turns the stance-foot constraints into a heavily weighted cost: that QP
         always has a solution (free base and joint accelerations absorb the rest).
         """
-        stance = np.flatnonzero(ref.stance)
-        swing = np.flatnonzero(~np.asarray(ref.stance, dtype=bool))
-        nc = len(stance)
-        n = NV + 3 * nc
-        com_task = self.com_task if ref.com_xy_stiff else self.dynamic_com_task
-        terms = [
-            com_task.cost(dyn, ref.com_pos, ref.com_vel, ref.com_acc),
-            self.orientation_task.cost(dyn, ref.base_rot, ref.base_ang_vel, ref.base_ang_acc),
-            self.swing_task.cost(dyn, swing, ref.foot_pos, ref.foot_vel, ref.foot_acc),
-            self.posture_task.cost(dyn, ref.joint_pos),
-            self.acceleration_task.cost(),
-        ]
-        if nc:
-            terms.append(self.force_task.cost(nc, self.robot.mass * GRAVITY_MPS2))
-        eq_matrix, eq_vector = self._equalities(dyn, stance, n)
-        if relaxed and nc:
-            terms.append(CostTerm(eq_matrix[6:, :NV], eq_vector[6:],
-                                  self.config.relaxed_contact_weight))
-            eq_matrix, eq_vector = eq_matrix[:6], eq_vector[:6]
-        ineq = self._inequalities(dyn, stance, n, ref.max_normal_force, ref.friction_coefficient)
-        return WBCProblem.from_terms(n, terms, eq_matrix, eq_vector, *ineq)
+        return self._fill(dyn, ref, relaxed).problem.copy()
 
-    def _equalities(self, dyn: Dynamics, stance: np.ndarray, n: int):
-        nc = len(stance)
-        jac = dyn.foot_jac[stance].reshape(3 * nc, NV)  # (3nc, 18)
-        matrix = np.zeros((6 + 3 * nc, n))
-        matrix[:6, :NV] = dyn.mass_matrix[:6]
-        matrix[:6, NV:] = -jac[:, :6].T
-        matrix[6:, :NV] = jac
-        vector = np.concatenate([-dyn.nonlinear[:6], -dyn.foot_drift[stance].ravel()])
-        return matrix, vector
+    def _fill(self, dyn: Dynamics, ref: WBCReference, relaxed: bool) -> QPLayout:
+        """The layout of this tick's stance pattern, filled with this tick's QP."""
+        layout = self._layout(ref, relaxed)
+        targets = self._targets[bool(ref.com_xy_stiff)](
+            dyn, (ref.com_pos, ref.com_vel, ref.com_acc),
+            (ref.base_rot, ref.base_ang_vel, ref.base_ang_acc),
+            (ref.foot_pos, ref.foot_vel, ref.foot_acc), ref.joint_pos)
+        layout.fill_constraints(dyn.mass_matrix, dyn.foot_jac,
+                                self._vector_source(dyn, ref.max_normal_force))
+        layout.fill_cost(dyn, targets, self._weights)
+        return layout
 
-    def _inequalities(self, dyn: Dynamics, stance: np.ndarray, n: int, max_force,
-                      friction: float | None):
+    def _layout(self, ref: WBCReference, relaxed: bool) -> QPLayout:
+        stance = np.asarray(ref.stance, dtype=bool)
+        mu = ref.friction_coefficient
+        key = (*stance.tolist(), relaxed, mu)
+        layout = self._layouts.get(key)
+        if layout is None:
+            nc = int(stance.sum())
+            force = self.force_task.cost(nc, self.robot.mass * GRAVITY_MPS2) if nc else None
+            layout = self._layouts[key] = QPLayout(
+                stance, relaxed, self._cone if mu is None else _pyramid(mu),
+                self.config.min_normal_force_n, self._knee_cols, self._knee_sign, force)
+        return layout
+
+    def _vector_source(self, dyn: Dynamics, max_force: np.ndarray | None) -> np.ndarray:
+        """The per-tick values of the constraint vectors (layout.VECTOR_SOURCE_SIZE)."""
+        h = dyn.nonlinear
+        caps = (self._default_caps if max_force is None
+                else np.maximum(max_force, self.config.min_normal_force_n))
+        bounds = self._bound_offsets - np.concatenate([h, dyn.foot_drift.ravel(), h[6:],
+                                                       h[6:]])
+        return np.concatenate([bounds, self._knee_bounds(dyn), caps], axis=None)
+
+    def _knee_bounds(self, dyn: Dynamics) -> list[float]:
+        """The lower bounds of :meth:`_knee_acceleration_bounds` (4), then the upper (4)."""
         c = self.config
-        nc = len(stance)
-        cone = self._cone if friction is None else _pyramid(friction)
-        rows = np.zeros((5 * nc + NUM_JOINTS + NUM_LEGS, n))
-        lower = np.full(5 * nc + NUM_JOINTS + NUM_LEGS, -_INF)
-        upper = np.zeros(5 * nc + NUM_JOINTS + NUM_LEGS)
-        for k, leg in enumerate(stance):
-            rows[5 * k:5 * k + 5, NV + 3 * k:NV + 3 * k + 3] = cone
-            lower[5 * k + 4] = c.min_normal_force_n
-            cap = c.max_normal_force_n if max_force is None else max_force[leg]
-            upper[5 * k + 4] = max(cap, c.min_normal_force_n)
-        jac = dyn.foot_jac[stance].reshape(3 * nc, NV)
-        tau = slice(5 * nc, 5 * nc + NUM_JOINTS)
-        rows[tau, :NV] = dyn.mass_matrix[6:]
-        rows[tau, NV:] = -jac[:, 6:].T
-        lower[tau] = -c.torque_limit_nm - dyn.nonlinear[6:]
-        upper[tau] = c.torque_limit_nm - dyn.nonlinear[6:]
-        knees = slice(5 * nc + NUM_JOINTS, None)
-        rows[knees, self._knee_cols] = self._knee_sign
-        lower[knees], upper[knees] = self._knee_acceleration_bounds(dyn)
-        return rows, lower, upper
+        h, cap = c.joint_limit_horizon_s, c.max_limit_acceleration
+        q, v = dyn.q.tolist(), dyn.v.tolist()  # four knees: scalars beat small arrays
+        low, high = [], []
+        for joint, sign in self._knees:
+            bend, bend_vel = sign * q[7 + joint], sign * v[6 + joint]  # >0 when bent right
+            low.append(min(max(2 * (c.knee_min_bend_rad - bend - bend_vel * h) / (h * h),
+                               -_INF), cap))
+            high.append(min(max(2 * (c.knee_max_bend_rad - bend - bend_vel * h) / (h * h),
+                                -cap), _INF))
+        return low + high
 
     def _knee_acceleration_bounds(self, dyn: Dynamics):
         """Bounds on s*qdd_KFE (s = bend sign) that keep |KFE| inside its range over the
         look-ahead horizon h: q + qd h + qdd h^2 / 2 within the range."""
-        c = self.config
-        h = c.joint_limit_horizon_s
-        bend = self._knee_sign * dyn.q[7:][self._knee_joints]  # (4,) >0 when bent right
-        bend_vel = self._knee_sign * dyn.v[6:][self._knee_joints]
-        low = 2 * (c.knee_min_bend_rad - bend - bend_vel * h) / (h * h)
-        high = 2 * (c.knee_max_bend_rad - bend - bend_vel * h) / (h * h)
-        cap = c.max_limit_acceleration
-        return np.clip(low, -_INF, cap), np.clip(high, -cap, _INF)
+        bounds = np.array(self._knee_bounds(dyn))
+        return bounds[:NUM_LEGS], bounds[NUM_LEGS:]
 
     def solve(self, dyn: Dynamics, ref: WBCReference, relaxed: bool = False) -> WBCCommand:
         """Solve this tick's QP (``relaxed``: see :meth:`problem`).
@@ -215,8 +221,9 @@ class WholeBodyController:
         Raises:
             WBCInfeasible: if the QP has no solution; the exception carries the problem.
         """
-        stance = np.flatnonzero(ref.stance)
-        x = self.solver.solve(self.problem(dyn, ref, relaxed))
+        layout = self._fill(dyn, ref, relaxed)
+        x = self.solver.solve(layout.problem)
+        stance = layout.stance
         qdd, f = x[:NV], x[NV:]
         jac = dyn.foot_jac[stance].reshape(3 * len(stance), NV)
         torques = dyn.mass_matrix[6:] @ qdd + dyn.nonlinear[6:] - jac[:, 6:].T @ f

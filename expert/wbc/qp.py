@@ -58,6 +58,7 @@ proxsuite = _import_baseline_proxsuite()
 import qpsolvers  # noqa: E402  (after proxsuite: qpsolvers imports it too)
 
 _INF = 1e20
+_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,20 +76,12 @@ class WBCProblem:
                    ineq_upper) -> WBCProblem:
         hessian = np.zeros((n, n))
         gradient = np.zeros(n)
-        diagonal = hessian.reshape(-1)[:: n + 1]  # a view on the diagonal
-        for term in terms:
-            if term is None:
-                continue
-            if term.matrix is None:
-                cols = slice(term.start, term.start + len(term.target))
-                diagonal[cols] += term.weight
-                gradient[cols] -= term.weight * term.target
-                continue
-            cols = slice(term.start, term.start + term.matrix.shape[1])
-            weighted = term.weight * term.matrix.T
-            hessian[cols, cols] += weighted @ term.matrix
-            gradient[cols] -= weighted @ term.target
+        accumulate_terms(hessian, gradient, terms)
         return cls(hessian, gradient, eq_matrix, eq_vector, ineq_matrix, ineq_lower, ineq_upper)
+
+    def copy(self) -> WBCProblem:
+        """The same problem in arrays of its own."""
+        return WBCProblem(*(np.array(getattr(self, f.name)) for f in dataclasses.fields(self)))
 
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -99,7 +92,29 @@ class WBCProblem:
         upper_finite = self.ineq_upper < _INF / 2
         G = np.vstack([self.ineq_matrix[upper_finite], -self.ineq_matrix[lower_finite]])
         h = np.concatenate([self.ineq_upper[upper_finite], -self.ineq_lower[lower_finite]])
-        return qpsolvers.Problem(self.hessian, self.gradient, G, h, self.eq_matrix, self.eq_vector)
+        # Copies: the controller refills its problem's arrays every tick.
+        return qpsolvers.Problem(self.hessian.copy(), self.gradient.copy(), G, h,
+                                 self.eq_matrix.copy(), self.eq_vector.copy())
+
+
+def accumulate_terms(hessian: np.ndarray, gradient: np.ndarray, terms) -> None:
+    """Add each cost term's ``weight * |A x[cols] - b|^2`` (None: skipped), in order, to
+    ``½ xᵀ hessian x + gradientᵀ x`` in place (constants dropped): ``hessian[cols, cols] +=
+    w AᵀA`` and ``gradient[cols] -= w Aᵀ b``."""
+    n = hessian.shape[0]
+    diagonal = hessian.reshape(-1)[:: n + 1]  # a view on the diagonal
+    for term in terms:
+        if term is None:
+            continue
+        if term.matrix is None:
+            cols = slice(term.start, term.start + len(term.target))
+            diagonal[cols] += term.weight
+            gradient[cols] -= term.weight * term.target
+            continue
+        cols = slice(term.start, term.start + term.matrix.shape[1])
+        weighted = term.weight * term.matrix.T
+        hessian[cols, cols] += weighted @ term.matrix
+        gradient[cols] -= weighted @ term.target
 
 
 class QPSolver:
@@ -128,8 +143,9 @@ class QPSolver:
         if qp is not None:
             qp.update(*args)
             qp.solve()
-            if self._solved(qp):
-                return qp.results.x.copy()
+            x = self._solution(qp)
+            if x is not None:
+                return x
         # A new shape, or the warm start failed (with the first problem's preconditioner it
         # can report false infeasibility once the forces have moved far): solve from scratch.
         qp = proxsuite.proxqp.dense.QP(*shape)
@@ -138,17 +154,22 @@ class QPSolver:
         qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         qp.init(*args)
         qp.solve()
-        if not self._solved(qp):
+        x = self._solution(qp)
+        if x is None:
             self._solvers.pop(shape, None)
             raise WBCInfeasible(f"proxsuite: {qp.results.info.status.name} after "
                                 f"{qp.results.info.iter} iterations", problem.to_qpsolvers())
         self._solvers[shape] = qp
-        return qp.results.x.copy()
+        return x
 
     @staticmethod
-    def _solved(qp) -> bool:
-        return (qp.results.info.status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
-                and bool(np.isfinite(qp.results.x).all()))
+    def _solution(qp) -> np.ndarray | None:
+        """A copy of the QP's solution if it solved to finite values, else None."""
+        results = qp.results
+        if results.info.status != _SOLVED:
+            return None
+        x = results.x.copy()
+        return x if np.isfinite(x).all() else None
 
     def _solve_qpsolvers(self, problem: WBCProblem) -> np.ndarray:
         qp_problem = problem.to_qpsolvers()
