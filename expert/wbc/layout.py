@@ -98,7 +98,9 @@ class QPLayout:
             p.hessian.reshape(-1)[:: n + 1][cols] += force_term.weight
             p.gradient[cols] -= force_term.weight * force_term.target
         self._hessian, self._gradient = p.hessian[:NV, :NV], p.gradient[:NV]
+        self._hessian_rot, self._gradient_rot = p.hessian[3:6, 3:6], p.gradient[3:6]
         self._diagonal = p.hessian.reshape(-1)[:: n + 1][:NV]
+        self._diagonal_joints, self._gradient_joints = self._diagonal[6:], p.gradient[6:NV]
         self._swing_rows = (FOOT_ROWS.start + 3 * self.swing[:, None] + np.arange(3)).ravel()
 
     # --- what is gathered from where -----------------------------------------------------
@@ -146,8 +148,8 @@ class QPLayout:
                          vector_source: np.ndarray) -> None:
         """Write this tick's constraint rows and vectors from the (18, 18) mass matrix, the
         (4, 3, 18) foot Jacobians and the (VECTOR_SOURCE_SIZE,) values of the vectors."""
-        matrices = np.concatenate([mass_matrix.ravel(), foot_jac.ravel(),
-                                   np.negative(foot_jac).ravel(), self._matrix_consts])
+        matrices = np.concatenate([mass_matrix, foot_jac, np.negative(foot_jac),
+                                   self._matrix_consts], axis=None)
         np.take(matrices, self._matrix_index, out=self._rows)
         np.take(np.concatenate([vector_source, self._vector_consts]), self._vector_index,
                 out=self._vectors)
@@ -162,15 +164,15 @@ class QPLayout:
         np.subtract(0.0, weighted @ targets[COM_ROWS], out=gradient)
         rot = dyn.base_rot
         weighted = w.orientation * rot.T
-        hessian[3:6, 3:6] += weighted @ rot
-        gradient[3:6] -= weighted @ targets[ORIENTATION_ROWS]
+        self._hessian_rot += weighted @ rot
+        self._gradient_rot -= weighted @ targets[ORIENTATION_ROWS]
         if len(self.swing):
             feet = dyn.foot_jac[self.swing].reshape(-1, NV)
             weighted = w.swing * feet.T
             hessian += weighted @ feet
             gradient -= weighted @ targets[self._swing_rows]
-        self._diagonal[6:] += w.posture
-        gradient[6:] -= w.posture * targets[POSTURE_ROWS]
+        self._diagonal_joints += w.posture
+        self._gradient_joints -= w.posture * targets[POSTURE_ROWS]
         self._diagonal += w.acceleration  # its target is zero: the gradient keeps its bits
         if self.relaxed:
             contacts = self.eq_matrix[6:, :NV]
