@@ -2,47 +2,23 @@
 the formulation they replaced (tests/data/wbc_cases.npz, written by
 benchmarks/record_wbc_cases.py with the code before the speed work)."""
 
-import pathlib
-
 import numpy as np
 import pytest
 
 from expert import WBCInfeasible
 from expert.kinematics import Dynamics, RobotModel
-from expert.wbc import WBCReference, WholeBodyController
+from expert.wbc import WholeBodyController
 from gaitor_env.state import RobotState
 
-CASES = pathlib.Path(__file__).parents[1] / "data" / "wbc_cases.npz"
-DYN_FIELDS = [f.name for f in Dynamics.__dataclass_fields__.values()]
+DYN_FIELDS = list(Dynamics.__dataclass_fields__)
 TORQUE_TOL_NM = 1e-6
 JOINT_TOL = 1e-9  # [rad], [rad/s]
 FORCE_TOL_N = 1e-6
 
 
 @pytest.fixture(scope="module")
-def data():
-    with np.load(CASES) as npz:
-        return dict(npz)
-
-
-@pytest.fixture(scope="module")
 def robot():
     return RobotModel()
-
-
-def case(data, k):
-    """The recorded (Dynamics, WBCReference) of case ``k``."""
-    dyn = Dynamics(**{f: data[f"dyn_{f}"][k] for f in DYN_FIELDS})
-    cap = data["ref_max_normal_force"][k]
-    mu = float(data["ref_friction_coefficient"][k])
-    ref = WBCReference(
-        **{f: data[f"ref_{f}"][k] for f in ("stance", "com_pos", "com_vel", "com_acc",
-                                             "base_rot", "base_ang_vel", "base_ang_acc",
-                                             "foot_pos", "foot_vel", "foot_acc", "joint_pos")},
-        max_normal_force=None if np.isnan(cap).all() else cap,
-        com_xy_stiff=bool(data["ref_com_xy_stiff"][k]),
-        friction_coefficient=None if np.isnan(mu) else mu)
-    return dyn, ref
 
 
 def assert_same_command(cmd, data, name, k):
@@ -54,15 +30,17 @@ def assert_same_command(cmd, data, name, k):
                                    atol=JOINT_TOL)
 
 
-def test_the_cases_cover_every_qp_shape_of_the_walk(data, robot):
+def test_the_cases_cover_every_qp_shape_of_the_walk(wbc_case_data, wbc_cases, robot):
+    data = wbc_case_data
     wbc = WholeBodyController(robot)
-    shapes = {wbc.problem(*case(data, k)).shape for k in range(len(data["tick"]))}
+    shapes = {wbc.problem(dyn, ref).shape for dyn, ref in wbc_cases}
     assert {(24, 12, 26), (27, 15, 31), (30, 18, 36)} <= shapes
     assert not np.isnan(data["ref_max_normal_force"]).all(axis=1).all()  # some unloading
     assert np.isnan(data["strict_torques"]).any()  # and one infeasible strict QP
 
 
-def test_dynamics_of_the_recorded_states_are_the_recorded_ones(data, robot):
+def test_dynamics_of_the_recorded_states_are_the_recorded_ones(wbc_case_data, robot):
+    data = wbc_case_data
     for k in range(len(data["tick"])):
         got = robot.dynamics(RobotState.from_pinocchio(data["dyn_q"][k], data["dyn_v"][k]))
         for f in DYN_FIELDS:
@@ -70,7 +48,8 @@ def test_dynamics_of_the_recorded_states_are_the_recorded_ones(data, robot):
                                        atol=1e-12, err_msg=f)
 
 
-def test_inverse_kinematics_gives_the_recorded_joints(data, robot):
+def test_inverse_kinematics_gives_the_recorded_joints(wbc_case_data, robot):
+    data = wbc_case_data
     for k in range(len(data["tick"])):
         joints = robot.inverse_kinematics(*(data[f"ik_{n}"][k]
                                             for n in ("base_pos", "base_rot", "feet", "guess")))
@@ -78,18 +57,20 @@ def test_inverse_kinematics_gives_the_recorded_joints(data, robot):
 
 
 @pytest.mark.parametrize("name, relaxed", [("strict", False), ("relaxed", True)])
-def test_cold_solves_give_the_recorded_commands(data, robot, name, relaxed):
-    for k in range(len(data["tick"])):
+def test_cold_solves_give_the_recorded_commands(wbc_case_data, wbc_cases, robot, name,
+                                                relaxed):
+    for k, (dyn, ref) in enumerate(wbc_cases):
         wbc = WholeBodyController(robot)
-        if np.isnan(data[f"{name}_torques"][k]).any():
+        if np.isnan(wbc_case_data[f"{name}_torques"][k]).any():
             with pytest.raises(WBCInfeasible):
-                wbc.solve(*case(data, k), relaxed=relaxed)
+                wbc.solve(dyn, ref, relaxed=relaxed)
             continue
-        assert_same_command(wbc.solve(*case(data, k), relaxed=relaxed), data, name, k)
+        assert_same_command(wbc.solve(dyn, ref, relaxed=relaxed), wbc_case_data, name, k)
 
 
-def test_a_warm_started_controller_gives_the_recorded_commands_through_the_block(data, robot):
+def test_a_warm_started_controller_gives_the_recorded_commands_through_the_block(
+        wbc_case_data, wbc_cases, robot):
     """Consecutive ticks across a stance change: the warm starts and the change of shape."""
     wbc = WholeBodyController(robot)
-    for k in range(int(data["block"])):
-        assert_same_command(wbc.solve(*case(data, k)), data, "warm", k)
+    for k in range(int(wbc_case_data["block"])):
+        assert_same_command(wbc.solve(*wbc_cases[k]), wbc_case_data, "warm", k)
