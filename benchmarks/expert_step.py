@@ -2,9 +2,11 @@
 
     python benchmarks/expert_step.py [--ticks 2000] [--gait trot]
 
-One run, flat ground, the gait's evaluation speed: the whole-body QP solve (problem
-assembly + proxsuite), the expert's whole tick (planning, IK, QP), the env's step, and the
-real-time factor of the closed loop (goal: >= 10x).
+One run, flat ground, the gait's evaluation speed: the rigid-body dynamics of the measured
+state, the inverse kinematics of the planned feet, the whole-body QP solve (problem assembly +
+proxsuite), the expert's whole tick (planning, IK, QP), the env's step, and the real-time
+factor of the closed loop (goal: >= 10x). benchmarks/wbc_ab.py compares the WBC's parts of
+two code trees in one run.
 """
 
 import argparse
@@ -31,6 +33,8 @@ def main() -> None:
                    max_episode_steps=args.ticks + 1).unwrapped
     expert = ExpertController(gait=args.gait)
     qp = expert.wbc.solve = Stopwatch(expert.wbc.solve)
+    dynamics = expert.robot.dynamics = Stopwatch(expert.robot.dynamics)
+    ik = expert.robot.inverse_kinematics = Stopwatch(expert.robot.inverse_kinematics)
     act = Stopwatch(expert.act)
     step = Stopwatch(env.step)
     obs, _ = env.reset(seed=0)
@@ -40,6 +44,8 @@ def main() -> None:
     loop = (time.perf_counter() - start) / args.ticks
 
     print(f"gait                      {args.gait} at {spec.evaluation_speed_mps} m/s, flat ground")
+    print(f"rigid-body dynamics       {dynamics.per_call_us():8.1f} us per tick")
+    print(f"inverse kinematics        {ik.per_call_us():8.1f} us per tick")
     print(f"WBC solve (QP + assembly) {qp.per_call_us():8.1f} us per tick")
     print(f"expert tick (all of it)   {act.per_call_us():8.1f} us")
     print(f"env step                  {step.per_call_us():8.1f} us")

@@ -8,6 +8,11 @@ posture, and small regularisations of forces and accelerations (see :mod:`expert
 The torques follow from the joint rows of the equations of motion; joint position and velocity
 commands integrate the QP accelerations over one tick from the measured state, so the drives'
 PD law only corrects what happens within the tick.
+
+Each stance pattern's QP keeps its arrays (:mod:`expert.wbc.layout`) and is refilled in place
+every tick; the targets of the tracking tasks are evaluated together
+(:class:`~expert.wbc.tasks.TrackingTargets`). Both give the bits of summing the tasks' own cost
+terms with ``WBCProblem.from_terms`` (tests/expert/test_wbc_layout.py).
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ from expert.wbc.tasks import (
     SwingFootTask,
     TrackingTargets,
 )
-from gaitor_env.constants import CONTROL_DT_S, GRAVITY_MPS2, NUM_LEGS
+from gaitor_env.constants import CONTROL_DT_S, GRAVITY_MPS2, NUM_JOINTS, NUM_LEGS
 
 _INF = 1e20
 
@@ -149,8 +154,8 @@ class WholeBodyController:
         self._default_caps = np.full(NUM_LEGS, max(c.max_normal_force_n, c.min_normal_force_n))
         # -0.0 - a is exactly -a: the negated dynamics and the torque bounds in one subtraction
         self._bound_offsets = np.concatenate([np.full(NV + 3 * NUM_LEGS, -0.0),
-                                              np.full(12, -c.torque_limit_nm),
-                                              np.full(12, c.torque_limit_nm)])
+                                              np.full(NUM_JOINTS, -c.torque_limit_nm),
+                                              np.full(NUM_JOINTS, c.torque_limit_nm)])
 
     def problem(self, dyn: Dynamics, ref: WBCReference, relaxed: bool = False) -> WBCProblem:
         """The QP of this tick (exposed for tests and for debugging a failure), in arrays of
@@ -191,8 +196,8 @@ class WholeBodyController:
         h = dyn.nonlinear
         caps = (self._default_caps if max_force is None
                 else np.maximum(max_force, self.config.min_normal_force_n))
-        bounds = self._bound_offsets - np.concatenate([h, dyn.foot_drift.ravel(), h[6:],
-                                                       h[6:]])
+        bounds = self._bound_offsets - np.concatenate([h, dyn.foot_drift, h[6:], h[6:]],
+                                                      axis=None)
         return np.concatenate([bounds, self._knee_bounds(dyn), caps], axis=None)
 
     def _knee_bounds(self, dyn: Dynamics) -> list[float]:
