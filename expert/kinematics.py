@@ -106,10 +106,9 @@ class RobotModel:
         otherwise jump to the mirrored knee.
         """
         m, d, feet = self.model, self._ik_data, self.feet
-        joints = np.array(joint_guess, dtype=float)
-        config = _configuration(base_pos, base_rot, joints)
+        config = _configuration(base_pos, base_rot, joint_guess)
+        joints = config[7:]  # a view: the steps move the configuration too
         for _ in range(iterations):
-            config[7:] = joints
             pin.computeJointJacobians(m, d, config)
             # getFrameJacobian also places its frame (d.oMf), which the errors read.
             frame_jacs = np.array([pin.getFrameJacobian(m, d, f, _WORLD) for f in feet])
