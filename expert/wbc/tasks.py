@@ -3,8 +3,10 @@
 The decision variable is ``x = [qdd (18), f (3 nc)]``: pinocchio generalised accelerations
 (base twist derivative in the base frame, then joints) and the world-frame contact forces of
 the ``nc`` stance feet. Task-space references are turned into desired accelerations by PD laws
-whose gains each task carries. :class:`TrackingTargets` evaluates the targets of the four
-tracking tasks (COM, orientation, all four feet, posture) at once, with the same arithmetic.
+whose gains each task carries. Each task's ``cost`` is its definition; the controller
+evaluates the targets of the four tracking tasks (COM, orientation, all four feet, posture) at
+once with :class:`TrackingTargets`, in the same arithmetic (tests/expert/test_wbc_layout.py
+holds the two to the same bits).
 """
 
 from __future__ import annotations
