@@ -11,6 +11,7 @@ from gaitor.policy_config import FootholdSource
 from gaitor.runtime import GaitorRuntime
 from gaitor.tick_input import TickInput
 from gaitor_env.constants import NUM_LEGS
+from gaitor_env.height_map import HeightMap
 from gaitor_env.rotations import rot2d
 
 
@@ -48,6 +49,9 @@ class FootholdPredictor:
         self._decoded_xy: np.ndarray | None = None  # (4, 2) [m] the last decoded footholds
         self._stance: np.ndarray | None = None  # (4,) bool the last tick's stance
         self._stance_changed = False
+        # the footholds (4, 3) last given, with the xy array and height map they came from
+        self._last: tuple[np.ndarray, HeightMap, np.ndarray] | None = None
+        self._gait: tuple[float, Gait] | None = None  # the last label and its nearest gait
 
     def observe_stance(self, stance: np.ndarray) -> None:
         """The stance (4,) bool the WBC was given this tick: a change re-decodes next tick."""
@@ -57,7 +61,7 @@ class FootholdPredictor:
     def predict(self, tick: TickInput, tick_index: int) -> np.ndarray:
         """(4, 3) [m] the next footholds for the observation ``tick``, episode tick
         ``tick_index``."""
-        gait = nearest_gait(float(tick.command[3]))
+        gait = self._nearest_gait(float(tick.command[3]))
         if self.source == "decoded" and self._runtime.phi is not None:
             stride = self.stride
             if (tick_index % stride == stride // 2 or self._decoded_xy is None
@@ -66,8 +70,19 @@ class FootholdPredictor:
             xy = self._decoded_xy
         else:
             xy = self._nominal(tick, gait)
-        heights = tick.height_map.height_at(xy)
-        return np.column_stack([xy, heights + self.foot_radius])
+        last = self._last
+        if last is None or last[0] is not xy or last[1] is not tick.height_map:
+            # the same points on the same scan have the same heights: sensed only anew
+            heights = tick.height_map.height_at(xy)
+            last = self._last = (xy, tick.height_map,
+                                 np.column_stack([xy, heights + self.foot_radius]))
+        return last[2].copy()
+
+    def _nearest_gait(self, label: float) -> Gait:
+        """:func:`expert.gaits.nearest_gait` of ``label``, kept while the label stays."""
+        if self._gait is None or self._gait[0] != label:
+            self._gait = (label, nearest_gait(label))
+        return self._gait[1]
 
     def _nominal(self, tick: TickInput, gait: Gait) -> np.ndarray:
         """(4, 2) [m] the expert's nominal footholds at the clock's phase."""

@@ -19,6 +19,10 @@ class ContactSyncedClock(GaitClock):
     predicted touchdowns imply it is, and :meth:`advance` moves it on by the cadence.
     """
 
+    def __init__(self, phi: float = 0.0):
+        super().__init__(phi)
+        self._offsets: tuple[float, np.ndarray] | None = None  # a label, its gait's offsets
+
     def reset(self) -> None:
         """Back to phase 0 (an episode's start)."""
         self.phi = 0.0
@@ -36,7 +40,9 @@ class ContactSyncedClock(GaitClock):
         if not landing.any():
             return
         ticks = np.argmax(loaded, axis=0)[landing] + 1
-        offsets = np.asarray(nearest_gait(label).offsets)[landing]
+        if self._offsets is None or self._offsets[0] != label:
+            self._offsets = (label, np.asarray(nearest_gait(label).offsets))
+        offsets = self._offsets[1][landing]
         implied = 2 * np.pi * (offsets - ticks * cadence_hz * CONTROL_DT_S)
         mean = math.atan2(np.sin(implied).mean(), np.cos(implied).mean())
         self.phi = (mean / (2 * np.pi)) % 1.0

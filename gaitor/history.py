@@ -85,21 +85,30 @@ class TerrainHistory:
         self._filter_config = filter_config
         self._stats = terrain_stats
         self.filter = TerrainFilter(filter_config)
-        self.samples: np.ndarray | None = None  # (samples, 2) float32 [m], the newest last
+        self._ring = np.zeros((samples, 2), dtype=np.float32)  # X_g [m], a ring
+        self._newest = -1  # the ring's row of the newest value; -1 before the first
+
+    @property
+    def samples(self) -> np.ndarray | None:
+        """(samples, 2) float32 [m] the history, the newest last (None before the first
+        value)."""
+        if self._newest < 0:
+            return None
+        return np.roll(self._ring, -(self._newest + 1), axis=0)
 
     def reset(self) -> None:
         """A new filter; the next value fills the whole history."""
         self.filter = TerrainFilter(self._filter_config)
-        self.samples = None
+        self._newest = -1
 
     def step(self, ground: np.ndarray) -> np.ndarray:
         """Filter the control pitch of ``ground`` (4,) [m], the terrain heights at the next
         footholds, into the history; returns the new X_g (2,) [m]."""
         xg = self.filter.step(control_pitch(ground))
-        if self.samples is None:  # the history before the first tick repeats it
-            self.samples = np.tile(xg.astype(np.float32), (self.length, 1))
-        self.samples = np.roll(self.samples, -1, axis=0)
-        self.samples[-1] = xg
+        if self._newest < 0:  # the history before the first tick repeats it
+            self._ring[:] = xg
+        self._newest = (self._newest + 1) % self.length
+        self._ring[self._newest] = xg
         return xg
 
     def encoder_input(self) -> np.ndarray:

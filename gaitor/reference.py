@@ -13,6 +13,8 @@ the height map act on the swing feet (:mod:`gaitor.swing_guards`).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from expert.base_motion import SupportTerrain
@@ -25,7 +27,7 @@ from gaitor.swing_guards import RISER_M, land_on_sensed_ground, lift_before_trav
 from gaitor.tick_input import TickInput
 from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
 from gaitor_env.height_map import HeightMap
-from gaitor_env.rotations import rotation_yaw_pitch, so3_exp
+from gaitor_env.rotations import rotation_yaw_pitch
 
 FootTargets = tuple[np.ndarray, np.ndarray, np.ndarray]  # (4, 3) each: pos, vel, acc (world)
 
@@ -40,6 +42,20 @@ def parabola_fit(steps: int) -> np.ndarray:
     dt = CONTROL_DT_S
     at_one = np.array([[1.0, 1.0, 1.0], [0.0, 1.0 / dt, 2.0 / dt], [0.0, 0.0, 2.0 / dt ** 2]])
     return (at_one @ coef).astype(np.float32)
+
+
+def roll_matrix(roll: float) -> np.ndarray:
+    """(3, 3) the rotation by ``roll`` [rad] about the base's x axis, entry for entry the
+    floats of ``gaitor_env.rotations.so3_exp([roll, 0, 0])`` (its Rodrigues formula on plain
+    floats: the per-tick call, without the batched function's array overhead)."""
+    angle = math.sqrt(roll * roll)
+    if angle < 1e-8:
+        a, b = 1.0, 0.5
+    else:
+        a, b = math.sin(angle) / angle, (1 - math.cos(angle)) / (angle * angle)
+    diagonal = 1.0 + b * -(roll * roll)
+    return np.array([[1.0, 0.0, 0.0], [0.0, diagonal, 0.0 + a * -roll],
+                     [0.0, 0.0 + a * roll, diagonal]])
 
 
 class ReferenceBuilder:
@@ -58,6 +74,8 @@ class ReferenceBuilder:
         self.foot_radius = foot_radius
         self.support = SupportTerrain(config.base, CONTROL_DT_S)
         self._fit = parabola_fit(DECODED_STEPS)  # (3, K): value, velocity, acceleration
+        self._ticks = np.arange(DECODED_STEPS)[:, None, None]  # (K, 1, 1) ticks ahead of 1
+        self._gait: tuple[float, float, float] | None = None  # (label, height, friction)
         self.yaw = 0.0
 
     def reset(self, tick: TickInput) -> None:
@@ -90,9 +108,16 @@ class ReferenceBuilder:
             base_ang_vel=tick.rot @ motion.state[s["c_dot"]][3:].astype(float),
             base_ang_acc=np.zeros(3), foot_pos=foot_pos, foot_vel=foot_vel, foot_acc=foot_acc,
             joint_pos=motion.state[s["q"]].astype(float), max_normal_force=caps,
-            com_xy_stiff=False,
-            friction_coefficient=blended(float(tick.gait), "friction_coefficient"))
+            com_xy_stiff=False, friction_coefficient=self._blended(float(tick.gait))[1])
         return ref, stance
+
+    def _blended(self, label: float) -> tuple[float, float]:
+        """(base height [m], friction coefficient) blended at the gait label ``label``
+        (:func:`expert.gaits.blended`), kept while the label stays the same."""
+        if self._gait is None or self._gait[0] != label:
+            self._gait = (label, blended(label, "base_height_m"),
+                          blended(label, "friction_coefficient"))
+        return self._gait[1:]
 
     def _base(self, tick: TickInput, motion: DecodedMotion, footholds: np.ndarray,
               stance: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -102,13 +127,12 @@ class ReferenceBuilder:
         roll = float(state[s["roll_pitch"]][0])
         # The stance feet where they stand, the swing feet where they land.
         self.support.update(dyn.foot_pos, footholds, stance, self.foot_radius)
-        base_rot = rotation_yaw_pitch(self.yaw, self.support.pitch) @ so3_exp(
-            np.array([roll, 0.0, 0.0]))
+        base_rot = rotation_yaw_pitch(self.yaw, self.support.pitch) @ roll_matrix(roll)
         base_pos = tick.robot.base_pos.copy()
         if stance.any():  # the gait's nominal height over the loaded feet, blended between
             # the gaits so that it does not jump as g passes between them
             base_pos[2] = float(np.mean(dyn.foot_pos[stance, 2]) - self.foot_radius
-                                + blended(float(tick.gait), "base_height_m"))
+                                + self._blended(float(tick.gait))[0])
         lin = tick.rot @ state[s["c_dot"]][:3].astype(float)
         lin[:2] = rotation_yaw_pitch(self.yaw, 0.0)[:2, :2] @ tick.command.astype(float)[:2]
         return base_rot, base_pos, lin
@@ -118,8 +142,8 @@ class ReferenceBuilder:
         """The decoded feet ``feet_base`` (K, 4, 3) [m] (base frame) in the world, the base
         moving on with ``lin`` [m/s], fitted by a parabola at the next tick."""
         ee = feet_base.astype(float)
-        ticks = np.arange(len(ee))[:, None, None]
-        feet = base_pos + np.einsum("ij,ktj->kti", base_rot, ee) + lin * CONTROL_DT_S * ticks
+        feet = (base_pos + np.einsum("ij,ktj->kti", base_rot, ee)
+                + lin * CONTROL_DT_S * self._ticks[:len(ee)])
         foot_pos, foot_vel, foot_acc = np.einsum("dk,kfi->dfi", self._fit, feet)
         return foot_pos, foot_vel, foot_acc
 
@@ -142,4 +166,4 @@ class ReferenceBuilder:
                                   speed=cfg.landing_speed_mps, depth=cfg.landing_depth_m)
 
 
-__all__ = ["FootTargets", "ReferenceBuilder", "parabola_fit"]
+__all__ = ["FootTargets", "ReferenceBuilder", "parabola_fit", "roll_matrix"]

@@ -84,6 +84,7 @@ class GaitorRuntime:
         self.phi: float | None = None
         self.radius = 0.0
         self.context: np.ndarray | None = None
+        self._context_key: tuple[bytes, float] | None = None  # the command of the context
         self._radius_table: list[float] = []
 
     def reset(self, history: StateHistory) -> None:
@@ -106,10 +107,10 @@ class GaitorRuntime:
         if self.phi is None:  # start the phase where the encoding is
             self.phi = math.atan2(float(mean[d0]), float(mean[d1]))
         self.radius = self.radius_at(self.phi)
-        z = mean.copy()
+        z = mean.copy()  # float32, as the networks give it
         z[d0] = self.radius * math.sin(self.phi)
         z[d1] = self.radius * math.sin(self.phi + math.pi / 2)
-        return z.astype(np.float32), z_g.astype(np.float32)
+        return z, z_g
 
     def advance(self, cadence_hz: float) -> None:
         """Advance the latent phase by one tick of the cadence [Hz]."""
@@ -146,7 +147,10 @@ class GaitorRuntime:
         """(4,) float32 the decoder's context, kept as :attr:`context`: the base-heading action
         ``command`` (3,) (v_x, v_y [m/s], yaw rate [rad/s], base frame) normalised, then the
         gait label."""
-        self.context = np.concatenate([standardize(command, self.stats["command"]), [gait]])
+        key = (command.tobytes(), float(gait))
+        if self.context is None or key != self._context_key:  # else the command stayed
+            self.context = np.concatenate([standardize(command, self.stats["command"]), [gait]])
+            self._context_key = key
         return self.context
 
     def decode(self, z: np.ndarray, z_g: np.ndarray, context: np.ndarray) -> DecodedMotion:

@@ -47,6 +47,24 @@ def instant_features(obs: dict) -> np.ndarray:
     ], axis=-1)
 
 
+def instant_features_of(obs: dict, rot: np.ndarray) -> np.ndarray:
+    """(56,) float32 :func:`instant_features` of one GaitorPallet-v0 observation whose base
+    rotation ``rot`` (3, 3) (base to world) is known already: the same values, written into
+    one array (the policy's per-tick path)."""
+    s = STATE_SLICES
+    out = np.empty(INSTANT_DIM, dtype=np.float32)
+    force_world = np.asarray(obs["foot_force"], dtype=float)  # (4, 3)
+    out[s["q"]] = obs["joint_pos"]
+    out[s["ee"]] = np.ravel(obs["foot_pos_base"])
+    out[s["tau"]] = obs["joint_torque"]
+    out[s["lambda"]] = np.einsum("...ji,...kj->...ki", rot, force_world).ravel()  # R^T f
+    c_dot = s["c_dot"].start
+    out[c_dot:c_dot + 3] = obs["base_lin_vel"]
+    out[c_dot + 3:s["c_dot"].stop] = obs["base_ang_vel"]
+    out[s["roll_pitch"]] = roll_pitch_yaw(np.asarray(obs["base_quat"], dtype=float))[:2]
+    return out
+
+
 def relative_pose(pos: np.ndarray, rot: np.ndarray, ref_pos: np.ndarray,
                   ref_rot: np.ndarray) -> np.ndarray:
     """(..., 6) pose of frames (pos (..., 3), rot (..., 3, 3)) in reference frames

@@ -35,13 +35,17 @@ def lift_before_travel(height_map, feet, ground, swinging, footholds, pos, vel, 
     swing = np.flatnonzero(swinging)
     if not len(swing):
         return held
-    now, under, goal = feet[swing], ground[swing], footholds[swing]
+    under, goal = ground[swing], footholds[swing]
+    up = goal[:, 2] - radius > under + RISER_M  # stepping up: only these can be blocked
+    if not up.any():
+        return held
+    swing, under, goal = swing[up], under[up], goal[up]
+    now = feet[swing]
     toward = goal[:, :2] - now[:, :2]
     dist = np.linalg.norm(toward, axis=1, keepdims=True)
     step = np.minimum(dist, lookahead) / np.maximum(dist, 1e-6)
     top = height_map.local_span_at(now[:, :2] + step * toward, radius)[1]  # highest there
-    blocked = ((goal[:, 2] - radius > under + RISER_M) & (top > under + RISER_M)
-               & (now[:, 2] - radius < top))
+    blocked = (top > under + RISER_M) & (now[:, 2] - radius < top)
     for leg, keep, h in zip(swing[blocked], now[blocked], top[blocked], strict=True):
         pos[leg, :2] = keep[:2]
         pos[leg, 2] = max(pos[leg, 2], h + radius + clearance)

@@ -8,7 +8,7 @@ import numpy as np
 
 from expert.kinematics import Dynamics, RobotModel
 from expert.measured import Measured
-from gaitor.state import instant_features
+from gaitor.state import instant_features_of
 from gaitor_env.height_map import HeightMap, HeightMapCache
 from gaitor_env.rotations import quat_to_matrix
 from gaitor_env.state import RobotState
@@ -34,10 +34,11 @@ class TickInput:
         measured = Measured.from_observation(obs, model)
         robot = measured.robot
         command = np.asarray(obs["command"], dtype=np.float32)
-        return cls(robot=robot, rot=quat_to_matrix(robot.base_quat), dyn=measured.dyn,
-                   yaw=measured.yaw, instant=instant_features(obs).astype(np.float32),
-                   command=command, gait=np.float32(np.clip(command[3], -1.0, 1.0)),
-                   height_map=maps.get(obs))
+        rot = quat_to_matrix(robot.base_quat)
+        label = float(command[3])  # clipped to [-1, 1] on plain floats (NaN stays NaN)
+        return cls(robot=robot, rot=rot, dyn=measured.dyn, yaw=measured.yaw,
+                   instant=instant_features_of(obs, rot), command=command,
+                   gait=np.float32(min(max(label, -1.0), 1.0)), height_map=maps.get(obs))
 
 
 __all__ = ["TickInput"]
