@@ -48,7 +48,8 @@ class StagedMLP:
                              f"got {stages}")
         self.stages = stages
         self._blocks = [(np.ascontiguousarray(w[:, cols]), b[cols], cols)
-                        for cols in np.array_split(np.arange(w.shape[1]), stages)]
+                        for cols in (slice(c[0], c[-1] + 1)  # the stage's block of units
+                                     for c in np.array_split(np.arange(w.shape[1]), stages))]
         self._rest = mlp.layers[1:]
         self._activate = mlp.activate
         self._hidden = np.empty(w.shape[1], dtype=np.float32)

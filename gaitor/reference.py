@@ -96,7 +96,8 @@ class ReferenceBuilder:
         loaded = motion.contacts > cfg.stance_threshold  # (M, 4)
         stance = loaded[0]
         # Ticks until each stance foot is predicted to lift (M when not within the horizon).
-        lift = np.where((~loaded).any(axis=0), np.argmax(~loaded, axis=0), len(loaded))
+        unloaded = ~loaded
+        lift = np.where(unloaded.any(axis=0), unloaded.argmax(axis=0), len(loaded))
         caps = unloading_caps(stance, lift * CONTROL_DT_S, cfg.unload_s, cfg.wbc)
         base_rot, base_pos, lin = self._base(tick, motion, footholds, stance)
         feet = self._feet(base_pos, base_rot, lin, motion.feet)
@@ -131,10 +132,10 @@ class ReferenceBuilder:
         base_pos = tick.robot.base_pos.copy()
         if stance.any():  # the gait's nominal height over the loaded feet, blended between
             # the gaits so that it does not jump as g passes between them
-            base_pos[2] = float(np.mean(dyn.foot_pos[stance, 2]) - self.foot_radius
+            base_pos[2] = float(dyn.foot_pos[stance, 2].mean() - self.foot_radius
                                 + self._blended(float(tick.gait))[0])
         lin = tick.rot @ state[s["c_dot"]][:3].astype(float)
-        lin[:2] = rotation_yaw_pitch(self.yaw, 0.0)[:2, :2] @ tick.command.astype(float)[:2]
+        lin[:2] = rotation_yaw_pitch(self.yaw, 0.0)[:2, :2] @ tick.command[:2].astype(float)
         return base_rot, base_pos, lin
 
     def _feet(self, base_pos: np.ndarray, base_rot: np.ndarray, lin: np.ndarray,
@@ -160,8 +161,8 @@ class ReferenceBuilder:
             held = lift_before_travel(height_map, measured, ground, ~stance, footholds, *feet,
                                       radius=r, clearance=cfg.riser_clearance_m,
                                       lookahead=cfg.riser_lookahead_m)
-        if cfg.landing_speed_mps > 0 and np.ptp(
-                np.concatenate([ground, footholds[:, 2] - r])) > RISER_M:
+        heights = np.concatenate([ground, footholds[:, 2] - r])  # under and at the feet
+        if cfg.landing_speed_mps > 0 and heights.max() - heights.min() > RISER_M:
             land_on_sensed_ground(height_map, loaded, ~stance & ~held, *feet, radius=r,
                                   speed=cfg.landing_speed_mps, depth=cfg.landing_depth_m)
 
