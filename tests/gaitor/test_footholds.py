@@ -94,3 +94,19 @@ def test_the_first_tick_and_the_nominal_source_take_the_raibert_rule(phi, source
                           TROT.base_height_m)
     np.testing.assert_allclose(out[:, :2], nominal_footholds(state, tick.command.astype(float)))
     assert not runtime.calls
+
+
+def test_heights_are_sensed_anew_on_a_new_scan_and_a_new_decoding():
+    """Between decodings the footholds keep their points; their heights follow each new scan
+    (a new height map), and what a tick is given is its own copy."""
+    feet, runtime = predictor()
+    low, high = tick_input(ground_m=0.05), tick_input(ground_m=0.20)
+    first = feet.predict(low, 0)
+    first[:, 2] = -1.0  # the caller's copy: the predictor's is untouched
+    again = feet.predict(low, 1)
+    np.testing.assert_allclose(again[:, 2], 0.05 + R)
+    later = feet.predict(high, 2)  # a new scan, no new decoding
+    assert len(runtime.calls) == 1
+    np.testing.assert_array_equal(later[:, :2], again[:, :2])
+    np.testing.assert_allclose(later[:, 2], 0.20 + R)
+    np.testing.assert_allclose(feet.predict(low, 3)[:, 2], 0.05 + R)

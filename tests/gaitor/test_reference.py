@@ -8,7 +8,7 @@ import pytest
 from expert.gaits import TROT
 from expert.kinematics import RobotModel
 from gaitor.policy_config import GaitorPolicyConfig
-from gaitor.reference import ReferenceBuilder, parabola_fit
+from gaitor.reference import ReferenceBuilder, parabola_fit, roll_matrix
 from gaitor.runtime import DECODED_STEPS, DecodedMotion
 from gaitor.state import STATE_DIM, STATE_SLICES
 from gaitor.tick_input import TickInput
@@ -16,7 +16,7 @@ from gaitor_env.constants import CONTROL_DT_S as DT
 from gaitor_env.constants import NOMINAL_JOINT_POS
 from gaitor_env.height_map import HeightMap, HeightMapConfig
 from gaitor_env.robot import urdf_facts
-from gaitor_env.rotations import rot2d
+from gaitor_env.rotations import rot2d, so3_exp
 from gaitor_env.state import RobotState
 
 R = urdf_facts().foot_radius_m
@@ -140,3 +140,15 @@ def test_the_landing_guard_acts_only_where_feet_stand_on_different_heights(model
     assert decoded_z > ceiling + 0.05
     assert refs["pallet"].foot_pos[0, 2] == pytest.approx(ceiling, abs=1e-6)
     assert refs["pallet"].foot_vel[0, 2] <= -cfg.landing_speed_mps
+
+
+def test_roll_matrix_is_so3_exp_of_the_roll_bit_for_bit():
+    """The reference's roll rotation is the floats of so3_exp([roll, 0, 0]), entry for entry,
+    through its small-angle branch too (the WBC sees the same base reference)."""
+    rng = np.random.default_rng(0)
+    rolls = np.concatenate([rng.uniform(-0.8, 0.8, 3000), rng.uniform(-2e-8, 2e-8, 200),
+                            [0.0, -0.0, 1e-8, -1e-8, 3.0, -3.1]])
+    for roll in rolls:
+        assert roll_matrix(float(roll)).tobytes() == so3_exp(np.array([roll, 0, 0])).tobytes()
+    np.testing.assert_allclose(roll_matrix(0.3), [[1, 0, 0], [0, np.cos(0.3), -np.sin(0.3)],
+                                                  [0, np.sin(0.3), np.cos(0.3)]], atol=1e-15)

@@ -123,3 +123,23 @@ def test_own_feet_are_the_decoded_feet_at_each_leg_s_phase(bundle):
             state = bundle.vae.decode(*t)[0, 0].numpy() * std + mean
         foot = state[STATE_SLICES["ee"]].reshape(4, 3)[leg, :2]
         np.testing.assert_allclose(own[leg], foot, rtol=1e-4, atol=1e-4)
+
+
+def test_the_command_context_follows_the_command(bundle):
+    """The context is the normalised command and the gait label, renewed when either changes
+    (and kept as :attr:`context`)."""
+    runtime = GaitorRuntime(bundle, 16)
+    mean, std = runtime.stats["command"]
+    contexts = []
+    for command, gait in (([0.4, 0.0, 0.0], 1.0), ([0.4, 0.0, 0.0], 1.0),
+                          ([0.2, 0.1, 0.3], 1.0), ([0.2, 0.1, 0.3], 0.0)):
+        command = np.array(command, np.float32)
+        context = runtime.command_context(command, np.float32(gait))
+        assert context is runtime.context and context.dtype == np.float32
+        np.testing.assert_array_equal(context[:3], ((command - mean) / std).astype(np.float32))
+        assert context[3] == gait
+        contexts.append(context)
+    runtime.reset(histories(bundle, runtime)[0])
+    assert runtime.context is None
+    np.testing.assert_array_equal(runtime.command_context(np.array([0.2, 0.1, 0.3], np.float32),
+                                                          np.float32(0.0)), contexts[-1])
