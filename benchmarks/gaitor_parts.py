@@ -7,11 +7,12 @@ Gaitor trots at 0.5 m/s on flat ground (seed 0) and on the seed's random course 
 stopwatch on each part of ``GaitorPolicy.act``. Each row is the part's mean time per tick [us];
 the indented rows are within the row above them. "learned" is the networks' part as
 benchmarks/policy_step.py counts it (encoders and planner, decoder and predictor, the decoded
-footholds); "Gaitor's own" is the tick less the WBC, the learned part, the dynamics and the
-rows marked "(expert/env)", the code of the other packages that the tick calls.
+footholds); "Gaitor's own" is the tick less the WBC, the learned part and the rows marked
+"(expert)" or "(env)" (it still holds the smaller calls into those packages).
 
-With ``--baseline`` each round runs the baseline tree, then this one, each in a fresh process
-(A, B, A, B ...); the table gives the median over the rounds of each and their ratio.
+With ``--baseline`` each round runs both trees, each in a fresh process, in alternating order
+(A, B, B, A, A, B ...); the table gives the median over the rounds of each and the median of
+the rounds' ratios.
 """
 
 import os
@@ -120,16 +121,20 @@ def measure(tree: str, ticks: int) -> dict:
 
 
 def table(results: dict[str, list[dict]]) -> None:
-    """Print the median of each row per tree (and the ratio to the first tree)."""
+    """Print the median over the rounds of each row per tree and, with two trees, the median
+    of the rounds' ratios (the second tree's over the first's, each round's pair run back to
+    back: what a slowly changing load on the machine cancels from)."""
     names = list(results)
     for run_name in RUNS:
         head = "".join(f"{n:>12s}" for n in names) + ("       ratio" if len(names) > 1 else "")
-        print(f"--- {run_name}, us per tick (median of {len(results[names[0]])})")
+        print(f"--- {run_name}, us per tick (median of {len(results[names[0]])} rounds)")
         print(f"{'':32s}{head}")
         for key, label in ROWS:
-            med = [float(np.median([r[run_name][key] for r in results[n]])) for n in names]
-            ratio = f"{med[-1] / med[0]:12.2f}" if len(med) > 1 and med[0] else ""
-            print(f"{label:32s}" + "".join(f"{m:12.1f}" for m in med) + ratio)
+            rounds = np.array([[r[run_name][key] for r in results[n]] for n in names])
+            line = f"{label:32s}" + "".join(f"{m:12.1f}" for m in np.median(rounds, axis=1))
+            if len(names) > 1 and rounds[0].all():
+                line += f"{np.median(rounds[-1] / rounds[0]):12.2f}"
+            print(line)
 
 
 def main() -> None:
@@ -146,9 +151,9 @@ def main() -> None:
     trees = {"baseline": args.baseline, "this tree": here} if args.baseline else {
         "this tree": here}
     results = {name: [] for name in trees}
-    for _ in range(args.rounds):
-        for name, tree in trees.items():
-            results[name].append(measure(tree, args.ticks))
+    for i in range(args.rounds):
+        for name in list(trees)[::1 if i % 2 == 0 else -1]:  # ABBA: a drifting load cancels
+            results[name].append(measure(trees[name], args.ticks))
     table(results)
 
 
