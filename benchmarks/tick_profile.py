@@ -51,7 +51,8 @@ GAITOR_PARTS = (
 )
 ENV_PARTS = (
     ("env step", "step"),
-    ("  physics (5 mj_step + drive)", "scene.apply"),
+    ("  physics (5 mj_step + drive)", "scene.apply_action"),
+    ("  physics (5 mj_step + drive)", "scene.apply"),  # before apply_action
     ("  observation", "_observation"),
     ("  reward", "_reward_terms"),
     ("  termination", "_fall_reason"),
