@@ -77,11 +77,19 @@ class BaseReference:
     # commanded velocity (the pace's lateral orbit; zero for trot and crawl)
 
 
+_FRONT = tuple(int(leg) for leg in np.flatnonzero(LEG_IS_FRONT))  # (2,) front legs
+_HIND = tuple(int(leg) for leg in np.flatnonzero(~LEG_IS_FRONT))  # (2,) hind legs
+
+
 def foothold_pitch(footholds: np.ndarray, foot_radius_m: float) -> float:
-    """[rad] nose-up angle of the line from hind to front foothold heights (paper, Fig. 3)."""
-    front, hind = footholds[LEG_IS_FRONT], footholds[~LEG_IS_FRONT]
-    rise = front[:, 2].mean() - hind[:, 2].mean()
-    run = np.linalg.norm(front[:, :2].mean(0) - hind[:, :2].mean(0))
+    """[rad] nose-up angle of the line from hind to front foothold heights (paper, Fig. 3);
+    ``footholds`` (4, 3) [m] (an array, or its rows as lists)."""
+    rows = footholds.tolist() if isinstance(footholds, np.ndarray) else footholds
+    (fx0, fy0, fz0), (fx1, fy1, fz1) = (rows[leg] for leg in _FRONT)
+    (hx0, hy0, hz0), (hx1, hy1, hz1) = (rows[leg] for leg in _HIND)
+    rise = (fz0 + fz1) / 2 - (hz0 + hz1) / 2
+    gap = np.array([(fx0 + fx1) / 2 - (hx0 + hx1) / 2, (fy0 + fy1) / 2 - (hy0 + hy1) / 2])
+    run = math.sqrt(gap.dot(gap))  # what np.linalg.norm computes, to the bit
     return math.atan2(rise, max(run, 0.3))
 
 
@@ -95,6 +103,8 @@ class SupportTerrain:
         self.dt = dt_s
         self.terrain_z = 0.0
         self.pitch = 0.0
+        # [m] base-frame x of each hip
+        self._hip_x = [config.hip_x_m if front else -config.hip_x_m for front in LEG_IS_FRONT]
 
     def reset(self, terrain_z: float) -> None:
         self.terrain_z = terrain_z
@@ -103,23 +113,32 @@ class SupportTerrain:
     def update(self, feet: np.ndarray, footholds: np.ndarray, stance: np.ndarray,
                foot_radius_m: float) -> tuple[np.ndarray, float]:
         """Advance one tick; returns the support (4, 3) and its (unfiltered) control pitch."""
+        rows, pitch_c = self.update_rows(feet, footholds, stance, foot_radius_m)
+        return np.array(rows), pitch_c
+
+    def update_rows(self, feet: np.ndarray, footholds: np.ndarray, stance: np.ndarray,
+                    foot_radius_m: float) -> tuple[list[list[float]], float]:
+        """:meth:`update`, with the support as the rows (4 lists of 3 floats) of the array."""
         c, dt = self.config, self.dt
-        support = np.where(stance[:, None], feet, footholds)
-        terrain = support[:, 2].mean() - foot_radius_m
+        rows = [foot if down else hold for foot, hold, down in zip(
+            feet.tolist(), footholds.tolist(), stance.tolist(), strict=True)]
+        z0, z1, z2, z3 = (row[2] for row in rows)
+        terrain = (z0 + z1 + z2 + z3) / 4 - foot_radius_m  # the mean, summed in numpy's order
         self.terrain_z += dt / (c.height_time_constant_s + dt) * (terrain - self.terrain_z)
-        pitch_c = foothold_pitch(support, foot_radius_m)
+        pitch_c = foothold_pitch(rows, foot_radius_m)
         self.pitch += dt / (c.pitch_time_constant_s + dt) * (-pitch_c - self.pitch)
-        return support, pitch_c
+        return rows, pitch_c
 
     def base_height(self, height_m: float, support: np.ndarray) -> float:
         """The base ``height_m`` over the filtered terrain, clamped so every hip stays within
-        reach of its foot (pitch included)."""
+        reach of its foot (pitch included); ``support`` (4, 3) [m] (an array, or its rows)."""
         c = self.config
-        hip_x = np.where(LEG_IS_FRONT, c.hip_x_m, -c.hip_x_m)
+        rows = support.tolist() if isinstance(support, np.ndarray) else support
         # A hip at base-frame x sits x*sin(pitch) below the base origin (nose down > 0).
-        drop = hip_x * math.sin(self.pitch)
-        upper = np.min(support[:, 2] + c.max_hip_height_m + drop)
-        lower = np.max(support[:, 2] + c.min_hip_height_m + drop)
+        sin_pitch = math.sin(self.pitch)
+        drop = [x * sin_pitch for x in self._hip_x]
+        upper = min(row[2] + c.max_hip_height_m + d for row, d in zip(rows, drop, strict=True))
+        lower = max(row[2] + c.min_hip_height_m + d for row, d in zip(rows, drop, strict=True))
         height = self.terrain_z + height_m
         return float(min(max(height, lower), upper)) if lower <= upper else float(upper)
 
@@ -158,18 +177,19 @@ class BaseMotionPlanner:
         self.t += dt
         ramp = min(1.0, self.t / c.command_ramp_s)
         cy, sy = math.cos(self.yaw), math.sin(self.yaw)
-        vx, vy = ramp * command[0], ramp * command[1]
+        command_vx, command_vy, command_yaw_rate = command[:3].tolist()
+        vx, vy = ramp * command_vx, ramp * command_vy
         vel = np.array([cy * vx - sy * vy, sy * vx + cy * vy, 0.0])
-        yaw_rate = ramp * command[2]
-        self.yaw = yaw + float(np.clip(self.yaw + yaw_rate * dt - yaw, -c.max_yaw_lead_rad,
-                                       c.max_yaw_lead_rad))
+        yaw_rate = ramp * command_yaw_rate
+        lead = self.yaw + yaw_rate * dt - yaw
+        self.yaw = yaw + min(max(lead, -c.max_yaw_lead_rad), c.max_yaw_lead_rad)
         if gait.name == "crawl":
             self.pos[:2] = base_pos[:2] + np.clip(self.pos[:2] + vel[:2] * dt - base_pos[:2],
                                                   -c.max_lead_m, c.max_lead_m)
         else:  # dynamic gaits regulate velocity, not position: the reference is where it is
             self.pos[:2] = base_pos[:2]
-        support, pitch_c = self.support.update(feet, footholds, stance, foot_radius_m)
-        self.pos[2] = self.support.base_height(gait.base_height_m, support)
+        rows, pitch_c = self.support.update_rows(feet, footholds, stance, foot_radius_m)
+        self.pos[2] = self.support.base_height(gait.base_height_m, rows)
         rot = rotation_yaw_pitch(self.yaw, self.support.pitch)
 
         com_pos, com_vel, com_acc = self.pos + com_offset, vel, np.zeros(3)
@@ -181,8 +201,8 @@ class BaseMotionPlanner:
             com_pos, com_vel, com_acc = com_pos + y * lateral, com_vel + vy * lateral, ay * lateral
             sway_vel, sway_pos = vy * lateral[:2], y * lateral[:2]
         if gait.name == "crawl":
-            shift, shift_vel, shift_acc = self._crawl_shift(gait, phase, period_s, support,
-                                                            com_pos)
+            shift, shift_vel, shift_acc = self._crawl_shift(gait, phase, period_s,
+                                                            np.array(rows), com_pos)
             com_pos = com_pos + shift
             com_vel = com_vel + shift_vel
             com_acc = com_acc + shift_acc

@@ -137,10 +137,9 @@ class ExpertController(Policy):
                                            active=self._timer.stepping)
         timing = self._timer.advance(command[4], self._legs.waits_for_late_foot)
         lifted = self._legs.update(timing, measured.contact, measured.feet)
-        height_map = self._maps.get(obs)
         if self._footholds.tick(lifted):
             state = self._motion.footstep_state(measured, timing)
-            self._footholds.replan(state, command, height_map, self._legs)
+            self._footholds.replan(state, command, self._maps.get(obs), self._legs)
         motion = self._motion.update(measured, command, timing, self._legs)
         q_des, qd_des, tau, failed = self._guard.command(measured.dyn, motion.reference,
                                                          measured.robot.joint_pos)

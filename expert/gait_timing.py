@@ -50,11 +50,13 @@ class GaitTiming:
         """(4,) [s] until each leg's next scheduled lift-off. While standing, the legs that
         swing first lift off when the start delay ends, and the others a cycle later than
         the gait clock says."""
-        to_liftoff = self.gait.time_to_liftoff(self.phase, self.period_s)
+        to_liftoff = self.gait.time_to_liftoff_list(self.phase, self.period_s)
         if self.standing:
-            first = ~self.gait.in_stance(self.phase)
-            to_liftoff = np.where(first, self.start_delay_s - self.elapsed_s, to_liftoff + 1.0)
-        return to_liftoff
+            duty, wait = self.gait.duty_factor, self.start_delay_s - self.elapsed_s
+            to_liftoff = [t + 1.0 if p < duty else wait  # the legs in stance lift off later
+                          for t, p in zip(to_liftoff, self.gait.leg_phase_list(self.phase),
+                                          strict=True)]
+        return np.array(to_liftoff)
 
 
 class GaitTimer:
@@ -89,6 +91,7 @@ class GaitTimer:
 
     def advance(self, cadence_hz: float, waits_for_late_foot: LateFootTest) -> GaitTiming:
         """One tick at ``cadence_hz`` [1/s]: the timing of this tick."""
+        cadence_hz = float(cadence_hz)
         period_s = 1.0 / cadence_hz
         self.elapsed_s += CONTROL_DT_S
         standing = self.elapsed_s <= self.start_delay_s

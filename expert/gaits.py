@@ -43,13 +43,19 @@ class Gait:
         if len(self.offsets) != len(LEGS):
             raise ValueError(f"one offset per leg {LEGS}, got {self.offsets}")
 
+    def leg_phase_list(self, phi: float) -> list[float]:
+        """Each leg's phase within its own cycle (see :meth:`leg_phases`), as 4 floats: the
+        form the per-tick planners compute with."""
+        return [(phi - offset) % 1.0 for offset in self.offsets]
+
     def leg_phases(self, phi: float) -> np.ndarray:
         """(4,) phase of each leg within its own cycle, in [0, 1), 0 at touchdown."""
-        return np.mod(phi - np.asarray(self.offsets), 1.0)
+        return np.array(self.leg_phase_list(phi))
 
     def in_stance(self, phi: float) -> np.ndarray:
         """(4,) bool: scheduled stance."""
-        return self.leg_phases(phi) < self.duty_factor
+        duty = self.duty_factor
+        return np.array([p < duty for p in self.leg_phase_list(phi)])
 
     def swing_progress(self, phi: float) -> np.ndarray:
         """(4,) progress through the swing in [0, 1) (0 during stance)."""
@@ -63,11 +69,16 @@ class Gait:
 
     def time_to_touchdown(self, phi: float, period_s: float) -> np.ndarray:
         """(4,) [s] until each leg's next touchdown."""
-        return (1.0 - self.leg_phases(phi)) * period_s
+        return np.array([(1.0 - p) * period_s for p in self.leg_phase_list(phi)])
+
+    def time_to_liftoff_list(self, phi: float, period_s: float) -> list[float]:
+        """[s] until each leg's next lift-off (see :meth:`time_to_liftoff`), as 4 floats."""
+        duty = self.duty_factor
+        return [((duty - p) % 1.0) * period_s for p in self.leg_phase_list(phi)]
 
     def time_to_liftoff(self, phi: float, period_s: float) -> np.ndarray:
         """(4,) [s] until each leg's next lift-off."""
-        return np.mod(self.duty_factor - self.leg_phases(phi), 1.0) * period_s
+        return np.array(self.time_to_liftoff_list(phi, period_s))
 
 
 def scheduled(name: GaitName, duty_factor: float, offsets: tuple[float, float, float, float],

@@ -12,7 +12,7 @@ import numpy as np
 
 from expert.footstep import HeightFn
 from expert.gait_timing import GaitTiming
-from expert.swing import SwingConfig, swing_apex, swing_reference
+from expert.swing import SwingConfig, swing_apex, swing_point
 from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
 
 Vectors3 = tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -58,9 +58,12 @@ class LegStates:
     def waits_for_late_foot(self, next_schedule: np.ndarray) -> bool:
         """Whether moving to ``next_schedule`` (4,) bool would lift a stance foot off while
         a foot scheduled down by then is still swinging late in its swing."""
-        lifting = ~self.swinging & self._schedule & ~next_schedule
-        late = self.swinging & next_schedule & (self.progress >= self.early_touchdown_progress)
-        return bool(lifting.any() and late.any())
+        swinging, late_from = self.swinging.tolist(), self.early_touchdown_progress
+        scheduled = zip(swinging, self._schedule.tolist(), next_schedule.tolist(), strict=True)
+        if not any(not swing and now and not nxt for swing, now, nxt in scheduled):
+            return False
+        return any(swing and nxt and progress >= late_from for swing, nxt, progress in zip(
+            swinging, next_schedule.tolist(), self.progress.tolist(), strict=True))
 
     def update(self, timing: GaitTiming, contact: np.ndarray, feet: np.ndarray) -> np.ndarray:
         """Advance one tick: lift-offs where the schedule turns to swing, swing progress,
@@ -76,21 +79,30 @@ class LegStates:
         """
         # Lift-off happens where the schedule turns from stance to swing, not wherever it says
         # swing: a foot that landed early stays down until its next scheduled swing.
-        lifted = ~self.swinging & self._schedule & ~timing.schedule
+        swinging = self.swinging.tolist()
+        lifted = [not swing and before and not now for swing, before, now in zip(
+            swinging, self._schedule.tolist(), timing.schedule.tolist(), strict=True)]
         self._schedule = timing.schedule
-        if lifted.any():
-            self.swinging |= lifted
-            self.progress[lifted] = 0.0
-            self.swing_start[lifted] = feet[lifted]
-            self.swing_duration[lifted] = timing.swing_duration_s
-        self.progress[self.swinging] += CONTROL_DT_S / self.swing_duration[self.swinging]
+        progress = self.progress.tolist()
+        if any(lifted):
+            duration = timing.swing_duration_s
+            for leg in (leg for leg in range(NUM_LEGS) if lifted[leg]):
+                swinging[leg], progress[leg] = True, 0.0
+                self.swing_start[leg] = feet[leg]
+                self.swing_duration[leg] = duration
+        durations = self.swing_duration.tolist()
+        progress = [p + CONTROL_DT_S / d if swing else p
+                    for p, d, swing in zip(progress, durations, swinging, strict=True)]
+        self.progress[:] = progress
         # A late foot keeps lowering (swing_reference) until it finds the ground.
-        landed = (self.swinging & ~lifted & contact
-                  & (self.progress >= self.early_touchdown_progress))
-        if landed.any():
-            self.swinging &= ~landed
-            self.stance_pos[landed] = feet[landed]
-        return lifted
+        late_from = self.early_touchdown_progress
+        for leg, (swing, lift, touch) in enumerate(zip(swinging, lifted, contact.tolist(),
+                                                       strict=True)):
+            if swing and not lift and touch and progress[leg] >= late_from:
+                swinging[leg] = False
+                self.stance_pos[leg] = feet[leg]
+        self.swinging[:] = swinging
+        return np.array(lifted)
 
     def retarget(self, footholds: np.ndarray, legs: np.ndarray, height_at: HeightFn,
                  nominal_height_m: float) -> None:
@@ -108,12 +120,14 @@ class LegStates:
         """Reference positions [m], velocities [m/s] and accelerations [m/s^2], each (4, 3),
         world, of all feet: stance feet hold where they landed, swing feet follow their
         swing; ``feet`` (4, 3) [m] are the measured ones."""
-        pos, vel, acc = feet.copy(), np.zeros((NUM_LEGS, 3)), np.zeros((NUM_LEGS, 3))
-        pos[~self.swinging] = self.stance_pos[~self.swinging]
-        legs = np.flatnonzero(self.swinging)
-        if len(legs):
-            p, v, a = swing_reference(self.swing_start[legs], self.footholds[legs],
-                                      self.apex[legs], self.progress[legs],
-                                      self.swing_duration[legs], self.swing)
-            pos[legs], vel[legs], acc[legs] = p, v, a
-        return pos, vel, acc
+        pos, vel, acc = self.stance_pos.tolist(), [[0.0] * 3] * NUM_LEGS, [[0.0] * 3] * NUM_LEGS
+        swinging = self.swinging.tolist()
+        if any(swinging):
+            start, target = self.swing_start.tolist(), self.footholds.tolist()
+            apex, progress = self.apex.tolist(), self.progress.tolist()
+            duration = self.swing_duration.tolist()
+            for leg in (leg for leg in range(NUM_LEGS) if swinging[leg]):
+                pos[leg], vel[leg], acc[leg] = swing_point(start[leg], target[leg], apex[leg],
+                                                           progress[leg], duration[leg],
+                                                           self.swing)
+        return np.array(pos), np.array(vel), np.array(acc)

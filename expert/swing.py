@@ -38,8 +38,9 @@ class SwingConfig:
 
 
 def min_jerk(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Minimum-jerk blend b(u) on [0, 1] with its first and second derivatives."""
-    u = np.clip(u, 0.0, 1.0)
+    """Minimum-jerk blend b(u) on [0, 1] with its first and second derivatives (floats for a
+    float ``u``, arrays for an array)."""
+    u = min(max(u, 0.0), 1.0) if isinstance(u, float) else np.clip(u, 0.0, 1.0)
     u2 = u * u
     return (u2 * u * (10 - 15 * u + 6 * u2), 30 * u2 * (1 - 2 * u + u2),
             60 * u * (1 - 3 * u + 2 * u2))
@@ -61,7 +62,8 @@ def swing_reference(start: np.ndarray, target: np.ndarray, apex: np.ndarray,
                     progress: np.ndarray, duration_s: np.ndarray,
                     config: SwingConfig = SwingConfig(),
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Position, velocity and acceleration (each (k, 3), world) of ``k`` swinging feet.
+    """Position, velocity and acceleration (each (k, 3), world) of ``k`` swinging feet
+    (:func:`swing_point` of each).
 
     Args:
         start: (k, 3) [m] foot centres at lift-off.
@@ -69,34 +71,45 @@ def swing_reference(start: np.ndarray, target: np.ndarray, apex: np.ndarray,
         apex: (k,) [m] apex heights.
         progress: (k,) swing progress; beyond 1 the touchdown is late and the foot keeps
             descending at ``late_descent_mps`` (at most ``max_late_descent_m``).
-        duration_s: (k,) swing durations [s].
+        duration_s: (k,) swing durations [s] (or one for all).
     """
-    c = config
     s = np.asarray(progress, dtype=float)
     duration_s = np.broadcast_to(np.asarray(duration_s, dtype=float), s.shape)
+    feet = [swing_point(*leg, config) for leg in zip(
+        np.asarray(start, dtype=float).tolist(), np.asarray(target, dtype=float).tolist(),
+        np.asarray(apex, dtype=float).tolist(), s.tolist(), duration_s.tolist(), strict=True)]
+    return tuple(np.array([foot[k] for foot in feet]).reshape(-1, 3) for k in range(3))
+
+
+def swing_point(start: list[float], target: list[float], apex: float, progress: float,
+                duration_s: float, config: SwingConfig = SwingConfig(),
+                ) -> tuple[list[float], list[float], list[float]]:
+    """Position, velocity and acceleration (each 3 floats, world) of one swinging foot from
+    ``start`` to ``target`` (3 floats each, [m]) over ``apex`` [m] at ``progress`` of its
+    ``duration_s`` [s] swing (see :func:`swing_reference`)."""
+    c, s = config, progress
     span = c.travel_end - c.travel_start
     b, db, ddb = min_jerk((s - c.travel_start) / span)
-    delta = target - start
-    pos = start + delta * b[:, None]
-    vel = delta * (db / (span * duration_s))[:, None]
-    acc = delta * (ddb / (span * duration_s) ** 2)[:, None]
-
-    rising = s < c.fall_start
-    t_seg = np.where(rising, c.rise_end, 1.0 - c.fall_start) * duration_s
-    u = np.where(rising, s / c.rise_end, (s - c.fall_start) / (1.0 - c.fall_start))
-    bottom = target[:, 2] - c.touchdown_depth_m
-    z_from = np.where(rising, start[:, 2], apex)
-    z_to = np.where(rising, apex, bottom)
-    end_vel = np.where(rising, 0.0, -c.touchdown_speed_mps)
-    pos[:, 2], vel[:, 2], acc[:, 2] = quintic_to(u, z_from, z_to, end_vel, t_seg)
-
-    late = s > 1.0
-    if late.any():
-        depth = np.minimum((s - 1.0) * duration_s * c.late_descent_mps, c.max_late_descent_m)
-        pos[late, 2] = bottom[late] - depth[late]
+    rate = span * duration_s
+    pos, vel, acc = [], [], []
+    for p0, p1 in zip(start[:2], target[:2], strict=True):
+        delta = p1 - p0
+        pos.append(p0 + delta * b)
+        vel.append(delta * (db / rate))
+        acc.append(delta * (ddb / (rate * rate)))
+    bottom = target[2] - c.touchdown_depth_m
+    if s < c.fall_start:
+        z = _quintic_point(s / c.rise_end, start[2], apex, 0.0, c.rise_end * duration_s)
+    else:
+        z = _quintic_point((s - c.fall_start) / (1.0 - c.fall_start), apex, bottom,
+                       -c.touchdown_speed_mps, (1.0 - c.fall_start) * duration_s)
+    if s > 1.0:
+        depth = min((s - 1.0) * duration_s * c.late_descent_mps, c.max_late_descent_m)
         still = depth < c.max_late_descent_m
-        vel[late, 2] = np.where(still[late], -c.late_descent_mps, 0.0)
-        acc[late, 2] = 0.0
+        z = (bottom - depth, -c.late_descent_mps if still else 0.0, 0.0)
+    pos.append(z[0])
+    vel.append(z[1])
+    acc.append(z[2])
     return pos, vel, acc
 
 
@@ -104,9 +117,25 @@ def quintic_to(u, p0, p1, v1, duration) -> tuple[np.ndarray, np.ndarray, np.ndar
     """Quintic from rest at ``p0`` to ``p1`` with velocity ``v1`` and no acceleration, at
     fraction ``u`` (clipped to [0, 1]) of ``duration``; arrays broadcast."""
     u = np.clip(u, 0.0, 1.0)
+    return _quintic(u, u ** 3, u ** 2, p0, p1, v1, duration, duration ** 2)
+
+
+def _quintic(u, u3, u2, p0, p1, v1, duration, duration2):
+    """:func:`quintic_to` at the clipped ``u`` with its powers ``u3``, ``u2`` and
+    ``duration2`` given (numpy's array powers and Python's float powers differ in the last
+    bit: a caller on floats passes the powers an array would have)."""
     d, w = p1 - p0, v1 * duration
     a3, a4, a5 = 10 * d - 4 * w, -15 * d + 7 * w, 6 * d - 3 * w
-    pos = p0 + u ** 3 * (a3 + u * (a4 + u * a5))
-    vel = u ** 2 * (3 * a3 + u * (4 * a4 + 5 * u * a5)) / duration
-    acc = u * (6 * a3 + u * (12 * a4 + 20 * u * a5)) / duration ** 2
+    pos = p0 + u3 * (a3 + u * (a4 + u * a5))
+    vel = u2 * (3 * a3 + u * (4 * a4 + 5 * u * a5)) / duration
+    acc = u * (6 * a3 + u * (12 * a4 + 20 * u * a5)) / duration2
+    return pos, vel, acc
+
+
+def _quintic_point(u: float, p0: float, p1: float, v1: float,
+                   duration: float) -> tuple[float, float, float]:
+    """:func:`quintic_to` of one float ``u``, to the bit what it gives for an array of them."""
+    u = min(max(u, 0.0), 1.0)
+    pos, vel, acc = _quintic(u, float(np.power(u, 3)), u * u, p0, p1, v1, duration,
+                             duration * duration)
     return pos, vel, acc

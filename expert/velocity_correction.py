@@ -30,7 +30,12 @@ class VelocityCorrection:
 
     def reset(self) -> None:
         """Forget the integral."""
-        self.integral = np.zeros(2)  # (2,) [m/s] base frame, the correction now
+        self._integral = (0.0, 0.0)  # [m/s] base frame, the correction now
+
+    @property
+    def integral(self) -> np.ndarray:
+        """(2,) [m/s] base frame: the correction now."""
+        return np.array(self._integral)
 
     def corrected(self, command: np.ndarray, base_lin_vel: np.ndarray,
                   active: bool) -> np.ndarray:
@@ -44,9 +49,12 @@ class VelocityCorrection:
         """
         if not active:
             return command
-        error = command[:2] - base_lin_vel[:2]
-        self.integral += CONTROL_DT_S * (self.gain * error - self.integral / self.leak_s)
-        self.integral = np.clip(self.integral, -self.limit_mps, self.limit_mps)
-        corrected = command.copy()
-        corrected[:2] += self.integral
-        return corrected
+        vx, vy, yaw_rate, label, cadence = command.tolist()
+        gain, leak, limit = self.gain, self.leak_s, self.limit_mps
+        corrected = []
+        for cmd, measured, integral in zip((vx, vy), base_lin_vel[:2].tolist(), self._integral,
+                                           strict=True):
+            integral += CONTROL_DT_S * (gain * (cmd - measured) - integral / leak)
+            corrected.append(min(max(integral, -limit), limit))
+        self._integral = (corrected[0], corrected[1])
+        return np.array([vx + corrected[0], vy + corrected[1], yaw_rate, label, cadence])
