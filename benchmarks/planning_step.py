@@ -7,7 +7,9 @@ once with the tree of ``--other``) are replayed through a fresh expert of each t
 (A = ``--other``, B = this tree, A, B, ...), each in its own process, with a stopwatch on every
 part of the tick. "planning" is the whole tick less the observation's dynamics
 (``Measured.from_observation``), the inverse kinematics and the guarded WBC solve. Prints the
-mean per-tick time of every part for A and B (the best of the rounds) and their ratio.
+mean per-tick time of every part for A and B (the best of the rounds) and their ratio. The
+parts are timed in CPU time of the thread (``time.thread_time``), so time the process spends
+waiting for a core (other jobs on the machine) does not count.
 """
 
 import argparse
@@ -17,6 +19,7 @@ import pickle
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -60,10 +63,23 @@ def record(path: str, seed: int, ticks: int) -> None:
         pickle.dump(out, f)
 
 
+class CPUStopwatch:
+    """A Stopwatch (benchmarks/stopwatch.py) on the thread's CPU time."""
+
+    def __init__(self, fn):
+        self.fn, self.seconds = fn, 0.0
+
+    def __call__(self, *args, **kwargs):
+        start = time.thread_time()
+        try:
+            return self.fn(*args, **kwargs)
+        finally:
+            self.seconds += time.thread_time() - start
+
+
 def worker(path: str) -> None:
     """Replay the observations through a fresh expert; print {part: us per tick} as JSON."""
     import numpy as np
-    from stopwatch import Stopwatch
 
     import expert.controller as controller_module
     from expert import ExpertController
@@ -75,13 +91,13 @@ def worker(path: str) -> None:
     for name, (owner, attr) in PARTS.items():
         obj = expert if owner is None else getattr(expert, owner, None)
         if obj is not None and hasattr(obj, attr):
-            watches[name] = Stopwatch(getattr(obj, attr))
+            watches[name] = CPUStopwatch(getattr(obj, attr))
             setattr(obj, attr, watches[name])
     measured_cls = controller_module.Measured
-    from_obs = Stopwatch(measured_cls.from_observation)
+    from_obs = CPUStopwatch(measured_cls.from_observation)
     measured_cls.from_observation = from_obs
     watches["Measured.from_observation"] = from_obs
-    act = watches["act"] = Stopwatch(expert.act)
+    act = watches["act"] = CPUStopwatch(expert.act)
     for tick, obs in enumerate(observations):
         act_obs = {k: np.array(v) for k, v in obs.items()}
         if tick == 0:

@@ -19,16 +19,22 @@ from typing import Protocol
 import numpy as np
 
 from expert.gaits import Gait
+from expert.height_queries import HeightFn, HeightQueries
 from gaitor_env.constants import GRAVITY_MPS2, LEG_IS_FRONT, LEG_IS_LEFT, NUM_LEGS
-from gaitor_env.rotations import rot2d
 from gaitor_env.state import RobotState
 
-HeightFn = Callable[[np.ndarray], np.ndarray]
-"""World points (..., 2) -> terrain heights (...); a gaitor_env HeightMap is one."""
+ReachMask = Callable[[np.ndarray], np.ndarray]
+"""World candidates (4, K, 2) -> (4, K) bool: within each leg's reach."""
 
 NOMINAL_FOOT_X_M = 0.45
 """[m] nominal |x| of the feet in the yaw-aligned base frame (the URDF's nominal stance, see
 tests/test_robot.py); the nominal |y| is the gait's ``foot_y_m``."""
+
+
+def planar_rotation(yaw: float) -> np.ndarray:
+    """(2, 2) rotation by ``yaw`` [rad]: ``gaitor_env.rotations.rot2d`` of one angle."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
 
 
 def nominal_foot_xy(gait: Gait) -> np.ndarray:
@@ -73,26 +79,30 @@ def neutral_points(state: FootstepState, command: np.ndarray) -> tuple[np.ndarra
     under the base) at the next touchdown and at the lift-off that follows, predicted with
     the measured velocity and the commanded one."""
     t_td = state.time_to_touchdown()
-    rot = rot2d(np.array(state.yaw))
+    rot = planar_rotation(state.yaw)
     # Predict from the centre line with the mean velocity: a swaying base (pace) is back on
     # the centre line at every touchdown.
     mean_vel = rot @ state.robot.base_lin_vel[:2] - state.sway_velocity
-    yaw_td = state.yaw + command[2] * t_td
+    yaw_td = (state.yaw + command[2] * t_td).tolist()
+    turns = np.array([planar_rotation(yaw) for yaw in yaw_td])  # (4, 2, 2)
     at_td = state.robot.base_pos[:2] - state.sway_offset + mean_vel * t_td[:, None] + np.einsum(
-        "kij,kj->ki", rot2d(yaw_td), nominal_foot_xy(state.gait))
+        "kij,kj->ki", turns, nominal_foot_xy(state.gait))
     return at_td, at_td + (rot @ command[:2]) * state.stance_duration_s
 
 
 def nominal_footholds(state: FootstepState, command: np.ndarray,
-                      feedback_gain: float | None = None) -> np.ndarray:
+                      feedback_gain: float | None = None,
+                      neutral: np.ndarray | None = None) -> np.ndarray:
     """(4, 2) [m] Raibert footholds in the world: under the hip at mid-stance, plus
-    capture-point feedback on the velocity error. ``command`` is the env's (5,) command."""
-    rot = rot2d(np.array(state.yaw))
+    capture-point feedback on the velocity error. ``command`` is the env's (5,) command;
+    ``neutral``: the neutral points at touchdown (4, 2) when they are known
+    (:func:`neutral_points`)."""
+    rot = planar_rotation(state.yaw)
     v_world = rot @ state.robot.base_lin_vel[:2]  # (2,) [m/s] (ignores the small tilt)
     v_cmd = rot @ command[:2]
     if feedback_gain is None:
         feedback_gain = math.sqrt(state.base_height_m / GRAVITY_MPS2)
-    at_td, _ = neutral_points(state, command)
+    at_td = neutral_points(state, command)[0] if neutral is None else neutral
     # The feedback acts on the deviation from the planned motion, which for the pace includes
     # its lateral sway.
     error = v_world - v_cmd - state.sway_velocity
@@ -143,17 +153,30 @@ class HeuristicFootstepPlanner:
         self._disk = np.vstack([[0.0, 0.0], ring, 0.5 * ring])  # (17, 2) samples of a foothold
 
     def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
-        nominal = nominal_footholds(state, command, self.config.feedback_gain)  # (4, 2)
-        xy = self.flat_nearest(nominal, travel_direction(state.yaw, command), height_at,
-                               self.reachable(state, command))
+        height_at = HeightQueries.of(height_at)
+        xy, _, _ = self.search(state, command, height_at)
         return np.column_stack([xy, height_at(xy) + state.foot_radius_m])
+
+    def search(self, state: FootstepState, command: np.ndarray,
+               height_at: HeightFn) -> tuple[np.ndarray, np.ndarray, ReachMask]:
+        """The footholds (4, 2) [m] world of :meth:`plan`, with the nominal footholds (4, 2)
+        they were searched around and the reach mask (:meth:`reachable`) they keep to."""
+        neutral = neutral_points(state, command)
+        nominal = nominal_footholds(state, command, self.config.feedback_gain, neutral[0])
+        reach = self._reach_mask(state, neutral)
+        xy = self.flat_nearest(nominal, travel_direction(state.yaw, command), height_at, reach)
+        return xy, nominal, reach
 
     def _heights(self, candidates: np.ndarray, height_at: HeightFn):
         """Centre, lowest and highest terrain height over each candidate's disk (each (4, K)).
 
-        A :class:`~gaitor_env.height_map.HeightMap` answers from its min/max-filtered grids;
-        any other ``height_at`` callable is sampled on the disk.
+        A :class:`~gaitor_env.height_map.HeightMap` answers from its min/max-filtered grids
+        (a :class:`~expert.height_queries.HeightQueries` all three in one pass); any other
+        ``height_at`` callable is sampled on the disk.
         """
+        both = getattr(height_at, "heights_and_span", None)
+        if both is not None:
+            return both(candidates, self.config.edge_margin_m)
         span = getattr(height_at, "local_span_at", None)
         if span is not None:
             low, high = span(candidates, self.config.edge_margin_m)
@@ -161,12 +184,15 @@ class HeuristicFootstepPlanner:
         heights = height_at(candidates[:, :, None, :] + self._disk)  # (4, K, D)
         return heights[:, :, 0], heights.min(axis=2), heights.max(axis=2)
 
-    def reachable(self, state: FootstepState,
-                  command: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    def reachable(self, state: FootstepState, command: np.ndarray) -> ReachMask:
         """Callable: (4, K, 2) world candidates -> (4, K) bool, within each leg's reach."""
+        return self._reach_mask(state, neutral_points(state, command))
+
+    def _reach_mask(self, state: FootstepState,
+                    neutral: tuple[np.ndarray, np.ndarray]) -> ReachMask:
+        """:meth:`reachable` around the ``neutral`` points (:func:`neutral_points`)."""
         c = self.config
-        neutral = neutral_points(state, command)
-        rot_t = rot2d(np.array(state.yaw)).T  # world -> heading frame
+        rot_t = planar_rotation(state.yaw).T  # world -> heading frame
 
         def mask(candidates: np.ndarray) -> np.ndarray:
             ok = np.ones(candidates.shape[:2], dtype=bool)
@@ -178,18 +204,19 @@ class HeuristicFootstepPlanner:
         return mask
 
     def acceptable(self, candidates: np.ndarray, state: FootstepState, command: np.ndarray,
-                   height_at: HeightFn) -> np.ndarray:
-        """(4, K) bool: the world candidates (4, K, 2) are flat and within each leg's reach."""
-        _, low, high = self._heights(candidates, height_at)
-        return (high - low <= self.config.flatness_tol_m) & self.reachable(state, command)(
-            candidates)
+                   height_at: HeightFn, reachable: ReachMask | None = None) -> np.ndarray:
+        """(4, K) bool: the world candidates (4, K, 2) are flat and within each leg's reach
+        (``reachable``: :meth:`reachable` of ``state`` and ``command`` when already known)."""
+        _, low, high = self._heights(candidates, HeightQueries.of(height_at))
+        reach = self.reachable(state, command) if reachable is None else reachable
+        return (high - low <= self.config.flatness_tol_m) & reach(candidates)
 
     def flat_nearest(self, nominal: np.ndarray, direction: float, height_at: HeightFn,
                      reachable=None) -> np.ndarray:
         """(4, 2) the cheapest flat candidates around the nominal footholds (4, 2), with
         "ahead" along the world angle ``direction`` [rad]; with ``reachable`` (see
         :meth:`reachable`) only candidates within reach."""
-        rot = rot2d(np.array(direction))
+        rot = planar_rotation(direction)
         candidates = nominal[:, None, :] + self._offsets @ rot.T  # (4, K, 2)
         centre, low, high = self._heights(candidates, height_at)  # each (4, K)
         reach = (np.ones(candidates.shape[:2], dtype=bool) if reachable is None

@@ -22,6 +22,7 @@ a height change, for leaving the leg's reach, and for the size of the correction
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import gymnasium as gym
@@ -33,6 +34,7 @@ from expert.footstep import (
     HeuristicFootstepPlanner,
     nominal_foot_xy,
     nominal_footholds,
+    planar_rotation,
 )
 from expert.gaits import Gait, gait_by_name
 from gaitor_env.constants import NOMINAL_JOINT_POS, NUM_JOINTS, NUM_LEGS
@@ -80,22 +82,27 @@ class ObservationLayout:
         return self.patch + 2 + 2 + 3 + 2 + NUM_LEGS + 1
 
 
+@functools.lru_cache(maxsize=8)
 def patch_points(config: FootholdEnvConfig) -> np.ndarray:
-    """(P, 2) [m] patch cell offsets in the heading frame (along, across)."""
+    """(P, 2) [m] patch cell offsets in the heading frame (along, across); read-only (one
+    array per config, shared)."""
     nx, ny = config.patch_shape
     xs = np.linspace(-config.patch_half_along_m, config.patch_half_along_m, nx)
     ys = np.linspace(-config.patch_half_across_m, config.patch_half_across_m, ny)
-    return np.stack(np.meshgrid(xs, ys, indexing="ij"), -1).reshape(-1, 2)
+    points = np.stack(np.meshgrid(xs, ys, indexing="ij"), -1).reshape(-1, 2)
+    points.setflags(write=False)
+    return points
 
 
 def foothold_observations(state: FootstepState, command: np.ndarray, base: np.ndarray,
                           height_at, config: FootholdEnvConfig,
-                          legs=range(NUM_LEGS)) -> np.ndarray:
+                          legs=range(NUM_LEGS), nominal: np.ndarray | None = None) -> np.ndarray:
     """(len(legs), obs) observations of the foothold decisions of ``legs`` around the (4, 2)
     footholds ``base`` to be corrected; the closed-loop planner and the training env build
-    them with this one function."""
+    them with this one function. ``nominal``: the (4, 2) Raibert footholds
+    (``nominal_footholds(state, command)``) when they are known."""
     legs = list(legs)
-    rot = rot2d(np.array(state.yaw))
+    rot = planar_rotation(state.yaw)
     local = patch_points(config)  # (P, 2)
     centres = base[legs]  # (L, 2)
     heights = height_at(centres[:, None, :] + local @ rot.T)  # (L, P)
@@ -103,7 +110,9 @@ def foothold_observations(state: FootstepState, command: np.ndarray, base: np.nd
     patch = (heights - ground[:, None]) / HEIGHT_SCALE_M
     # How far the heuristic already moved each foothold from Raibert's (heading frame): what is
     # left of the leg's reach.
-    shift = (centres - nominal_footholds(state, command)[legs]) @ rot / config.max_dx_m
+    if nominal is None:
+        nominal = nominal_footholds(state, command)
+    shift = (centres - nominal[legs]) @ rot / config.max_dx_m
     leg_phase = state.gait.leg_phases(state.phase)[legs] * 2 * math.pi
     one_hot = np.eye(NUM_LEGS)[legs]
     common = np.concatenate([state.robot.base_lin_vel[:2], command[:3]])
@@ -115,7 +124,7 @@ def apply_correction(base: np.ndarray, action: np.ndarray, yaw: float,
                      config: FootholdEnvConfig) -> np.ndarray:
     """(L, 2) world footholds: ``base`` (L, 2) plus the scaled correction (L, 2) in [-1, 1]."""
     step = np.clip(action, -1.0, 1.0) * [config.max_dx_m, config.max_dy_m]
-    return base + step @ rot2d(np.array(yaw)).T
+    return base + step @ planar_rotation(yaw).T
 
 
 class FootholdEnv(gym.Env):

@@ -25,6 +25,7 @@ from expert.footstep_env import (
     foothold_observations,
     patch_points,
 )
+from expert.height_queries import HeightQueries
 from expert.numpy_mlp import NumpyMLP
 from gaitor_env.io import atomic_path
 
@@ -93,10 +94,14 @@ class RLFootstepPlanner:
         return np.clip(self.net(np.asarray(obs, dtype=float)), -1.0, 1.0)
 
     def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
-        base = self._heuristic.plan(state, command, height_at)[:, :2]  # (4, 2)
-        obs = foothold_observations(state, command, base, height_at, self.env_config)
+        height_at = HeightQueries.of(height_at)
+        # the heuristic's footholds (4, 2), with the nominal ones of its default feedback gain
+        base, nominal, reach = self._heuristic.search(state, command, height_at)
+        obs = foothold_observations(state, command, base, height_at, self.env_config,
+                                    nominal=nominal)
         xy = apply_correction(base, self.act(obs), state.yaw, self.env_config)
-        keep = self._heuristic.acceptable(xy[:, None, :], state, command, height_at)[:, 0]
+        keep = self._heuristic.acceptable(xy[:, None, :], state, command, height_at,
+                                          reach)[:, 0]
         xy = np.where(keep[:, None], xy, base)
         return np.column_stack([xy, height_at(xy) + state.foot_radius_m])
 
