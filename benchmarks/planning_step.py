@@ -1,15 +1,15 @@
 """Time of the expert's planning parts per tick, this tree against another, interleaved.
 
-    python benchmarks/planning_step.py [--other /work/baseline] [--rounds 3] [--ticks 2000]
+    python benchmarks/planning_step.py [--other /work/baseline] [--rounds 3] [--replays 3]
 
 The observations of one closed-loop trot episode on the random course of ``--seed`` (recorded
-once with the tree of ``--other``) are replayed through a fresh expert of each tree in turn
-(A = ``--other``, B = this tree, A, B, ...), each in its own process, with a stopwatch on every
-part of the tick. "planning" is the whole tick less the observation's dynamics
-(``Measured.from_observation``), the inverse kinematics and the guarded WBC solve. Prints the
-mean per-tick time of every part for A and B (the best of the rounds) and their ratio. The
-parts are timed in CPU time of the thread (``time.thread_time``), so time the process spends
-waiting for a core (other jobs on the machine) does not count.
+once with the tree of ``--other``) are replayed through fresh experts of each tree in turn
+(A = ``--other``, B = this tree, A, B, ...; ``--replays`` experts per process), with a stopwatch
+on every part of the tick. A part's time at each of its calls is the least over all replays
+of that tree (the replays make the same calls: the least is the one no other job on the
+machine disturbed); the table shows their sum per tick. "planning" is the whole tick less the
+observation's dynamics (``Measured.from_observation``), the inverse kinematics and the guarded
+WBC solve, tick by tick (its least over the replays, as for a part).
 """
 
 import argparse
@@ -63,55 +63,68 @@ def record(path: str, seed: int, ticks: int) -> None:
         pickle.dump(out, f)
 
 
-class CPUStopwatch:
-    """A Stopwatch (benchmarks/stopwatch.py) on the thread's CPU time."""
+class CallTimes:
+    """Wraps ``fn``; ``each`` holds the wall time [s] of each call."""
 
     def __init__(self, fn):
-        self.fn, self.seconds = fn, 0.0
+        self.fn, self.each = fn, []
 
     def __call__(self, *args, **kwargs):
-        start = time.thread_time()
+        start = time.perf_counter()
         try:
             return self.fn(*args, **kwargs)
         finally:
-            self.seconds += time.thread_time() - start
+            self.each.append(time.perf_counter() - start)
 
 
-def worker(path: str) -> None:
-    """Replay the observations through a fresh expert; print {part: us per tick} as JSON."""
+def replay(observations: list) -> dict[str, list[float]]:
+    """{part: [s] of each call} of a fresh expert replaying the observations."""
     import numpy as np
 
     import expert.controller as controller_module
     from expert import ExpertController
 
-    with open(path, "rb") as f:
-        observations = pickle.load(f)
     expert = ExpertController(gait="trot")
     watches = {}
     for name, (owner, attr) in PARTS.items():
         obj = expert if owner is None else getattr(expert, owner, None)
         if obj is not None and hasattr(obj, attr):
-            watches[name] = CPUStopwatch(getattr(obj, attr))
+            watches[name] = CallTimes(getattr(obj, attr))
             setattr(obj, attr, watches[name])
     measured_cls = controller_module.Measured
-    from_obs = CPUStopwatch(measured_cls.from_observation)
-    measured_cls.from_observation = from_obs
-    watches["Measured.from_observation"] = from_obs
-    act = watches["act"] = CPUStopwatch(expert.act)
-    for tick, obs in enumerate(observations):
-        act_obs = {k: np.array(v) for k, v in obs.items()}
-        if tick == 0:
-            expert.reset()
-        act(act_obs)
-    ticks = len(observations)
-    out = {name: w.seconds * 1e6 / ticks for name, w in watches.items()}
-    out["planning"] = out["act"] - sum(out.get(name, 0.0) for name in EXCLUDED)
-    print(json.dumps(out))
+    original = measured_cls.from_observation
+    measured_cls.from_observation = watches["Measured.from_observation"] = CallTimes(original)
+    act = watches["act"] = CallTimes(expert.act)
+    try:
+        for tick, obs in enumerate(observations):
+            if tick == 0:
+                expert.reset()
+            act({k: np.array(v) for k, v in obs.items()})
+    finally:
+        measured_cls.from_observation = original
+    times = {name: w.each for name, w in watches.items()}
+    # each excluded part runs once a tick: the planning time of each tick
+    times["planning"] = [total - sum(parts) for total, *parts in zip(
+        times["act"], *(times[name] for name in EXCLUDED), strict=True)]
+    return times
 
 
-def run_worker(tree: str, path: str) -> dict:
+def worker(path: str, replays: int) -> None:
+    """Print {part: least [s] of each call over ``replays`` replays} as JSON."""
+    with open(path, "rb") as f:
+        observations = pickle.load(f)
+    least = None
+    for _ in range(replays):
+        times = replay(observations)
+        least = times if least is None else {
+            k: [min(a, b) for a, b in zip(least[k], v, strict=True)] for k, v in times.items()}
+    print(json.dumps(least))
+
+
+def run_worker(tree: str, path: str, replays: int) -> dict:
     env = dict(os.environ, PYTHONPATH=tree, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
-    done = subprocess.run([sys.executable, str(Path(__file__).resolve()), "worker", path],
+    done = subprocess.run([sys.executable, str(Path(__file__).resolve()), "worker", path,
+                           "--replays", str(replays)],
                           env=env, capture_output=True, text=True, check=True)
     return json.loads(done.stdout.strip().splitlines()[-1])
 
@@ -122,11 +135,12 @@ def main() -> None:
     p.add_argument("path", nargs="?", help="worker/record: the observations' pickle")
     p.add_argument("--other", default="/work/baseline", help="the tree to compare against (A)")
     p.add_argument("--rounds", type=int, default=3)
+    p.add_argument("--replays", type=int, default=3, help="replays per worker process")
     p.add_argument("--ticks", type=int, default=2000)
     p.add_argument("--seed", type=int, default=1)
     args = p.parse_args()
     if args.mode == "worker":
-        return worker(args.path)
+        return worker(args.path, args.replays)
     if args.mode == "record":
         return record(args.path, args.seed, args.ticks)
     this = str(HERE.parent)
@@ -136,16 +150,22 @@ def main() -> None:
                    OMP_NUM_THREADS="1")
         subprocess.run([sys.executable, str(Path(__file__).resolve()), "record", path,
                         "--seed", str(args.seed), "--ticks", str(args.ticks)], env=env, check=True)
-        runs = {"A": [], "B": []}
+        with open(path, "rb") as f:
+            ticks = len(pickle.load(f))
+        least: dict[str, dict[str, list[float]]] = {"A": {}, "B": {}}
         for _ in range(args.rounds):
-            runs["A"].append(run_worker(args.other, path))
-            runs["B"].append(run_worker(this, path))
-    best = {k: {part: min(r.get(part, float("nan")) for r in v) for part in v[0]}
-            for k, v in runs.items()}
-    print(f"A = {args.other}, B = {this}; us per tick, best of {args.rounds} interleaved rounds")
+            for side, tree in (("A", args.other), ("B", this)):
+                for part, each in run_worker(tree, path, args.replays).items():
+                    old = least[side].get(part)
+                    least[side][part] = each if old is None else [
+                        min(a, b) for a, b in zip(old, each, strict=True)]
+    us = {side: {part: 1e6 * sum(each) / ticks for part, each in parts.items()}
+          for side, parts in least.items()}
+    print(f"A = {args.other}, B = {this}; us per tick over {ticks} ticks, each call's least "
+          f"time over {args.rounds} x {args.replays} interleaved replays")
     print(f"{'part':28s} {'A':>9s} {'B':>9s} {'B/A':>6s}")
     for part in list(PARTS) + ["Measured.from_observation", "act", "planning"]:
-        a, b = best["A"].get(part, float("nan")), best["B"].get(part, float("nan"))
+        a, b = us["A"].get(part, float("nan")), us["B"].get(part, float("nan"))
         print(f"{part:28s} {a:9.1f} {b:9.1f} {b / a if a else float('nan'):6.2f}")
 
 

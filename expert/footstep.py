@@ -117,6 +117,16 @@ def travel_direction(yaw: float, command: np.ndarray) -> float:
 
 
 @dataclasses.dataclass(frozen=True)
+class HeuristicFootholds:
+    """What :meth:`HeuristicFootstepPlanner.search` found."""
+
+    xy: np.ndarray  # (4, 2) [m] world footholds
+    ground: np.ndarray  # (4,) [m] sensed terrain height at them
+    nominal: np.ndarray  # (4, 2) [m] world Raibert footholds they were searched around
+    reachable: ReachMask  # the reach of the legs (HeuristicFootstepPlanner.reachable)
+
+
+@dataclasses.dataclass(frozen=True)
 class HeuristicPlannerConfig:
     """Foothold search around the nominal foothold."""
 
@@ -154,18 +164,18 @@ class HeuristicFootstepPlanner:
 
     def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
         height_at = HeightQueries.of(height_at)
-        xy, _, _ = self.search(state, command, height_at)
+        xy = self.search(state, command, height_at).xy
         return np.column_stack([xy, height_at(xy) + state.foot_radius_m])
 
     def search(self, state: FootstepState, command: np.ndarray,
-               height_at: HeightFn) -> tuple[np.ndarray, np.ndarray, ReachMask]:
-        """The footholds (4, 2) [m] world of :meth:`plan`, with the nominal footholds (4, 2)
-        they were searched around and the reach mask (:meth:`reachable`) they keep to."""
+               height_at: HeightFn) -> HeuristicFootholds:
+        """The footholds of :meth:`plan`, with what they were found from."""
         neutral = neutral_points(state, command)
         nominal = nominal_footholds(state, command, self.config.feedback_gain, neutral[0])
         reach = self._reach_mask(state, neutral)
-        xy = self.flat_nearest(nominal, travel_direction(state.yaw, command), height_at, reach)
-        return xy, nominal, reach
+        xy, ground = self._flat_nearest(nominal, travel_direction(state.yaw, command), height_at,
+                                        reach)
+        return HeuristicFootholds(xy, ground, nominal, reach)
 
     def _heights(self, candidates: np.ndarray, height_at: HeightFn):
         """Centre, lowest and highest terrain height over each candidate's disk (each (4, K)).
@@ -204,18 +214,28 @@ class HeuristicFootstepPlanner:
         return mask
 
     def acceptable(self, candidates: np.ndarray, state: FootstepState, command: np.ndarray,
-                   height_at: HeightFn, reachable: ReachMask | None = None) -> np.ndarray:
-        """(4, K) bool: the world candidates (4, K, 2) are flat and within each leg's reach
-        (``reachable``: :meth:`reachable` of ``state`` and ``command`` when already known)."""
-        _, low, high = self._heights(candidates, HeightQueries.of(height_at))
-        reach = self.reachable(state, command) if reachable is None else reachable
-        return (high - low <= self.config.flatness_tol_m) & reach(candidates)
+                   height_at: HeightFn) -> np.ndarray:
+        """(4, K) bool: the world candidates (4, K, 2) are flat and within each leg's reach."""
+        return self.assess(candidates, HeightQueries.of(height_at),
+                           self.reachable(state, command))[0]
+
+    def assess(self, candidates: np.ndarray, height_at: HeightFn,
+               reachable: ReachMask) -> tuple[np.ndarray, np.ndarray]:
+        """(4, K) bool: the world candidates (4, K, 2) are flat and ``reachable`` (see
+        :meth:`acceptable`); with the (4, K) [m] sensed terrain heights at them."""
+        centre, low, high = self._heights(candidates, height_at)
+        return (high - low <= self.config.flatness_tol_m) & reachable(candidates), centre
 
     def flat_nearest(self, nominal: np.ndarray, direction: float, height_at: HeightFn,
                      reachable=None) -> np.ndarray:
         """(4, 2) the cheapest flat candidates around the nominal footholds (4, 2), with
         "ahead" along the world angle ``direction`` [rad]; with ``reachable`` (see
         :meth:`reachable`) only candidates within reach."""
+        return self._flat_nearest(nominal, direction, height_at, reachable)[0]
+
+    def _flat_nearest(self, nominal: np.ndarray, direction: float, height_at: HeightFn,
+                      reachable=None) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`flat_nearest`, with the (4,) [m] sensed terrain heights there."""
         rot = planar_rotation(direction)
         candidates = nominal[:, None, :] + self._offsets @ rot.T  # (4, K, 2)
         centre, low, high = self._heights(candidates, height_at)  # each (4, K)
@@ -229,4 +249,5 @@ class HeuristicFootstepPlanner:
         score = spread + 0.1 * self._cost + np.where(crack, 1.0, 0.0) + np.where(reach, 0, 10.0)
         # Offsets are sorted by cost: the first flat candidate is the cheapest one.
         best = np.where(flat.any(axis=1), flat.argmax(axis=1), score.argmin(axis=1))
-        return candidates[np.arange(NUM_LEGS), best]
+        legs = np.arange(NUM_LEGS)
+        return candidates[legs, best], centre[legs, best]

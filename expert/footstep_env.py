@@ -96,17 +96,19 @@ def patch_points(config: FootholdEnvConfig) -> np.ndarray:
 
 def foothold_observations(state: FootstepState, command: np.ndarray, base: np.ndarray,
                           height_at, config: FootholdEnvConfig,
-                          legs=range(NUM_LEGS), nominal: np.ndarray | None = None) -> np.ndarray:
+                          legs=range(NUM_LEGS), nominal: np.ndarray | None = None,
+                          ground: np.ndarray | None = None) -> np.ndarray:
     """(len(legs), obs) observations of the foothold decisions of ``legs`` around the (4, 2)
     footholds ``base`` to be corrected; the closed-loop planner and the training env build
     them with this one function. ``nominal``: the (4, 2) Raibert footholds
-    (``nominal_footholds(state, command)``) when they are known."""
+    (``nominal_footholds(state, command)``) and ``ground``: the (4,) sensed heights at ``base``,
+    when they are known."""
     legs = list(legs)
     rot = planar_rotation(state.yaw)
     local = patch_points(config)  # (P, 2)
     centres = base[legs]  # (L, 2)
     heights = height_at(centres[:, None, :] + local @ rot.T)  # (L, P)
-    ground = height_at(centres)  # (L,)
+    ground = height_at(centres) if ground is None else ground[legs]  # (L,)
     patch = (heights - ground[:, None]) / HEIGHT_SCALE_M
     # How far the heuristic already moved each foothold from Raibert's (heading frame): what is
     # left of the leg's reach.

@@ -26,11 +26,12 @@ class HeightQueries:
 
     def __init__(self, height_map: HeightMap) -> None:
         self.height_map = m = height_map
-        self._cos, self._sin = np.cos(m.yaw), np.sin(m.yaw)
+        self._cos, self._sin = np.cos(m.yaw), np.sin(m.yaw)  # as HeightMap computes them
         self._x0, self._y0 = m.config.origin
         self._resolution = m.config.resolution_m
         self._shape = m.heights.shape
-        self._grids: dict[float | None, np.ndarray] = {None: m.heights.reshape(1, -1)}
+        self._grids: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # radius -> flat (low, high)
+        self._heights = m.heights.ravel()  # (cells,) [m] row-major (nx, ny)
 
     @staticmethod
     def of(height_at: HeightFn) -> HeightFn:
@@ -40,35 +41,34 @@ class HeightQueries:
 
     def __call__(self, xy: np.ndarray) -> np.ndarray:
         """Heights [m] at world points ``xy`` (..., 2): ``HeightMap.height_at``."""
-        return self._sample(self._grids[None], xy)[0]
+        return self._sample(xy, self._heights)[0]
 
     height_at = __call__
 
     def local_span_at(self, xy: np.ndarray, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
         """(lowest, highest) heights [m] over disks of ``radius_m`` around world points ``xy``
         (..., 2): ``HeightMap.local_span_at``."""
-        low, high = self._sample(self._span_grids(radius_m)[1:], xy)
+        low, high = self._sample(xy, *self._span_grids(radius_m))
         return low, high
 
     def heights_and_span(self, xy: np.ndarray,
                          radius_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(height, lowest, highest) [m] at world points ``xy`` (..., 2): :meth:`height_at`
         and :meth:`local_span_at` in one pass."""
-        centre, low, high = self._sample(self._span_grids(radius_m), xy)
+        centre, low, high = self._sample(xy, self._heights, *self._span_grids(radius_m))
         return centre, low, high
 
-    def _span_grids(self, radius_m: float) -> np.ndarray:
-        """(3, cells): the sensed grid and its min and max over disks of ``radius_m``."""
+    def _span_grids(self, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """The sensed grid's min and max over disks of ``radius_m``, flat (cells,)."""
         grids = self._grids.get(radius_m)
         if grids is None:
             low, high = span_grids(self.height_map.heights, radius_m / self._resolution)
-            grids = self._grids[radius_m] = np.stack(
-                [self.height_map.heights.ravel(), low.ravel(), high.ravel()])
+            grids = self._grids[radius_m] = (low.ravel(), high.ravel())
         return grids
 
-    def _sample(self, grids: np.ndarray, xy: np.ndarray) -> np.ndarray:
-        """(g, ...) bilinear values of ``grids`` (g, cells) at world points ``xy`` (..., 2), with
-        HeightMap's formula (points outside take the nearest border cell)."""
+    def _sample(self, xy: np.ndarray, *grids: np.ndarray) -> list[np.ndarray]:
+        """Bilinear values (...) of each flat grid (cells,) at world points ``xy`` (..., 2),
+        with HeightMap's formula (points outside take the nearest border cell)."""
         xy = np.asarray(xy, dtype=float)
         c, s = self._cos, self._sin
         dx, dy = xy[..., 0] - self.height_map.base_xy[0], xy[..., 1] - self.height_map.base_xy[1]
@@ -77,11 +77,10 @@ class HeightQueries:
         v = np.clip((-s * dx + c * dy - self._y0) / self._resolution, 0, ny - 1)
         i, j = np.minimum(u.astype(int), nx - 2), np.minimum(v.astype(int), ny - 2)
         fu, fv = u - i, v - j
-        cell = i * ny + j
-        h00, h10 = grids[:, cell], grids[:, cell + ny]
-        h01, h11 = grids[:, cell + 1], grids[:, cell + ny + 1]
-        return ((1 - fu) * (1 - fv) * h00 + fu * (1 - fv) * h10
-                + (1 - fu) * fv * h01 + fu * fv * h11)
+        w00, w10, w01, w11 = (1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv
+        c00 = i * ny + j  # flat index of cell [i, j]
+        c10, c01, c11 = c00 + ny, c00 + 1, c00 + (ny + 1)
+        return [w00 * h[c00] + w10 * h[c10] + w01 * h[c01] + w11 * h[c11] for h in grids]
 
 
 def span_grids(heights: np.ndarray, radius_cells: float) -> tuple[np.ndarray, np.ndarray]:

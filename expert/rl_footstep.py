@@ -96,14 +96,15 @@ class RLFootstepPlanner:
     def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
         height_at = HeightQueries.of(height_at)
         # the heuristic's footholds (4, 2), with the nominal ones of its default feedback gain
-        base, nominal, reach = self._heuristic.search(state, command, height_at)
+        heuristic = self._heuristic.search(state, command, height_at)
+        base = heuristic.xy
         obs = foothold_observations(state, command, base, height_at, self.env_config,
-                                    nominal=nominal)
+                                    nominal=heuristic.nominal, ground=heuristic.ground)
         xy = apply_correction(base, self.act(obs), state.yaw, self.env_config)
-        keep = self._heuristic.acceptable(xy[:, None, :], state, command, height_at,
-                                          reach)[:, 0]
+        keep, ground = self._heuristic.assess(xy[:, None, :], height_at, heuristic.reachable)
+        keep, ground = keep[:, 0], np.where(keep[:, 0], ground[:, 0], heuristic.ground)
         xy = np.where(keep[:, None], xy, base)
-        return np.column_stack([xy, height_at(xy) + state.foot_radius_m])
+        return np.column_stack([xy, ground + state.foot_radius_m])
 
 
 def default_planner() -> FootstepPlanner:
