@@ -147,6 +147,8 @@ class HeuristicPlannerConfig:
 class HeuristicFootstepPlanner:
     """Raibert footholds moved to the nearest flat spot (see the module docstring)."""
 
+    FIRST_LOOK = 8  # the search first looks at this many of the cheapest candidates
+
     def __init__(self, config: HeuristicPlannerConfig = HeuristicPlannerConfig()):
         self.config = config
         c = config
@@ -238,6 +240,18 @@ class HeuristicFootstepPlanner:
         """:meth:`flat_nearest`, with the (4,) [m] sensed terrain heights there."""
         rot = planar_rotation(direction)
         candidates = nominal[:, None, :] + self._offsets @ rot.T  # (4, K, 2)
+        # Most footholds are flat within the first few offsets: look there first (the first
+        # flat candidate of all is the first one there, if any is).
+        near = candidates[:, :self.FIRST_LOOK]
+        centre, low, high = self._heights(near, height_at)
+        flat = high - low <= self.config.flatness_tol_m
+        if reachable is not None:
+            flat &= reachable(near)
+        found = flat.any(axis=1)
+        legs = np.arange(NUM_LEGS)
+        if found.all():
+            best = flat.argmax(axis=1)
+            return candidates[legs, best], centre[legs, best]
         centre, low, high = self._heights(candidates, height_at)  # each (4, K)
         reach = (np.ones(candidates.shape[:2], dtype=bool) if reachable is None
                  else reachable(candidates))
@@ -249,5 +263,4 @@ class HeuristicFootstepPlanner:
         score = spread + 0.1 * self._cost + np.where(crack, 1.0, 0.0) + np.where(reach, 0, 10.0)
         # Offsets are sorted by cost: the first flat candidate is the cheapest one.
         best = np.where(flat.any(axis=1), flat.argmax(axis=1), score.argmin(axis=1))
-        legs = np.arange(NUM_LEGS)
         return candidates[legs, best], centre[legs, best]

@@ -85,12 +85,27 @@ class HeightQueries:
 
 def span_grids(heights: np.ndarray, radius_cells: float) -> tuple[np.ndarray, np.ndarray]:
     """(lowest, highest) of the (nx, ny) grid ``heights`` over the cells within a disk of
-    ``radius_cells`` (plus half a cell) around each cell, the grid's edge extended outward."""
+    ``radius_cells`` (plus half a cell) around each cell, the grid's edge extended outward.
+
+    The disk is a stack of rows, row ``di`` spanning ``|dj| <= half[di]``: the min (max) over
+    each row width is taken along the rows first, then over the rows of the disk.
+    """
     reach = int(math.ceil(radius_cells))
-    padded = np.pad(heights, reach, mode="edge")
     nx, ny = heights.shape
-    offsets = [(di, dj) for di in range(-reach, reach + 1) for dj in range(-reach, reach + 1)
-               if di * di + dj * dj <= (radius_cells + 0.5) ** 2]
-    windows = np.lib.stride_tricks.sliding_window_view(padded, (nx, ny))  # (2r+1, 2r+1, nx, ny)
-    disk = windows[[reach + di for di, _ in offsets], [reach + dj for _, dj in offsets]]
-    return disk.min(axis=0), disk.max(axis=0)
+    limit = (radius_cells + 0.5) ** 2
+    half = {di: max((dj for dj in range(reach + 1) if di * di + dj * dj <= limit), default=-1)
+            for di in range(-reach, reach + 1)}
+    padded = np.pad(heights, reach, mode="edge")  # (nx + 2 reach, ny + 2 reach)
+    out = []
+    for extreme in (np.minimum, np.maximum):
+        rows = {0: padded[:, reach:reach + ny]}  # half width -> (nx + 2 reach, ny) row extremes
+        for w in range(1, max(half.values()) + 1):
+            rows[w] = extreme(extreme(rows[w - 1], padded[:, reach - w:reach - w + ny]),
+                              padded[:, reach + w:reach + w + ny])
+        result = None
+        for di, w in half.items():
+            if w >= 0:
+                band = rows[w][reach + di:reach + di + nx]
+                result = band if result is None else extreme(result, band)
+        out.append(result)
+    return out[0], out[1]
