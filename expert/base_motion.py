@@ -184,12 +184,13 @@ class BaseMotionPlanner:
         lead = self.yaw + yaw_rate * dt - yaw
         self.yaw = yaw + min(max(lead, -c.max_yaw_lead_rad), c.max_yaw_lead_rad)
         if gait.name == "crawl":
-            self.pos[:2] = base_pos[:2] + np.clip(self.pos[:2] + vel[:2] * dt - base_pos[:2],
-                                                  -c.max_lead_m, c.max_lead_m)
+            x, y = (base_pos[:2] + np.clip(self.pos[:2] + vel[:2] * dt - base_pos[:2],
+                                           -c.max_lead_m, c.max_lead_m)).tolist()
         else:  # dynamic gaits regulate velocity, not position: the reference is where it is
-            self.pos[:2] = base_pos[:2]
+            x, y = base_pos[:2].tolist()
         rows, pitch_c = self.support.update_rows(feet, footholds, stance, foot_radius_m)
-        self.pos[2] = self.support.base_height(gait.base_height_m, rows)
+        # a new array each tick (the last tick's reference keeps its own)
+        self.pos = np.array([x, y, self.support.base_height(gait.base_height_m, rows)])
         rot = rotation_yaw_pitch(self.yaw, self.support.pitch)
 
         com_pos, com_vel, com_acc = self.pos + com_offset, vel, np.zeros(3)
@@ -207,7 +208,7 @@ class BaseMotionPlanner:
             com_vel = com_vel + shift_vel
             com_acc = com_acc + shift_acc
         return BaseReference(com_pos=com_pos, com_vel=com_vel, com_acc=com_acc, rot=rot,
-                             ang_vel=np.array([0.0, 0.0, yaw_rate]), base_pos=self.pos.copy(),
+                             ang_vel=np.array([0.0, 0.0, yaw_rate]), base_pos=self.pos,
                              foothold_pitch=pitch_c, sway_offset=sway_pos,
                              sway_velocity=sway_vel)
 

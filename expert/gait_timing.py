@@ -94,19 +94,22 @@ class GaitTimer:
         cadence_hz = float(cadence_hz)
         period_s = 1.0 / cadence_hz
         self.elapsed_s += CONTROL_DT_S
-        standing = self.elapsed_s <= self.start_delay_s
-        if not standing:
-            self._advance_clock(cadence_hz, waits_for_late_foot)
-        phase = self.clock.phi
-        schedule = np.ones(NUM_LEGS, dtype=bool) if standing else self.gait.in_stance(phase)
-        return GaitTiming(gait=self.gait, phase=phase, period_s=period_s,
+        if self.elapsed_s <= self.start_delay_s:  # standing
+            schedule = np.ones(NUM_LEGS, dtype=bool)
+        else:
+            schedule = self._advance_clock(cadence_hz, waits_for_late_foot)
+        return GaitTiming(gait=self.gait, phase=self.clock.phi, period_s=period_s,
                           elapsed_s=self.elapsed_s, start_delay_s=self.start_delay_s,
                           schedule=schedule)
 
-    def _advance_clock(self, cadence_hz: float, waits_for_late_foot: LateFootTest) -> None:
+    def _advance_clock(self, cadence_hz: float, waits_for_late_foot: LateFootTest) -> np.ndarray:
+        """Move the clock on unless it waits for a late foot; the scheduled stance (4,) bool
+        of the phase it ends on."""
         nxt = (self.clock.phi + cadence_hz * CONTROL_DT_S) % 1.0
-        if waits_for_late_foot(self.gait.in_stance(nxt)) and self._waited_s < self.max_wait_s:
+        schedule = self.gait.in_stance(nxt)
+        if waits_for_late_foot(schedule) and self._waited_s < self.max_wait_s:
             self._waited_s += CONTROL_DT_S
-            return
+            return self.gait.in_stance(self.clock.phi)
         self._waited_s = 0.0
         self.clock.phi = nxt
+        return schedule

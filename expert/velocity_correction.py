@@ -50,11 +50,11 @@ class VelocityCorrection:
         if not active:
             return command
         vx, vy, yaw_rate, label, cadence = command.tolist()
+        measured_vx, measured_vy = base_lin_vel.tolist()[:2]
         gain, leak, limit = self.gain, self.leak_s, self.limit_mps
-        corrected = []
-        for cmd, measured, integral in zip((vx, vy), base_lin_vel[:2].tolist(), self._integral,
-                                           strict=True):
-            integral += CONTROL_DT_S * (gain * (cmd - measured) - integral / leak)
-            corrected.append(min(max(integral, -limit), limit))
-        self._integral = (corrected[0], corrected[1])
-        return np.array([vx + corrected[0], vy + corrected[1], yaw_rate, label, cadence])
+        ix, iy = self._integral
+        ix += CONTROL_DT_S * (gain * (vx - measured_vx) - ix / leak)
+        iy += CONTROL_DT_S * (gain * (vy - measured_vy) - iy / leak)
+        ix, iy = min(max(ix, -limit), limit), min(max(iy, -limit), limit)
+        self._integral = (ix, iy)
+        return np.array([vx + ix, vy + iy, yaw_rate, label, cadence])

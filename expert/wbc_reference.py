@@ -72,27 +72,37 @@ class WBCReferenceBuilder:
         """Plan this tick's motion for the (5,) ``command``, the gait ``timing`` and the
         legs' swing/stance state."""
         feet_ref, feet_vel, feet_acc = legs.reference(measured.feet)
-        base = self._base(measured, command, timing, legs)
+        stance = legs.stance
+        base = self._base(measured, command, timing, legs.footholds, stance)
         self.joint_pos = self.robot.inverse_kinematics(base.base_pos, base.rot, feet_ref,
                                                        self.joint_pos)
-        caps = unloading_caps(legs.stance, timing.time_to_liftoff(), self.unload_s, self.wbc)
         gait = timing.gait
-        ref = WBCReference(stance=legs.stance, com_pos=base.com_pos, com_vel=base.com_vel,
+        ref = WBCReference(stance=stance, com_pos=base.com_pos, com_vel=base.com_vel,
                            com_acc=base.com_acc, base_rot=base.rot, base_ang_vel=base.ang_vel,
                            base_ang_acc=np.zeros(3), foot_pos=feet_ref, foot_vel=feet_vel,
-                           foot_acc=feet_acc, joint_pos=self.joint_pos, max_normal_force=caps,
+                           foot_acc=feet_acc, joint_pos=self.joint_pos,
+                           max_normal_force=self._caps(stance, timing),
                            com_xy_stiff=gait.name == "crawl",
                            friction_coefficient=gait.friction_coefficient)
         return PlannedMotion(reference=ref, foothold_pitch=base.foothold_pitch)
 
+    def _caps(self, stance: np.ndarray, timing: GaitTiming) -> np.ndarray | None:
+        """The WBC's (4,) [N] normal-force caps of feet about to lift off (or None)."""
+        to_liftoff = timing.time_to_liftoff()
+        # unloading_caps says None unless a stance foot is within unload_s of its lift-off
+        if not any(down and t < self.unload_s
+                   for down, t in zip(stance.tolist(), to_liftoff.tolist(), strict=True)):
+            return None
+        return unloading_caps(stance, to_liftoff, self.unload_s, self.wbc)
+
     def _base(self, measured: Measured, command: np.ndarray, timing: GaitTiming,
-              legs: LegStates) -> BaseReference:
+              footholds: np.ndarray, stance: np.ndarray) -> BaseReference:
         robot = measured.robot
         com_offset = measured.dyn.com - robot.base_pos  # (3,) [m] world
         base = self.base_planner.update(
             base_pos=robot.base_pos, yaw=measured.yaw, command=command, gait=timing.gait,
             phase=timing.phase, period_s=timing.period_s, feet=measured.feet,
-            footholds=legs.footholds, stance=legs.stance, com_offset=com_offset,
+            footholds=footholds, stance=stance, com_offset=com_offset,
             foot_radius_m=self.foot_radius_m, start_progress=timing.start_progress)
         self.sway = (base.sway_offset, base.sway_velocity)
         return base
