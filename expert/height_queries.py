@@ -4,7 +4,7 @@ A :class:`HeightQueries` wraps a :class:`gaitor_env.height_map.HeightMap` and gi
 numbers as its ``height_at`` and ``local_span_at`` (bilinear interpolation of the sensed grid and
 of its min/max filtered grids), to the last bit: the interpolation weights of a set of points
 are computed once for all the grids a query needs, and the filtered grids once per map and
-radius, with one gather instead of one pass per disk offset.
+radius, separably (along the rows, then over the disk's rows).
 """
 
 from __future__ import annotations
@@ -30,8 +30,9 @@ class HeightQueries:
         self._x0, self._y0 = m.config.origin
         self._resolution = m.config.resolution_m
         self._shape = m.heights.shape
-        self._grids: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # radius -> flat (low, high)
+        self._span: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # radius -> flat low, high
         self._heights = m.heights.ravel()  # (cells,) [m] row-major (nx, ny)
+        self._corner_steps = np.array([0, self._shape[1], 1, self._shape[1] + 1])
 
     @staticmethod
     def of(height_at: HeightFn) -> HeightFn:
@@ -41,34 +42,43 @@ class HeightQueries:
 
     def __call__(self, xy: np.ndarray) -> np.ndarray:
         """Heights [m] at world points ``xy`` (..., 2): ``HeightMap.height_at``."""
-        return self._sample(xy, self._heights)[0]
+        return self._sample(xy, self._heights)
 
     height_at = __call__
 
     def local_span_at(self, xy: np.ndarray, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
         """(lowest, highest) heights [m] over disks of ``radius_m`` around world points ``xy``
         (..., 2): ``HeightMap.local_span_at``."""
-        low, high = self._sample(xy, *self._span_grids(radius_m))
+        _, low, high = self.heights_and_span(xy, radius_m)
         return low, high
 
     def heights_and_span(self, xy: np.ndarray,
                          radius_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(height, lowest, highest) [m] at world points ``xy`` (..., 2): :meth:`height_at`
-        and :meth:`local_span_at` in one pass."""
-        centre, low, high = self._sample(xy, self._heights, *self._span_grids(radius_m))
-        return centre, low, high
+        and :meth:`local_span_at` in one pass (the filtered grids computed once per
+        radius)."""
+        weights, i, j = self._corners(xy)
+        cell = (i * self._shape[1] + j)[..., None] + self._corner_steps  # (..., 4)
+        low, high = self._span_grids(radius_m)
+        return tuple(_bilinear(weights, grid[cell]) for grid in (self._heights, low, high))
 
     def _span_grids(self, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
         """The sensed grid's min and max over disks of ``radius_m``, flat (cells,)."""
-        grids = self._grids.get(radius_m)
+        grids = self._span.get(radius_m)
         if grids is None:
             low, high = span_grids(self.height_map.heights, radius_m / self._resolution)
-            grids = self._grids[radius_m] = (low.ravel(), high.ravel())
+            grids = self._span[radius_m] = (low.ravel(), high.ravel())
         return grids
 
-    def _sample(self, xy: np.ndarray, *grids: np.ndarray) -> list[np.ndarray]:
-        """Bilinear values (...) of each flat grid (cells,) at world points ``xy`` (..., 2),
-        with HeightMap's formula (points outside take the nearest border cell)."""
+    def _sample(self, xy: np.ndarray, grid: np.ndarray) -> np.ndarray:
+        """Bilinear values (...) of the flat grid (cells,) at world points ``xy`` (..., 2)."""
+        weights, i, j = self._corners(xy)
+        return _bilinear(weights, grid[(i * self._shape[1] + j)[..., None] + self._corner_steps])
+
+    def _corners(self, xy: np.ndarray) -> tuple[tuple[np.ndarray, ...], np.ndarray, np.ndarray]:
+        """HeightMap's bilinear interpolation at world points ``xy`` (..., 2): the weights
+        (4 of (...)) of the corner cells [i, j], [i+1, j], [i, j+1], [i+1, j+1], and i, j
+        (each (...)); points outside take the nearest border cell."""
         xy = np.asarray(xy, dtype=float)
         c, s = self._cos, self._sin
         dx, dy = xy[..., 0] - self.height_map.base_xy[0], xy[..., 1] - self.height_map.base_xy[1]
@@ -77,10 +87,22 @@ class HeightQueries:
         v = np.clip((-s * dx + c * dy - self._y0) / self._resolution, 0, ny - 1)
         i, j = np.minimum(u.astype(int), nx - 2), np.minimum(v.astype(int), ny - 2)
         fu, fv = u - i, v - j
-        w00, w10, w01, w11 = (1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv
-        c00 = i * ny + j  # flat index of cell [i, j]
-        c10, c01, c11 = c00 + ny, c00 + 1, c00 + (ny + 1)
-        return [w00 * h[c00] + w10 * h[c10] + w01 * h[c01] + w11 * h[c11] for h in grids]
+        return ((1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv), i, j
+
+
+def _bilinear(weights: tuple[np.ndarray, ...], values: np.ndarray) -> np.ndarray:
+    """HeightMap's sum of the corner ``values`` (..., 4) times their ``weights``."""
+    w00, w10, w01, w11 = weights
+    return (w00 * values[..., 0] + w10 * values[..., 1] + w01 * values[..., 2]
+            + w11 * values[..., 3])
+
+
+def disk_cells(radius_cells: float) -> list[tuple[int, int]]:
+    """The (di, dj) cell offsets within ``radius_cells`` plus half a cell: the disk of
+    HeightMap's min/max filter."""
+    reach = int(math.ceil(radius_cells))
+    return [(di, dj) for di in range(-reach, reach + 1) for dj in range(-reach, reach + 1)
+            if di * di + dj * dj <= (radius_cells + 0.5) ** 2]
 
 
 def span_grids(heights: np.ndarray, radius_cells: float) -> tuple[np.ndarray, np.ndarray]:
@@ -92,9 +114,9 @@ def span_grids(heights: np.ndarray, radius_cells: float) -> tuple[np.ndarray, np
     """
     reach = int(math.ceil(radius_cells))
     nx, ny = heights.shape
-    limit = (radius_cells + 0.5) ** 2
-    half = {di: max((dj for dj in range(reach + 1) if di * di + dj * dj <= limit), default=-1)
-            for di in range(-reach, reach + 1)}
+    half: dict[int, int] = {}  # row di of the disk -> its half width
+    for di, dj in disk_cells(radius_cells):
+        half[di] = max(half.get(di, 0), dj)
     padded = np.pad(heights, reach, mode="edge")  # (nx + 2 reach, ny + 2 reach)
     out = []
     for extreme in (np.minimum, np.maximum):
@@ -104,8 +126,7 @@ def span_grids(heights: np.ndarray, radius_cells: float) -> tuple[np.ndarray, np
                               padded[:, reach + w:reach + w + ny])
         result = None
         for di, w in half.items():
-            if w >= 0:
-                band = rows[w][reach + di:reach + di + nx]
-                result = band if result is None else extreme(result, band)
+            band = rows[w][reach + di:reach + di + nx]
+            result = band if result is None else extreme(result, band)
         out.append(result)
     return out[0], out[1]
