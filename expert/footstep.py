@@ -39,8 +39,14 @@ def planar_rotation(yaw: float) -> np.ndarray:
 
 def nominal_foot_xy(gait: Gait) -> np.ndarray:
     """(4, 2) [m] nominal foot offsets from the base in the yaw-aligned base frame, LEGS order."""
-    return np.column_stack([np.where(LEG_IS_FRONT, NOMINAL_FOOT_X_M, -NOMINAL_FOOT_X_M),
-                            np.where(LEG_IS_LEFT, gait.foot_y_m, -gait.foot_y_m)])
+    return np.array(_nominal_foot_rows(gait))
+
+
+def _nominal_foot_rows(gait: Gait) -> list[list[float]]:
+    """:func:`nominal_foot_xy` as 4 rows of 2 floats."""
+    return [[NOMINAL_FOOT_X_M if front else -NOMINAL_FOOT_X_M,
+             gait.foot_y_m if left else -gait.foot_y_m]
+            for front, left in zip(LEG_IS_FRONT.tolist(), LEG_IS_LEFT.tolist(), strict=True)]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,16 +84,23 @@ def neutral_points(state: FootstepState, command: np.ndarray) -> tuple[np.ndarra
     """(4, 2) [m] world positions of each leg's neutral point (its nominal foot position
     under the base) at the next touchdown and at the lift-off that follows, predicted with
     the measured velocity and the commanded one."""
-    t_td = state.time_to_touchdown()
     rot = planar_rotation(state.yaw)
     # Predict from the centre line with the mean velocity: a swaying base (pace) is back on
     # the centre line at every touchdown.
-    mean_vel = rot @ state.robot.base_lin_vel[:2] - state.sway_velocity
-    yaw_td = (state.yaw + command[2] * t_td).tolist()
-    turns = np.array([planar_rotation(yaw) for yaw in yaw_td])  # (4, 2, 2)
-    at_td = state.robot.base_pos[:2] - state.sway_offset + mean_vel * t_td[:, None] + np.einsum(
-        "kij,kj->ki", turns, nominal_foot_xy(state.gait))
-    return at_td, at_td + (rot @ command[:2]) * state.stance_duration_s
+    mean_x, mean_y = (rot @ state.robot.base_lin_vel[:2] - state.sway_velocity).tolist()
+    centre_x, centre_y = (state.robot.base_pos[:2] - state.sway_offset).tolist()
+    step_x, step_y = ((rot @ command[:2]) * state.stance_duration_s).tolist()
+    yaw, yaw_rate = state.yaw, float(command[2])
+    at_td, at_lo = [], []
+    for t, (foot_x, foot_y) in zip(state.time_to_touchdown().tolist(),
+                                   _nominal_foot_rows(state.gait), strict=True):
+        # the nominal foot turned by the yaw at touchdown
+        c, s = math.cos(yaw + yaw_rate * t), math.sin(yaw + yaw_rate * t)
+        x = centre_x + mean_x * t + (c * foot_x + -s * foot_y)
+        y = centre_y + mean_y * t + (s * foot_x + c * foot_y)
+        at_td.append([x, y])
+        at_lo.append([x + step_x, y + step_y])
+    return np.array(at_td), np.array(at_lo)
 
 
 def nominal_footholds(state: FootstepState, command: np.ndarray,

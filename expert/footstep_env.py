@@ -109,17 +109,23 @@ def foothold_observations(state: FootstepState, command: np.ndarray, base: np.nd
     centres = base[legs]  # (L, 2)
     heights = height_at(centres[:, None, :] + local @ rot.T)  # (L, P)
     ground = height_at(centres) if ground is None else ground[legs]  # (L,)
-    patch = (heights - ground[:, None]) / HEIGHT_SCALE_M
+    cells = len(local)
+    obs = np.empty((len(legs), ObservationLayout(cells).size))
+    np.divide(heights - ground[:, None], HEIGHT_SCALE_M, out=obs[:, :cells])  # the patch
     # How far the heuristic already moved each foothold from Raibert's (heading frame): what is
     # left of the leg's reach.
     if nominal is None:
         nominal = nominal_footholds(state, command)
-    shift = (centres - nominal[legs]) @ rot / config.max_dx_m
-    leg_phase = state.gait.leg_phases(state.phase)[legs] * 2 * math.pi
-    one_hot = np.eye(NUM_LEGS)[legs]
-    common = np.concatenate([state.robot.base_lin_vel[:2], command[:3]])
-    return np.column_stack([patch, shift, np.tile(common, (len(legs), 1)), np.sin(leg_phase),
-                            np.cos(leg_phase), one_hot, np.full(len(legs), state.gait.label)])
+    obs[:, cells:cells + 2] = (centres - nominal[legs]) @ rot / config.max_dx_m
+    obs[:, cells + 2:cells + 4] = state.robot.base_lin_vel[:2]
+    obs[:, cells + 4:cells + 7] = command[:3]
+    phases = state.gait.leg_phase_list(state.phase)
+    leg_phase = [phases[leg] * 2 * math.pi for leg in legs]
+    obs[:, cells + 7] = [math.sin(p) for p in leg_phase]
+    obs[:, cells + 8] = [math.cos(p) for p in leg_phase]
+    obs[:, cells + 9:cells + 9 + NUM_LEGS] = np.eye(NUM_LEGS)[legs]  # the leg, one-hot
+    obs[:, -1] = state.gait.label
+    return obs
 
 
 def apply_correction(base: np.ndarray, action: np.ndarray, yaw: float,
