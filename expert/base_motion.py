@@ -77,18 +77,18 @@ class BaseReference:
     # commanded velocity (the pace's lateral orbit; zero for trot and crawl)
 
 
-_FRONT = tuple(int(leg) for leg in np.flatnonzero(LEG_IS_FRONT))  # (2,) front legs
-_HIND = tuple(int(leg) for leg in np.flatnonzero(~LEG_IS_FRONT))  # (2,) hind legs
+_LF_RF_LH_RH = tuple(int(leg) for leg in np.flatnonzero(LEG_IS_FRONT)) + tuple(
+    int(leg) for leg in np.flatnonzero(~LEG_IS_FRONT))  # the front legs, then the hind legs
 
 
 def foothold_pitch(footholds: np.ndarray, foot_radius_m: float) -> float:
     """[rad] nose-up angle of the line from hind to front foothold heights (paper, Fig. 3);
     ``footholds`` (4, 3) [m] (an array, or its rows as lists)."""
     rows = footholds.tolist() if isinstance(footholds, np.ndarray) else footholds
-    (fx0, fy0, fz0), (fx1, fy1, fz1) = (rows[leg] for leg in _FRONT)
-    (hx0, hy0, hz0), (hx1, hy1, hz1) = (rows[leg] for leg in _HIND)
-    rise = (fz0 + fz1) / 2 - (hz0 + hz1) / 2
-    gap = np.array([(fx0 + fx1) / 2 - (hx0 + hx1) / 2, (fy0 + fy1) / 2 - (hy0 + hy1) / 2])
+    front, front2, hind, hind2 = (rows[leg] for leg in _LF_RF_LH_RH)
+    rise = (front[2] + front2[2]) / 2 - (hind[2] + hind2[2]) / 2
+    gap = np.array([(front[0] + front2[0]) / 2 - (hind[0] + hind2[0]) / 2,
+                    (front[1] + front2[1]) / 2 - (hind[1] + hind2[1]) / 2])
     run = math.sqrt(gap.dot(gap))  # what np.linalg.norm computes, to the bit
     return math.atan2(rise, max(run, 0.3))
 
@@ -120,10 +120,13 @@ class SupportTerrain:
                     foot_radius_m: float) -> tuple[list[list[float]], float]:
         """:meth:`update`, with the support as the rows (4 lists of 3 floats) of the array."""
         c, dt = self.config, self.dt
-        rows = [foot if down else hold for foot, hold, down in zip(
-            feet.tolist(), footholds.tolist(), stance.tolist(), strict=True)]
-        z0, z1, z2, z3 = (row[2] for row in rows)
-        terrain = (z0 + z1 + z2 + z3) / 4 - foot_radius_m  # the mean, summed in numpy's order
+        rows = feet.tolist()
+        for leg, (down, hold) in enumerate(zip(stance.tolist(), footholds.tolist(),
+                                               strict=True)):
+            if not down:
+                rows[leg] = hold
+        terrain = (rows[0][2] + rows[1][2] + rows[2][2] + rows[3][2]) / 4 - foot_radius_m  # the
+        # mean, summed in numpy's order
         self.terrain_z += dt / (c.height_time_constant_s + dt) * (terrain - self.terrain_z)
         pitch_c = foothold_pitch(rows, foot_radius_m)
         self.pitch += dt / (c.pitch_time_constant_s + dt) * (-pitch_c - self.pitch)
@@ -136,9 +139,11 @@ class SupportTerrain:
         rows = support.tolist() if isinstance(support, np.ndarray) else support
         # A hip at base-frame x sits x*sin(pitch) below the base origin (nose down > 0).
         sin_pitch = math.sin(self.pitch)
-        drop = [x * sin_pitch for x in self._hip_x]
-        upper = min(row[2] + c.max_hip_height_m + d for row, d in zip(rows, drop, strict=True))
-        lower = max(row[2] + c.min_hip_height_m + d for row, d in zip(rows, drop, strict=True))
+        upper, lower = math.inf, -math.inf
+        for row, hip_x in zip(rows, self._hip_x, strict=True):
+            drop = hip_x * sin_pitch
+            upper = min(upper, row[2] + c.max_hip_height_m + drop)
+            lower = max(lower, row[2] + c.min_hip_height_m + drop)
         height = self.terrain_z + height_m
         return float(min(max(height, lower), upper)) if lower <= upper else float(upper)
 

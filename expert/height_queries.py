@@ -117,16 +117,19 @@ def span_grids(heights: np.ndarray, radius_cells: float) -> tuple[np.ndarray, np
     half: dict[int, int] = {}  # row di of the disk -> its half width
     for di, dj in disk_cells(radius_cells):
         half[di] = max(half.get(di, 0), dj)
-    padded = np.pad(heights, reach, mode="edge")  # (nx + 2 reach, ny + 2 reach)
+    # the grid with its edge extended by reach cells (np.pad's "edge" mode)
+    rows = np.minimum(np.maximum(np.arange(-reach, nx + reach), 0), nx - 1)
+    cols = np.minimum(np.maximum(np.arange(-reach, ny + reach), 0), ny - 1)
+    padded = heights[rows[:, None], cols]  # (nx + 2 reach, ny + 2 reach)
     out = []
     for extreme in (np.minimum, np.maximum):
-        rows = {0: padded[:, reach:reach + ny]}  # half width -> (nx + 2 reach, ny) row extremes
+        along = {0: padded[:, reach:reach + ny]}  # half width -> (nx + 2 reach, ny) extremes
         for w in range(1, max(half.values()) + 1):
-            rows[w] = extreme(extreme(rows[w - 1], padded[:, reach - w:reach - w + ny]),
-                              padded[:, reach + w:reach + w + ny])
+            along[w] = extreme(extreme(along[w - 1], padded[:, reach - w:reach - w + ny]),
+                               padded[:, reach + w:reach + w + ny])
         result = None
         for di, w in half.items():
-            band = rows[w][reach + di:reach + di + nx]
+            band = along[w][reach + di:reach + di + nx]
             result = band if result is None else extreme(result, band)
         out.append(result)
     return out[0], out[1]

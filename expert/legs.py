@@ -58,12 +58,18 @@ class LegStates:
     def waits_for_late_foot(self, next_schedule: np.ndarray) -> bool:
         """Whether moving to ``next_schedule`` (4,) bool would lift a stance foot off while
         a foot scheduled down by then is still swinging late in its swing."""
-        swinging, late_from = self.swinging.tolist(), self.early_touchdown_progress
-        scheduled = zip(swinging, self._schedule.tolist(), next_schedule.tolist(), strict=True)
-        if not any(not swing and now and not nxt for swing, now, nxt in scheduled):
+        swinging, now, nxt = (self.swinging.tolist(), self._schedule.tolist(),
+                              next_schedule.tolist())
+        for leg in range(NUM_LEGS):
+            if not swinging[leg] and now[leg] and not nxt[leg]:  # a stance foot would lift
+                break
+        else:
             return False
-        return any(swing and nxt and progress >= late_from for swing, nxt, progress in zip(
-            swinging, next_schedule.tolist(), self.progress.tolist(), strict=True))
+        progress, late_from = self.progress.tolist(), self.early_touchdown_progress
+        for leg in range(NUM_LEGS):
+            if swinging[leg] and nxt[leg] and progress[leg] >= late_from:
+                return True
+        return False
 
     def update(self, timing: GaitTiming, contact: np.ndarray, feet: np.ndarray) -> np.ndarray:
         """Advance one tick: lift-offs where the schedule turns to swing, swing progress,
@@ -79,28 +85,25 @@ class LegStates:
         """
         # Lift-off happens where the schedule turns from stance to swing, not wherever it says
         # swing: a foot that landed early stays down until its next scheduled swing.
-        swinging = self.swinging.tolist()
-        lifted = [not swing and before and not now for swing, before, now in zip(
-            swinging, self._schedule.tolist(), timing.schedule.tolist(), strict=True)]
+        swinging, before, now = (self.swinging.tolist(), self._schedule.tolist(),
+                                 timing.schedule.tolist())
+        lifted = [not swinging[leg] and before[leg] and not now[leg] for leg in range(NUM_LEGS)]
         self._schedule = timing.schedule
-        progress = self.progress.tolist()
-        if any(lifted):
-            duration = timing.swing_duration_s
-            for leg in (leg for leg in range(NUM_LEGS) if lifted[leg]):
-                swinging[leg], progress[leg] = True, 0.0
-                self.swing_start[leg] = feet[leg]
-                self.swing_duration[leg] = duration
-        durations = self.swing_duration.tolist()
-        progress = [p + CONTROL_DT_S / d if swing else p
-                    for p, d, swing in zip(progress, durations, swinging, strict=True)]
-        self.progress[:] = progress
-        # A late foot keeps lowering (swing_reference) until it finds the ground.
+        progress, durations = self.progress.tolist(), self.swing_duration.tolist()
         late_from = self.early_touchdown_progress
-        for leg, (swing, lift, touch) in enumerate(zip(swinging, lifted, contact.tolist(),
-                                                       strict=True)):
-            if swing and not lift and touch and progress[leg] >= late_from:
-                swinging[leg] = False
-                self.stance_pos[leg] = feet[leg]
+        touching = contact.tolist()
+        for leg in range(NUM_LEGS):
+            if lifted[leg]:
+                swinging[leg], progress[leg] = True, 0.0
+                durations[leg] = self.swing_duration[leg] = timing.swing_duration_s
+                self.swing_start[leg] = feet[leg]
+            if swinging[leg]:
+                progress[leg] += CONTROL_DT_S / durations[leg]
+                # A late foot keeps lowering (swing_reference) until it finds the ground.
+                if not lifted[leg] and touching[leg] and progress[leg] >= late_from:
+                    swinging[leg] = False
+                    self.stance_pos[leg] = feet[leg]
+        self.progress[:] = progress
         self.swinging[:] = swinging
         return np.array(lifted)
 

@@ -13,6 +13,7 @@ swing, and a clearance above the highest terrain under the straight path between
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable
 
 import numpy as np
@@ -51,11 +52,19 @@ def swing_apex(start: np.ndarray, target: np.ndarray, nominal_height_m: float,
                config: SwingConfig = SwingConfig()) -> np.ndarray:
     """(k,) apex height [m, world z of the foot centre] of swings from ``start`` to ``target``
     (each (k, 3), foot centres)."""
-    u = np.linspace(0.0, 1.0, config.path_samples)
+    u = _path_fractions(config.path_samples)
     path = start[:, None, :2] + (target - start)[:, None, :2] * u[None, :, None]  # (k, S, 2)
     ground = height_at(path).max(axis=1)  # (k,)
     return np.maximum(np.maximum(start[:, 2], target[:, 2]) + nominal_height_m,
                       ground + foot_radius_m + config.obstacle_clearance_m)
+
+
+@functools.lru_cache(maxsize=4)
+def _path_fractions(samples: int) -> np.ndarray:
+    """(samples,) evenly spaced fractions of a swing path from 0 to 1 (read-only)."""
+    u = np.linspace(0.0, 1.0, samples)
+    u.setflags(write=False)
+    return u
 
 
 def swing_reference(start: np.ndarray, target: np.ndarray, apex: np.ndarray,
