@@ -83,11 +83,13 @@ class HeightQueries:
         c, s = self._cos, self._sin
         dx, dy = xy[..., 0] - self.height_map.base_xy[0], xy[..., 1] - self.height_map.base_xy[1]
         nx, ny = self._shape
-        u = np.clip((c * dx + s * dy - self._x0) / self._resolution, 0, nx - 1)
-        v = np.clip((-s * dx + c * dy - self._y0) / self._resolution, 0, ny - 1)
+        # np.clip's values (NaN included) in two cheaper steps
+        u = np.minimum(np.maximum((c * dx + s * dy - self._x0) / self._resolution, 0), nx - 1)
+        v = np.minimum(np.maximum((-s * dx + c * dy - self._y0) / self._resolution, 0), ny - 1)
         i, j = np.minimum(u.astype(int), nx - 2), np.minimum(v.astype(int), ny - 2)
         fu, fv = u - i, v - j
-        return ((1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv), i, j
+        gu, gv = 1 - fu, 1 - fv
+        return (gu * gv, fu * gv, gu * fv, fu * fv), i, j
 
 
 def _bilinear(weights: tuple[np.ndarray, ...], values: np.ndarray) -> np.ndarray:
