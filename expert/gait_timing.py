@@ -50,13 +50,17 @@ class GaitTiming:
         """(4,) [s] until each leg's next scheduled lift-off. While standing, the legs that
         swing first lift off when the start delay ends, and the others a cycle later than
         the gait clock says."""
+        return np.array(self.time_to_liftoff_list())
+
+    def time_to_liftoff_list(self) -> list[float]:
+        """:meth:`time_to_liftoff` as 4 floats."""
         to_liftoff = self.gait.time_to_liftoff_list(self.phase, self.period_s)
         if self.standing:
             duty, wait = self.gait.duty_factor, self.start_delay_s - self.elapsed_s
             to_liftoff = [t + 1.0 if p < duty else wait  # the legs in stance lift off later
                           for t, p in zip(to_liftoff, self.gait.leg_phase_list(self.phase),
                                           strict=True)]
-        return np.array(to_liftoff)
+        return to_liftoff
 
 
 class GaitTimer:

@@ -100,26 +100,20 @@ def swing_point(start: list[float], target: list[float], apex: float, progress: 
     span = c.travel_end - c.travel_start
     b, db, ddb = min_jerk((s - c.travel_start) / span)
     rate = span * duration_s
-    pos, vel, acc = [], [], []
-    for p0, p1 in zip(start[:2], target[:2], strict=True):
-        delta = p1 - p0
-        pos.append(p0 + delta * b)
-        vel.append(delta * (db / rate))
-        acc.append(delta * (ddb / (rate * rate)))
-    bottom = target[2] - c.touchdown_depth_m
+    (x0, y0, z0), (x1, y1, z1) = start, target
+    dx, dy, vel_b, acc_b = x1 - x0, y1 - y0, db / rate, ddb / (rate * rate)
+    bottom = z1 - c.touchdown_depth_m
     if s < c.fall_start:
-        z = _quintic_point(s / c.rise_end, start[2], apex, 0.0, c.rise_end * duration_s)
+        z = _quintic_point(s / c.rise_end, z0, apex, 0.0, c.rise_end * duration_s)
     else:
         z = _quintic_point((s - c.fall_start) / (1.0 - c.fall_start), apex, bottom,
-                       -c.touchdown_speed_mps, (1.0 - c.fall_start) * duration_s)
+                           -c.touchdown_speed_mps, (1.0 - c.fall_start) * duration_s)
     if s > 1.0:
         depth = min((s - 1.0) * duration_s * c.late_descent_mps, c.max_late_descent_m)
         still = depth < c.max_late_descent_m
         z = (bottom - depth, -c.late_descent_mps if still else 0.0, 0.0)
-    pos.append(z[0])
-    vel.append(z[1])
-    acc.append(z[2])
-    return pos, vel, acc
+    return ([x0 + dx * b, y0 + dy * b, z[0]], [dx * vel_b, dy * vel_b, z[1]],
+            [dx * acc_b, dy * acc_b, z[2]])
 
 
 def quintic_to(u, p0, p1, v1, duration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

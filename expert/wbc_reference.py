@@ -88,12 +88,12 @@ class WBCReferenceBuilder:
 
     def _caps(self, stance: np.ndarray, timing: GaitTiming) -> np.ndarray | None:
         """The WBC's (4,) [N] normal-force caps of feet about to lift off (or None)."""
-        to_liftoff = timing.time_to_liftoff()
+        to_liftoff = timing.time_to_liftoff_list()
         # unloading_caps says None unless a stance foot is within unload_s of its lift-off
-        if not any(down and t < self.unload_s
-                   for down, t in zip(stance.tolist(), to_liftoff.tolist(), strict=True)):
-            return None
-        return unloading_caps(stance, to_liftoff, self.unload_s, self.wbc)
+        for down, t in zip(stance.tolist(), to_liftoff, strict=True):
+            if down and t < self.unload_s:
+                return unloading_caps(stance, np.array(to_liftoff), self.unload_s, self.wbc)
+        return None
 
     def _base(self, measured: Measured, command: np.ndarray, timing: GaitTiming,
               footholds: np.ndarray, stance: np.ndarray) -> BaseReference:
