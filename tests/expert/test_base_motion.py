@@ -71,3 +71,34 @@ def test_support_pitch_follows_the_stance_feet_not_the_next_footholds():
     for _ in range(400):
         support.update(feet, footholds, stance, 0.03)
     assert abs(support.pitch) < 1e-3
+
+
+def test_foothold_pitch_is_the_numpy_formula_to_the_bit():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        footholds = rng.normal(0, 0.4, (4, 3))
+        front, hind = footholds[[0, 2]], footholds[[1, 3]]  # LF, RF; LH, RH
+        run = np.linalg.norm(front[:, :2].mean(0) - hind[:, :2].mean(0))
+        want = math.atan2(front[:, 2].mean() - hind[:, 2].mean(), max(run, 0.3))
+        assert foothold_pitch(footholds, 0.03) == want
+        assert foothold_pitch(footholds.tolist(), 0.03) == want
+
+
+def test_a_reference_keeps_its_values_when_the_planner_moves_on():
+    planner = BaseMotionPlanner()
+    planner.reset(np.array([0.0, 0.0, 0.5]), 0.0, 0.0)
+    feet = np.array([[0.45, 0.3, 0.03], [-0.45, 0.3, 0.03], [0.45, -0.3, 0.03],
+                     [-0.45, -0.3, 0.03]])
+
+    def tick(x):
+        return planner.update(base_pos=np.array([x, 0.0, 0.5]), yaw=0.0,
+                              command=np.array([0.5, 0, 0, 1, 1.4]), gait=TROT, phase=0.0,
+                              period_s=0.72, feet=feet, footholds=feet,
+                              stance=np.ones(4, bool), com_offset=np.zeros(3),
+                              foot_radius_m=0.03)
+
+    first = tick(0.0)
+    kept = first.base_pos.copy()
+    second = tick(0.1)
+    np.testing.assert_array_equal(first.base_pos, kept)
+    assert second.base_pos[0] == 0.1 and kept[0] == 0.0  # the trot's reference is where it is

@@ -83,3 +83,56 @@ def test_acceptable_footholds_are_flat_and_within_reach():
     ok = planner.acceptable(candidates, state(), np.array([0, 0, 0, 1, 1 / 0.72]),
                             sensed(terrain))
     assert ok[0].tolist() == [False, True, True, False]  # LF
+
+
+def test_neutral_points_are_the_array_formula_to_the_bit():
+    """neutral_points on floats gives the batched formula (rot2d, einsum) exactly."""
+    import dataclasses
+
+    from expert.footstep import neutral_points, nominal_foot_xy
+    from gaitor_env.rotations import rot2d
+
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        base = state(vx=rng.uniform(0, 0.6), phase=rng.uniform(0, 1))
+        robot = dataclasses.replace(base.robot, base_pos=rng.normal(0, 1, 3),
+                                    base_lin_vel=rng.normal(0, 0.3, 3))
+        s = dataclasses.replace(base, robot=robot, yaw=rng.uniform(-3, 3),
+                                sway_velocity=rng.normal(0, 0.1, 2),
+                                sway_offset=rng.normal(0, 0.05, 2))
+        command = np.array([*rng.normal(0, 0.4, 3), 1.0, 1 / 0.72])
+        t_td = s.time_to_touchdown()
+        rot = rot2d(np.array(s.yaw))
+        mean_vel = rot @ s.robot.base_lin_vel[:2] - s.sway_velocity
+        at_td = (s.robot.base_pos[:2] - s.sway_offset + mean_vel * t_td[:, None]
+                 + np.einsum("kij,kj->ki", rot2d(s.yaw + command[2] * t_td),
+                             nominal_foot_xy(s.gait)))
+        got_td, got_lo = neutral_points(s, command)
+        np.testing.assert_array_equal(got_td, at_td)
+        np.testing.assert_array_equal(got_lo, at_td + (rot @ command[:2]) * s.stance_duration_s)
+
+
+def test_looking_at_the_cheapest_candidates_first_finds_the_full_searchs_footholds():
+    """The search's first look at a few candidates changes nothing: the same footholds and
+    heights as the search over all of them, over pallet edges where it looks further."""
+    terrain = TerrainSpec(pallets=(Pallet((0.55, 0.1), (0.5, 0.7), 0.1, yaw=0.4),
+                                   Pallet((-0.6, -0.35), (0.4, 0.5), 0.05)), goal_x=3.0,
+                          start=(-2.0, 0.0, 0.0))
+    hmap = sensed(terrain)
+    quick, full = HeuristicFootstepPlanner(), HeuristicFootstepPlanner()
+    full.FIRST_LOOK = len(full._offsets)
+    rng = np.random.default_rng(0)
+    further = 0
+    for _ in range(60):
+        nominal = np.array([[0.45, 0.3], [-0.45, 0.3], [0.45, -0.3], [-0.45, -0.3]]) + \
+            rng.uniform(-0.25, 0.25, (4, 2))
+        direction = rng.uniform(-0.5, 0.5)
+        for reach in (None, lambda c: np.abs(c[..., 1]) < 0.34):
+            got = quick._flat_nearest(nominal, direction, hmap, reach)
+            want = full._flat_nearest(nominal, direction, hmap, reach)
+            np.testing.assert_array_equal(got[0], want[0])
+            np.testing.assert_array_equal(got[1], want[1])
+            np.testing.assert_array_equal(got[1], hmap.height_at(got[0]))
+            moved = np.linalg.norm(got[0] - nominal, axis=1)
+            further += int(moved.max() > 0.1)  # beyond the first look's offsets
+    assert further > 5

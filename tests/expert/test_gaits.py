@@ -70,3 +70,17 @@ def test_schedules_are_labelled_as_in_the_gait_table():
     assert [g.label for g in (TROT, CRAWL, PACE)] == [1.0, 0.0, -1.0]
     assert all(g.label == GAIT_TABLE[name].label for name, g in GAITS.items())
     assert blended(0.5, "duty_factor") == pytest.approx(0.65)  # halfway trot (0.5) - crawl (0.8)
+
+
+@pytest.mark.parametrize("gait", [TROT, CRAWL, PACE])
+def test_the_float_lists_are_the_arrays_to_the_bit(gait):
+    """The per-tick planners' float lists give numpy's array formulas exactly."""
+    for phi in np.random.default_rng(0).uniform(0, 1, 200):
+        phases = np.mod(phi - np.asarray(gait.offsets), 1.0)
+        assert gait.leg_phase_list(phi) == phases.tolist()
+        np.testing.assert_array_equal(gait.leg_phases(phi), phases)
+        np.testing.assert_array_equal(gait.in_stance(phi), phases < gait.duty_factor)
+        np.testing.assert_array_equal(gait.time_to_touchdown(phi, 0.72), (1.0 - phases) * 0.72)
+        liftoff = np.mod(gait.duty_factor - phases, 1.0) * 0.72
+        np.testing.assert_array_equal(gait.time_to_liftoff(phi, 0.72), liftoff)
+        assert gait.time_to_liftoff_list(phi, 0.72) == liftoff.tolist()

@@ -53,3 +53,36 @@ def test_late_foot_keeps_descending():
     depth = cfg.touchdown_depth_m + 0.2 * 0.36 * cfg.late_descent_mps
     assert pos[0, 2] == pytest.approx(TARGET[0, 2] - depth)
     assert vel[0, 2] == pytest.approx(-cfg.late_descent_mps)
+
+
+def test_one_foot_on_floats_is_the_array_formula_to_the_bit():
+    """swing_point (floats, one foot) gives what the formulas give on arrays of feet,
+    numpy's powers included, rising, falling and late."""
+    from expert.swing import quintic_to, swing_point
+
+    cfg = SwingConfig()
+    rng = np.random.default_rng(0)
+    s = np.concatenate([rng.uniform(0, 1.3, 300), [0.0, cfg.fall_start, 1.0]])
+    start, target = rng.normal(0, 0.3, (len(s), 3)), rng.normal(0, 0.3, (len(s), 3))
+    apex, duration = rng.uniform(0.1, 0.3, len(s)), rng.uniform(0.2, 0.5, len(s))
+    b, db, ddb = min_jerk((s - cfg.travel_start) / (cfg.travel_end - cfg.travel_start))
+    rate = (cfg.travel_end - cfg.travel_start) * duration
+    rising = s < cfg.fall_start
+    z = quintic_to(np.where(rising, s / cfg.rise_end, (s - cfg.fall_start) / (1 - cfg.fall_start)),
+                   np.where(rising, start[:, 2], apex),
+                   np.where(rising, apex, target[:, 2] - cfg.touchdown_depth_m),
+                   np.where(rising, 0.0, -cfg.touchdown_speed_mps),
+                   np.where(rising, cfg.rise_end, 1 - cfg.fall_start) * duration)
+    for k in np.flatnonzero(s <= 1.0):
+        pos, vel, acc = swing_point(start[k].tolist(), target[k].tolist(), float(apex[k]),
+                                    float(s[k]), float(duration[k]), cfg)
+        delta = target[k, :2] - start[k, :2]
+        assert pos == [*(start[k, :2] + delta * b[k]).tolist(), z[0][k]]
+        assert vel == [*(delta * (db[k] / rate[k])).tolist(), z[1][k]]
+        assert acc == [*(delta * (ddb[k] / rate[k] ** 2)).tolist(), z[2][k]]
+    many = swing_reference(start, target, apex, s, duration, cfg)
+    for k in range(len(s)):
+        one = swing_point(start[k].tolist(), target[k].tolist(), float(apex[k]), float(s[k]),
+                          float(duration[k]), cfg)
+        for got, want in zip(one, many, strict=True):
+            assert got == want[k].tolist()
