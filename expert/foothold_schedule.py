@@ -63,6 +63,11 @@ class FootholdScheduler:
         and swinging legs before the freeze whose new foothold keeps the height once the
         height lock is on."""
         rules = self.rules
-        locked = legs.swinging & (legs.progress >= rules.height_lock_progress) & (
-            np.abs(plan[:, 2] - legs.footholds[:, 2]) > rules.height_lock_tol_m)
-        return (~legs.swinging | (legs.progress < rules.freeze_progress)) & ~locked
+        movable = []
+        for swinging, progress, new_z, old_z in zip(
+                legs.swinging.tolist(), legs.progress.tolist(), plan[:, 2].tolist(),
+                legs.footholds[:, 2].tolist(), strict=True):
+            locked = swinging and progress >= rules.height_lock_progress and abs(
+                new_z - old_z) > rules.height_lock_tol_m
+            movable.append((not swinging or progress < rules.freeze_progress) and not locked)
+        return np.array(movable)
