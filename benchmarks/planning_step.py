@@ -1,6 +1,7 @@
 """Time of the expert's planning parts per tick, this tree against another, interleaved.
 
     python benchmarks/planning_step.py [--other /work/baseline] [--rounds 3] [--replays 3]
+                                       [--lean] [--replan-ticks N]
 
 The observations of one closed-loop trot episode on the random course of ``--seed`` (recorded
 once with the tree of ``--other``) are replayed through fresh experts of each tree in turn
@@ -9,7 +10,8 @@ on every part of the tick. A part's time at each of its calls is the least over 
 of that tree (the replays make the same calls: the least is the one no other job on the
 machine disturbed); the table shows their sum per tick. "planning" is the whole tick less the
 observation's dynamics (``Measured.from_observation``), the inverse kinematics and the guarded
-WBC solve, tick by tick (its least over the replays, as for a part).
+WBC solve, tick by tick (its least over the replays, as for a part); ``--lean`` times those
+three parts only, so no stopwatch of another part adds to it.
 """
 
 import argparse
@@ -77,16 +79,24 @@ class CallTimes:
             self.each.append(time.perf_counter() - start)
 
 
-def replay(observations: list) -> dict[str, list[float]]:
-    """{part: [s] of each call} of a fresh expert replaying the observations."""
+def replay(observations: list, lean: bool, replan_ticks: int | None) -> dict[str, list[float]]:
+    """{part: [s] of each call} of a fresh expert replaying the observations (``lean``: only
+    the parts left out of "planning" are timed; ``replan_ticks``: the expert's, else the
+    default)."""
+    import dataclasses
+
     import numpy as np
 
     import expert.controller as controller_module
-    from expert import ExpertController
+    from expert import ExpertConfig, ExpertController
 
-    expert = ExpertController(gait="trot")
+    config = ExpertConfig() if replan_ticks is None else dataclasses.replace(
+        ExpertConfig(), replan_ticks=replan_ticks)
+    expert = ExpertController(gait="trot", config=config)
     watches = {}
     for name, (owner, attr) in PARTS.items():
+        if lean and name not in EXCLUDED:
+            continue
         obj = expert if owner is None else getattr(expert, owner, None)
         if obj is not None and hasattr(obj, attr):
             watches[name] = CallTimes(getattr(obj, attr))
@@ -109,22 +119,22 @@ def replay(observations: list) -> dict[str, list[float]]:
     return times
 
 
-def worker(path: str, replays: int) -> None:
+def worker(path: str, replays: int, lean: bool, replan_ticks: int | None) -> None:
     """Print {part: least [s] of each call over ``replays`` replays} as JSON."""
     with open(path, "rb") as f:
         observations = pickle.load(f)
     least = None
     for _ in range(replays):
-        times = replay(observations)
+        times = replay(observations, lean, replan_ticks)
         least = times if least is None else {
             k: [min(a, b) for a, b in zip(least[k], v, strict=True)] for k, v in times.items()}
     print(json.dumps(least))
 
 
-def run_worker(tree: str, path: str, replays: int) -> dict:
+def run_worker(tree: str, path: str, replays: int, flags: list[str]) -> dict:
     env = dict(os.environ, PYTHONPATH=tree, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
     done = subprocess.run([sys.executable, str(Path(__file__).resolve()), "worker", path,
-                           "--replays", str(replays)],
+                           "--replays", str(replays), *flags],
                           env=env, capture_output=True, text=True, check=True)
     return json.loads(done.stdout.strip().splitlines()[-1])
 
@@ -138,9 +148,13 @@ def main() -> None:
     p.add_argument("--replays", type=int, default=3, help="replays per worker process")
     p.add_argument("--ticks", type=int, default=2000)
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--lean", action="store_true",
+                   help="time only the parts left out of planning (no stopwatch on the others)")
+    p.add_argument("--replan-ticks", type=int, default=None,
+                   help="B's ExpertConfig.replan_ticks (A keeps its default)")
     args = p.parse_args()
     if args.mode == "worker":
-        return worker(args.path, args.replays)
+        return worker(args.path, args.replays, args.lean, args.replan_ticks)
     if args.mode == "record":
         return record(args.path, args.seed, args.ticks)
     this = str(HERE.parent)
@@ -154,15 +168,19 @@ def main() -> None:
             ticks = len(pickle.load(f))
         least: dict[str, dict[str, list[float]]] = {"A": {}, "B": {}}
         for _ in range(args.rounds):
-            for side, tree in (("A", args.other), ("B", this)):
-                for part, each in run_worker(tree, path, args.replays).items():
+            lean = ["--lean"] if args.lean else []
+            replan = [] if args.replan_ticks is None else ["--replan-ticks", str(args.replan_ticks)]
+            for side, tree, flags in (("A", args.other, lean), ("B", this, lean + replan)):
+                for part, each in run_worker(tree, path, args.replays, flags).items():
                     old = least[side].get(part)
                     least[side][part] = each if old is None else [
                         min(a, b) for a, b in zip(old, each, strict=True)]
     us = {side: {part: 1e6 * sum(each) / ticks for part, each in parts.items()}
           for side, parts in least.items()}
-    print(f"A = {args.other}, B = {this}; us per tick over {ticks} ticks, each call's least "
-          f"time over {args.rounds} x {args.replays} interleaved replays")
+    print(f"A = {args.other}, B = {this}"
+          + ("" if args.replan_ticks is None else f" (replan_ticks={args.replan_ticks})")
+          + f"; us per tick over {ticks} ticks, each call's least time over {args.rounds} x "
+          f"{args.replays} interleaved replays" + (" (lean)" if args.lean else ""))
     print(f"{'part':28s} {'A':>9s} {'B':>9s} {'B/A':>6s}")
     for part in list(PARTS) + ["Measured.from_observation", "act", "planning"]:
         a, b = us["A"].get(part, float("nan")), us["B"].get(part, float("nan"))
