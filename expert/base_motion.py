@@ -77,11 +77,19 @@ class BaseReference:
     # commanded velocity (the pace's lateral orbit; zero for trot and crawl)
 
 
+_LF_RF_LH_RH = tuple(int(leg) for leg in np.flatnonzero(LEG_IS_FRONT)) + tuple(
+    int(leg) for leg in np.flatnonzero(~LEG_IS_FRONT))  # the front legs, then the hind legs
+
+
 def foothold_pitch(footholds: np.ndarray, foot_radius_m: float) -> float:
-    """[rad] nose-up angle of the line from hind to front foothold heights (paper, Fig. 3)."""
-    front, hind = footholds[LEG_IS_FRONT], footholds[~LEG_IS_FRONT]
-    rise = front[:, 2].mean() - hind[:, 2].mean()
-    run = np.linalg.norm(front[:, :2].mean(0) - hind[:, :2].mean(0))
+    """[rad] nose-up angle of the line from hind to front foothold heights (paper, Fig. 3);
+    ``footholds`` (4, 3) [m] (an array, or its rows as lists)."""
+    rows = footholds.tolist() if isinstance(footholds, np.ndarray) else footholds
+    front, front2, hind, hind2 = (rows[leg] for leg in _LF_RF_LH_RH)
+    rise = (front[2] + front2[2]) / 2 - (hind[2] + hind2[2]) / 2
+    gap = np.array([(front[0] + front2[0]) / 2 - (hind[0] + hind2[0]) / 2,
+                    (front[1] + front2[1]) / 2 - (hind[1] + hind2[1]) / 2])
+    run = math.sqrt(gap.dot(gap))  # what np.linalg.norm computes, to the bit
     return math.atan2(rise, max(run, 0.3))
 
 
@@ -95,6 +103,8 @@ class SupportTerrain:
         self.dt = dt_s
         self.terrain_z = 0.0
         self.pitch = 0.0
+        # [m] base-frame x of each hip
+        self._hip_x = [config.hip_x_m if front else -config.hip_x_m for front in LEG_IS_FRONT]
 
     def reset(self, terrain_z: float) -> None:
         self.terrain_z = terrain_z
@@ -103,23 +113,37 @@ class SupportTerrain:
     def update(self, feet: np.ndarray, footholds: np.ndarray, stance: np.ndarray,
                foot_radius_m: float) -> tuple[np.ndarray, float]:
         """Advance one tick; returns the support (4, 3) and its (unfiltered) control pitch."""
+        rows, pitch_c = self.update_rows(feet, footholds, stance, foot_radius_m)
+        return np.array(rows), pitch_c
+
+    def update_rows(self, feet: np.ndarray, footholds: np.ndarray, stance: np.ndarray,
+                    foot_radius_m: float) -> tuple[list[list[float]], float]:
+        """:meth:`update`, with the support as the rows (4 lists of 3 floats) of the array."""
         c, dt = self.config, self.dt
-        support = np.where(stance[:, None], feet, footholds)
-        terrain = support[:, 2].mean() - foot_radius_m
+        rows = feet.tolist()
+        for leg, (down, hold) in enumerate(zip(stance.tolist(), footholds.tolist(),
+                                               strict=True)):
+            if not down:
+                rows[leg] = hold
+        terrain = (rows[0][2] + rows[1][2] + rows[2][2] + rows[3][2]) / 4 - foot_radius_m  # the
+        # mean, summed in numpy's order
         self.terrain_z += dt / (c.height_time_constant_s + dt) * (terrain - self.terrain_z)
-        pitch_c = foothold_pitch(support, foot_radius_m)
+        pitch_c = foothold_pitch(rows, foot_radius_m)
         self.pitch += dt / (c.pitch_time_constant_s + dt) * (-pitch_c - self.pitch)
-        return support, pitch_c
+        return rows, pitch_c
 
     def base_height(self, height_m: float, support: np.ndarray) -> float:
         """The base ``height_m`` over the filtered terrain, clamped so every hip stays within
-        reach of its foot (pitch included)."""
+        reach of its foot (pitch included); ``support`` (4, 3) [m] (an array, or its rows)."""
         c = self.config
-        hip_x = np.where(LEG_IS_FRONT, c.hip_x_m, -c.hip_x_m)
+        rows = support.tolist() if isinstance(support, np.ndarray) else support
         # A hip at base-frame x sits x*sin(pitch) below the base origin (nose down > 0).
-        drop = hip_x * math.sin(self.pitch)
-        upper = np.min(support[:, 2] + c.max_hip_height_m + drop)
-        lower = np.max(support[:, 2] + c.min_hip_height_m + drop)
+        sin_pitch = math.sin(self.pitch)
+        upper, lower = math.inf, -math.inf
+        for row, hip_x in zip(rows, self._hip_x, strict=True):
+            drop = hip_x * sin_pitch
+            upper = min(upper, row[2] + c.max_hip_height_m + drop)
+            lower = max(lower, row[2] + c.min_hip_height_m + drop)
         height = self.terrain_z + height_m
         return float(min(max(height, lower), upper)) if lower <= upper else float(upper)
 
@@ -158,18 +182,20 @@ class BaseMotionPlanner:
         self.t += dt
         ramp = min(1.0, self.t / c.command_ramp_s)
         cy, sy = math.cos(self.yaw), math.sin(self.yaw)
-        vx, vy = ramp * command[0], ramp * command[1]
+        command_vx, command_vy, command_yaw_rate = command[:3].tolist()
+        vx, vy = ramp * command_vx, ramp * command_vy
         vel = np.array([cy * vx - sy * vy, sy * vx + cy * vy, 0.0])
-        yaw_rate = ramp * command[2]
-        self.yaw = yaw + float(np.clip(self.yaw + yaw_rate * dt - yaw, -c.max_yaw_lead_rad,
-                                       c.max_yaw_lead_rad))
+        yaw_rate = ramp * command_yaw_rate
+        lead = self.yaw + yaw_rate * dt - yaw
+        self.yaw = yaw + min(max(lead, -c.max_yaw_lead_rad), c.max_yaw_lead_rad)
         if gait.name == "crawl":
-            self.pos[:2] = base_pos[:2] + np.clip(self.pos[:2] + vel[:2] * dt - base_pos[:2],
-                                                  -c.max_lead_m, c.max_lead_m)
+            x, y = (base_pos[:2] + np.clip(self.pos[:2] + vel[:2] * dt - base_pos[:2],
+                                           -c.max_lead_m, c.max_lead_m)).tolist()
         else:  # dynamic gaits regulate velocity, not position: the reference is where it is
-            self.pos[:2] = base_pos[:2]
-        support, pitch_c = self.support.update(feet, footholds, stance, foot_radius_m)
-        self.pos[2] = self.support.base_height(gait.base_height_m, support)
+            x, y = base_pos[:2].tolist()
+        rows, pitch_c = self.support.update_rows(feet, footholds, stance, foot_radius_m)
+        # a new array each tick (the last tick's reference keeps its own)
+        self.pos = np.array([x, y, self.support.base_height(gait.base_height_m, rows)])
         rot = rotation_yaw_pitch(self.yaw, self.support.pitch)
 
         com_pos, com_vel, com_acc = self.pos + com_offset, vel, np.zeros(3)
@@ -181,13 +207,13 @@ class BaseMotionPlanner:
             com_pos, com_vel, com_acc = com_pos + y * lateral, com_vel + vy * lateral, ay * lateral
             sway_vel, sway_pos = vy * lateral[:2], y * lateral[:2]
         if gait.name == "crawl":
-            shift, shift_vel, shift_acc = self._crawl_shift(gait, phase, period_s, support,
-                                                            com_pos)
+            shift, shift_vel, shift_acc = self._crawl_shift(gait, phase, period_s,
+                                                            np.array(rows), com_pos)
             com_pos = com_pos + shift
             com_vel = com_vel + shift_vel
             com_acc = com_acc + shift_acc
         return BaseReference(com_pos=com_pos, com_vel=com_vel, com_acc=com_acc, rot=rot,
-                             ang_vel=np.array([0.0, 0.0, yaw_rate]), base_pos=self.pos.copy(),
+                             ang_vel=np.array([0.0, 0.0, yaw_rate]), base_pos=self.pos,
                              foothold_pitch=pitch_c, sway_offset=sway_pos,
                              sway_velocity=sway_vel)
 

@@ -19,22 +19,34 @@ from typing import Protocol
 import numpy as np
 
 from expert.gaits import Gait
+from expert.height_queries import HeightFn, HeightQueries
 from gaitor_env.constants import GRAVITY_MPS2, LEG_IS_FRONT, LEG_IS_LEFT, NUM_LEGS
-from gaitor_env.rotations import rot2d
 from gaitor_env.state import RobotState
 
-HeightFn = Callable[[np.ndarray], np.ndarray]
-"""World points (..., 2) -> terrain heights (...); a gaitor_env HeightMap is one."""
+ReachMask = Callable[[np.ndarray], np.ndarray]
+"""World candidates (4, K, 2) -> (4, K) bool: within each leg's reach."""
 
 NOMINAL_FOOT_X_M = 0.45
 """[m] nominal |x| of the feet in the yaw-aligned base frame (the URDF's nominal stance, see
 tests/test_robot.py); the nominal |y| is the gait's ``foot_y_m``."""
 
 
+def planar_rotation(yaw: float) -> np.ndarray:
+    """(2, 2) rotation by ``yaw`` [rad]: ``gaitor_env.rotations.rot2d`` of one angle."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
 def nominal_foot_xy(gait: Gait) -> np.ndarray:
     """(4, 2) [m] nominal foot offsets from the base in the yaw-aligned base frame, LEGS order."""
-    return np.column_stack([np.where(LEG_IS_FRONT, NOMINAL_FOOT_X_M, -NOMINAL_FOOT_X_M),
-                            np.where(LEG_IS_LEFT, gait.foot_y_m, -gait.foot_y_m)])
+    return np.array(_nominal_foot_rows(gait))
+
+
+def _nominal_foot_rows(gait: Gait) -> list[list[float]]:
+    """:func:`nominal_foot_xy` as 4 rows of 2 floats."""
+    return [[NOMINAL_FOOT_X_M if front else -NOMINAL_FOOT_X_M,
+             gait.foot_y_m if left else -gait.foot_y_m]
+            for front, left in zip(LEG_IS_FRONT.tolist(), LEG_IS_LEFT.tolist(), strict=True)]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -72,27 +84,38 @@ def neutral_points(state: FootstepState, command: np.ndarray) -> tuple[np.ndarra
     """(4, 2) [m] world positions of each leg's neutral point (its nominal foot position
     under the base) at the next touchdown and at the lift-off that follows, predicted with
     the measured velocity and the commanded one."""
-    t_td = state.time_to_touchdown()
-    rot = rot2d(np.array(state.yaw))
+    rot = planar_rotation(state.yaw)
     # Predict from the centre line with the mean velocity: a swaying base (pace) is back on
     # the centre line at every touchdown.
-    mean_vel = rot @ state.robot.base_lin_vel[:2] - state.sway_velocity
-    yaw_td = state.yaw + command[2] * t_td
-    at_td = state.robot.base_pos[:2] - state.sway_offset + mean_vel * t_td[:, None] + np.einsum(
-        "kij,kj->ki", rot2d(yaw_td), nominal_foot_xy(state.gait))
-    return at_td, at_td + (rot @ command[:2]) * state.stance_duration_s
+    mean_x, mean_y = (rot @ state.robot.base_lin_vel[:2] - state.sway_velocity).tolist()
+    centre_x, centre_y = (state.robot.base_pos[:2] - state.sway_offset).tolist()
+    step_x, step_y = ((rot @ command[:2]) * state.stance_duration_s).tolist()
+    yaw, yaw_rate = state.yaw, float(command[2])
+    at_td, at_lo = [], []
+    for t, (foot_x, foot_y) in zip(state.time_to_touchdown().tolist(),
+                                   _nominal_foot_rows(state.gait), strict=True):
+        # the nominal foot turned by the yaw at touchdown
+        c, s = math.cos(yaw + yaw_rate * t), math.sin(yaw + yaw_rate * t)
+        x = centre_x + mean_x * t + (c * foot_x + -s * foot_y)
+        y = centre_y + mean_y * t + (s * foot_x + c * foot_y)
+        at_td.append([x, y])
+        at_lo.append([x + step_x, y + step_y])
+    return np.array(at_td), np.array(at_lo)
 
 
 def nominal_footholds(state: FootstepState, command: np.ndarray,
-                      feedback_gain: float | None = None) -> np.ndarray:
+                      feedback_gain: float | None = None,
+                      neutral: np.ndarray | None = None) -> np.ndarray:
     """(4, 2) [m] Raibert footholds in the world: under the hip at mid-stance, plus
-    capture-point feedback on the velocity error. ``command`` is the env's (5,) command."""
-    rot = rot2d(np.array(state.yaw))
+    capture-point feedback on the velocity error. ``command`` is the env's (5,) command;
+    ``neutral``: the neutral points at touchdown (4, 2) when they are known
+    (:func:`neutral_points`)."""
+    rot = planar_rotation(state.yaw)
     v_world = rot @ state.robot.base_lin_vel[:2]  # (2,) [m/s] (ignores the small tilt)
     v_cmd = rot @ command[:2]
     if feedback_gain is None:
         feedback_gain = math.sqrt(state.base_height_m / GRAVITY_MPS2)
-    at_td, _ = neutral_points(state, command)
+    at_td = neutral_points(state, command)[0] if neutral is None else neutral
     # The feedback acts on the deviation from the planned motion, which for the pace includes
     # its lateral sway.
     error = v_world - v_cmd - state.sway_velocity
@@ -104,6 +127,16 @@ def travel_direction(yaw: float, command: np.ndarray) -> float:
     if math.hypot(command[0], command[1]) < 0.05:
         return yaw
     return yaw + math.atan2(command[1], command[0])
+
+
+@dataclasses.dataclass(frozen=True)
+class HeuristicFootholds:
+    """What :meth:`HeuristicFootstepPlanner.search` found."""
+
+    xy: np.ndarray  # (4, 2) [m] world footholds
+    ground: np.ndarray  # (4,) [m] sensed terrain height at them
+    nominal: np.ndarray  # (4, 2) [m] world Raibert footholds they were searched around
+    reachable: ReachMask  # the reach of the legs (HeuristicFootstepPlanner.reachable)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -127,6 +160,8 @@ class HeuristicPlannerConfig:
 class HeuristicFootstepPlanner:
     """Raibert footholds moved to the nearest flat spot (see the module docstring)."""
 
+    FIRST_LOOK = 8  # the search first looks at this many of the cheapest candidates
+
     def __init__(self, config: HeuristicPlannerConfig = HeuristicPlannerConfig()):
         self.config = config
         c = config
@@ -143,17 +178,30 @@ class HeuristicFootstepPlanner:
         self._disk = np.vstack([[0.0, 0.0], ring, 0.5 * ring])  # (17, 2) samples of a foothold
 
     def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
-        nominal = nominal_footholds(state, command, self.config.feedback_gain)  # (4, 2)
-        xy = self.flat_nearest(nominal, travel_direction(state.yaw, command), height_at,
-                               self.reachable(state, command))
+        height_at = HeightQueries.of(height_at)
+        xy = self.search(state, command, height_at).xy
         return np.column_stack([xy, height_at(xy) + state.foot_radius_m])
+
+    def search(self, state: FootstepState, command: np.ndarray,
+               height_at: HeightFn) -> HeuristicFootholds:
+        """The footholds of :meth:`plan`, with what they were found from."""
+        neutral = neutral_points(state, command)
+        nominal = nominal_footholds(state, command, self.config.feedback_gain, neutral[0])
+        reach = self._reach_mask(state, neutral)
+        xy, ground = self._flat_nearest(nominal, travel_direction(state.yaw, command), height_at,
+                                        reach)
+        return HeuristicFootholds(xy, ground, nominal, reach)
 
     def _heights(self, candidates: np.ndarray, height_at: HeightFn):
         """Centre, lowest and highest terrain height over each candidate's disk (each (4, K)).
 
-        A :class:`~gaitor_env.height_map.HeightMap` answers from its min/max-filtered grids;
-        any other ``height_at`` callable is sampled on the disk.
+        A :class:`~gaitor_env.height_map.HeightMap` answers from its min/max-filtered grids
+        (a :class:`~expert.height_queries.HeightQueries` all three in one pass); any other
+        ``height_at`` callable is sampled on the disk.
         """
+        both = getattr(height_at, "heights_and_span", None)
+        if both is not None:
+            return both(candidates, self.config.edge_margin_m)
         span = getattr(height_at, "local_span_at", None)
         if span is not None:
             low, high = span(candidates, self.config.edge_margin_m)
@@ -161,12 +209,15 @@ class HeuristicFootstepPlanner:
         heights = height_at(candidates[:, :, None, :] + self._disk)  # (4, K, D)
         return heights[:, :, 0], heights.min(axis=2), heights.max(axis=2)
 
-    def reachable(self, state: FootstepState,
-                  command: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    def reachable(self, state: FootstepState, command: np.ndarray) -> ReachMask:
         """Callable: (4, K, 2) world candidates -> (4, K) bool, within each leg's reach."""
+        return self._reach_mask(state, neutral_points(state, command))
+
+    def _reach_mask(self, state: FootstepState,
+                    neutral: tuple[np.ndarray, np.ndarray]) -> ReachMask:
+        """:meth:`reachable` around the ``neutral`` points (:func:`neutral_points`)."""
         c = self.config
-        neutral = neutral_points(state, command)
-        rot_t = rot2d(np.array(state.yaw)).T  # world -> heading frame
+        rot_t = planar_rotation(state.yaw).T  # world -> heading frame
 
         def mask(candidates: np.ndarray) -> np.ndarray:
             ok = np.ones(candidates.shape[:2], dtype=bool)
@@ -180,17 +231,40 @@ class HeuristicFootstepPlanner:
     def acceptable(self, candidates: np.ndarray, state: FootstepState, command: np.ndarray,
                    height_at: HeightFn) -> np.ndarray:
         """(4, K) bool: the world candidates (4, K, 2) are flat and within each leg's reach."""
-        _, low, high = self._heights(candidates, height_at)
-        return (high - low <= self.config.flatness_tol_m) & self.reachable(state, command)(
-            candidates)
+        return self.assess(candidates, HeightQueries.of(height_at),
+                           self.reachable(state, command))[0]
+
+    def assess(self, candidates: np.ndarray, height_at: HeightFn,
+               reachable: ReachMask) -> tuple[np.ndarray, np.ndarray]:
+        """(4, K) bool: the world candidates (4, K, 2) are flat and ``reachable`` (see
+        :meth:`acceptable`); with the (4, K) [m] sensed terrain heights at them."""
+        centre, low, high = self._heights(candidates, height_at)
+        return (high - low <= self.config.flatness_tol_m) & reachable(candidates), centre
 
     def flat_nearest(self, nominal: np.ndarray, direction: float, height_at: HeightFn,
                      reachable=None) -> np.ndarray:
         """(4, 2) the cheapest flat candidates around the nominal footholds (4, 2), with
         "ahead" along the world angle ``direction`` [rad]; with ``reachable`` (see
         :meth:`reachable`) only candidates within reach."""
-        rot = rot2d(np.array(direction))
+        return self._flat_nearest(nominal, direction, height_at, reachable)[0]
+
+    def _flat_nearest(self, nominal: np.ndarray, direction: float, height_at: HeightFn,
+                      reachable=None) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`flat_nearest`, with the (4,) [m] sensed terrain heights there."""
+        rot = planar_rotation(direction)
         candidates = nominal[:, None, :] + self._offsets @ rot.T  # (4, K, 2)
+        # Most footholds are flat within the first few offsets: look there first (the first
+        # flat candidate of all is the first one there, if any is).
+        near = candidates[:, :self.FIRST_LOOK]
+        centre, low, high = self._heights(near, height_at)
+        flat = high - low <= self.config.flatness_tol_m
+        if reachable is not None:
+            flat &= reachable(near)
+        found = flat.any(axis=1)
+        legs = np.arange(NUM_LEGS)
+        if found.all():
+            best = flat.argmax(axis=1)
+            return candidates[legs, best], centre[legs, best]
         centre, low, high = self._heights(candidates, height_at)  # each (4, K)
         reach = (np.ones(candidates.shape[:2], dtype=bool) if reachable is None
                  else reachable(candidates))
@@ -202,4 +276,4 @@ class HeuristicFootstepPlanner:
         score = spread + 0.1 * self._cost + np.where(crack, 1.0, 0.0) + np.where(reach, 0, 10.0)
         # Offsets are sorted by cost: the first flat candidate is the cheapest one.
         best = np.where(flat.any(axis=1), flat.argmax(axis=1), score.argmin(axis=1))
-        return candidates[np.arange(NUM_LEGS), best]
+        return candidates[legs, best], centre[legs, best]

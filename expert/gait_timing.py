@@ -50,10 +50,16 @@ class GaitTiming:
         """(4,) [s] until each leg's next scheduled lift-off. While standing, the legs that
         swing first lift off when the start delay ends, and the others a cycle later than
         the gait clock says."""
-        to_liftoff = self.gait.time_to_liftoff(self.phase, self.period_s)
+        return np.array(self.time_to_liftoff_list())
+
+    def time_to_liftoff_list(self) -> list[float]:
+        """:meth:`time_to_liftoff` as 4 floats."""
+        to_liftoff = self.gait.time_to_liftoff_list(self.phase, self.period_s)
         if self.standing:
-            first = ~self.gait.in_stance(self.phase)
-            to_liftoff = np.where(first, self.start_delay_s - self.elapsed_s, to_liftoff + 1.0)
+            duty, wait = self.gait.duty_factor, self.start_delay_s - self.elapsed_s
+            to_liftoff = [t + 1.0 if p < duty else wait  # the legs in stance lift off later
+                          for t, p in zip(to_liftoff, self.gait.leg_phase_list(self.phase),
+                                          strict=True)]
         return to_liftoff
 
 
@@ -89,21 +95,25 @@ class GaitTimer:
 
     def advance(self, cadence_hz: float, waits_for_late_foot: LateFootTest) -> GaitTiming:
         """One tick at ``cadence_hz`` [1/s]: the timing of this tick."""
+        cadence_hz = float(cadence_hz)
         period_s = 1.0 / cadence_hz
         self.elapsed_s += CONTROL_DT_S
-        standing = self.elapsed_s <= self.start_delay_s
-        if not standing:
-            self._advance_clock(cadence_hz, waits_for_late_foot)
-        phase = self.clock.phi
-        schedule = np.ones(NUM_LEGS, dtype=bool) if standing else self.gait.in_stance(phase)
-        return GaitTiming(gait=self.gait, phase=phase, period_s=period_s,
+        if self.elapsed_s <= self.start_delay_s:  # standing
+            schedule = np.ones(NUM_LEGS, dtype=bool)
+        else:
+            schedule = self._advance_clock(cadence_hz, waits_for_late_foot)
+        return GaitTiming(gait=self.gait, phase=self.clock.phi, period_s=period_s,
                           elapsed_s=self.elapsed_s, start_delay_s=self.start_delay_s,
                           schedule=schedule)
 
-    def _advance_clock(self, cadence_hz: float, waits_for_late_foot: LateFootTest) -> None:
+    def _advance_clock(self, cadence_hz: float, waits_for_late_foot: LateFootTest) -> np.ndarray:
+        """Move the clock on unless it waits for a late foot; the scheduled stance (4,) bool
+        of the phase it ends on."""
         nxt = (self.clock.phi + cadence_hz * CONTROL_DT_S) % 1.0
-        if waits_for_late_foot(self.gait.in_stance(nxt)) and self._waited_s < self.max_wait_s:
+        schedule = self.gait.in_stance(nxt)
+        if waits_for_late_foot(schedule) and self._waited_s < self.max_wait_s:
             self._waited_s += CONTROL_DT_S
-            return
+            return self.gait.in_stance(self.clock.phi)
         self._waited_s = 0.0
         self.clock.phi = nxt
+        return schedule

@@ -12,7 +12,7 @@ import numpy as np
 
 from expert.footstep import HeightFn
 from expert.gait_timing import GaitTiming
-from expert.swing import SwingConfig, swing_apex, swing_reference
+from expert.swing import SwingConfig, swing_apex, swing_point
 from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
 
 Vectors3 = tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -58,9 +58,18 @@ class LegStates:
     def waits_for_late_foot(self, next_schedule: np.ndarray) -> bool:
         """Whether moving to ``next_schedule`` (4,) bool would lift a stance foot off while
         a foot scheduled down by then is still swinging late in its swing."""
-        lifting = ~self.swinging & self._schedule & ~next_schedule
-        late = self.swinging & next_schedule & (self.progress >= self.early_touchdown_progress)
-        return bool(lifting.any() and late.any())
+        swinging, now, nxt = (self.swinging.tolist(), self._schedule.tolist(),
+                              next_schedule.tolist())
+        for leg in range(NUM_LEGS):
+            if not swinging[leg] and now[leg] and not nxt[leg]:  # a stance foot would lift
+                break
+        else:
+            return False
+        progress, late_from = self.progress.tolist(), self.early_touchdown_progress
+        for leg in range(NUM_LEGS):
+            if swinging[leg] and nxt[leg] and progress[leg] >= late_from:
+                return True
+        return False
 
     def update(self, timing: GaitTiming, contact: np.ndarray, feet: np.ndarray) -> np.ndarray:
         """Advance one tick: lift-offs where the schedule turns to swing, swing progress,
@@ -76,21 +85,27 @@ class LegStates:
         """
         # Lift-off happens where the schedule turns from stance to swing, not wherever it says
         # swing: a foot that landed early stays down until its next scheduled swing.
-        lifted = ~self.swinging & self._schedule & ~timing.schedule
+        swinging, before, now = (self.swinging.tolist(), self._schedule.tolist(),
+                                 timing.schedule.tolist())
+        lifted = [not swinging[leg] and before[leg] and not now[leg] for leg in range(NUM_LEGS)]
         self._schedule = timing.schedule
-        if lifted.any():
-            self.swinging |= lifted
-            self.progress[lifted] = 0.0
-            self.swing_start[lifted] = feet[lifted]
-            self.swing_duration[lifted] = timing.swing_duration_s
-        self.progress[self.swinging] += CONTROL_DT_S / self.swing_duration[self.swinging]
-        # A late foot keeps lowering (swing_reference) until it finds the ground.
-        landed = (self.swinging & ~lifted & contact
-                  & (self.progress >= self.early_touchdown_progress))
-        if landed.any():
-            self.swinging &= ~landed
-            self.stance_pos[landed] = feet[landed]
-        return lifted
+        progress, durations = self.progress.tolist(), self.swing_duration.tolist()
+        late_from = self.early_touchdown_progress
+        touching = contact.tolist()
+        for leg in range(NUM_LEGS):
+            if lifted[leg]:
+                swinging[leg], progress[leg] = True, 0.0
+                durations[leg] = self.swing_duration[leg] = timing.swing_duration_s
+                self.swing_start[leg] = feet[leg]
+            if swinging[leg]:
+                progress[leg] += CONTROL_DT_S / durations[leg]
+                # A late foot keeps lowering (swing_reference) until it finds the ground.
+                if not lifted[leg] and touching[leg] and progress[leg] >= late_from:
+                    swinging[leg] = False
+                    self.stance_pos[leg] = feet[leg]
+        self.progress[:] = progress
+        self.swinging[:] = swinging
+        return np.array(lifted)
 
     def retarget(self, footholds: np.ndarray, legs: np.ndarray, height_at: HeightFn,
                  nominal_height_m: float) -> None:
@@ -108,12 +123,14 @@ class LegStates:
         """Reference positions [m], velocities [m/s] and accelerations [m/s^2], each (4, 3),
         world, of all feet: stance feet hold where they landed, swing feet follow their
         swing; ``feet`` (4, 3) [m] are the measured ones."""
-        pos, vel, acc = feet.copy(), np.zeros((NUM_LEGS, 3)), np.zeros((NUM_LEGS, 3))
-        pos[~self.swinging] = self.stance_pos[~self.swinging]
-        legs = np.flatnonzero(self.swinging)
-        if len(legs):
-            p, v, a = swing_reference(self.swing_start[legs], self.footholds[legs],
-                                      self.apex[legs], self.progress[legs],
-                                      self.swing_duration[legs], self.swing)
-            pos[legs], vel[legs], acc[legs] = p, v, a
-        return pos, vel, acc
+        pos, vel, acc = self.stance_pos.tolist(), [[0.0] * 3] * NUM_LEGS, [[0.0] * 3] * NUM_LEGS
+        swinging = self.swinging.tolist()
+        if any(swinging):
+            start, target = self.swing_start.tolist(), self.footholds.tolist()
+            apex, progress = self.apex.tolist(), self.progress.tolist()
+            duration = self.swing_duration.tolist()
+            for leg in (leg for leg in range(NUM_LEGS) if swinging[leg]):
+                pos[leg], vel[leg], acc[leg] = swing_point(start[leg], target[leg], apex[leg],
+                                                           progress[leg], duration[leg],
+                                                           self.swing)
+        return np.array(pos), np.array(vel), np.array(acc)

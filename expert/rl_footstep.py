@@ -25,6 +25,7 @@ from expert.footstep_env import (
     foothold_observations,
     patch_points,
 )
+from expert.height_queries import HeightQueries
 from expert.numpy_mlp import NumpyMLP
 from gaitor_env.io import atomic_path
 
@@ -93,12 +94,17 @@ class RLFootstepPlanner:
         return np.clip(self.net(np.asarray(obs, dtype=float)), -1.0, 1.0)
 
     def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
-        base = self._heuristic.plan(state, command, height_at)[:, :2]  # (4, 2)
-        obs = foothold_observations(state, command, base, height_at, self.env_config)
+        height_at = HeightQueries.of(height_at)
+        # the heuristic's footholds (4, 2), with the nominal ones of its default feedback gain
+        heuristic = self._heuristic.search(state, command, height_at)
+        base = heuristic.xy
+        obs = foothold_observations(state, command, base, height_at, self.env_config,
+                                    nominal=heuristic.nominal, ground=heuristic.ground)
         xy = apply_correction(base, self.act(obs), state.yaw, self.env_config)
-        keep = self._heuristic.acceptable(xy[:, None, :], state, command, height_at)[:, 0]
+        keep, ground = self._heuristic.assess(xy[:, None, :], height_at, heuristic.reachable)
+        keep, ground = keep[:, 0], np.where(keep[:, 0], ground[:, 0], heuristic.ground)
         xy = np.where(keep[:, None], xy, base)
-        return np.column_stack([xy, height_at(xy) + state.foot_radius_m])
+        return np.column_stack([xy, ground + state.foot_radius_m])
 
 
 def default_planner() -> FootstepPlanner:

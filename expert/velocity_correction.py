@@ -30,7 +30,12 @@ class VelocityCorrection:
 
     def reset(self) -> None:
         """Forget the integral."""
-        self.integral = np.zeros(2)  # (2,) [m/s] base frame, the correction now
+        self._integral = (0.0, 0.0)  # [m/s] base frame, the correction now
+
+    @property
+    def integral(self) -> np.ndarray:
+        """(2,) [m/s] base frame: the correction now."""
+        return np.array(self._integral)
 
     def corrected(self, command: np.ndarray, base_lin_vel: np.ndarray,
                   active: bool) -> np.ndarray:
@@ -44,9 +49,12 @@ class VelocityCorrection:
         """
         if not active:
             return command
-        error = command[:2] - base_lin_vel[:2]
-        self.integral += CONTROL_DT_S * (self.gain * error - self.integral / self.leak_s)
-        self.integral = np.clip(self.integral, -self.limit_mps, self.limit_mps)
-        corrected = command.copy()
-        corrected[:2] += self.integral
-        return corrected
+        vx, vy, yaw_rate, label, cadence = command.tolist()
+        measured_vx, measured_vy = base_lin_vel.tolist()[:2]
+        gain, leak, limit = self.gain, self.leak_s, self.limit_mps
+        ix, iy = self._integral
+        ix += CONTROL_DT_S * (gain * (vx - measured_vx) - ix / leak)
+        iy += CONTROL_DT_S * (gain * (vy - measured_vy) - iy / leak)
+        ix, iy = min(max(ix, -limit), limit), min(max(iy, -limit), limit)
+        self._integral = (ix, iy)
+        return np.array([vx + ix, vy + iy, yaw_rate, label, cadence])
