@@ -6,8 +6,8 @@ One run measures two episodes on the seed's random pallet course: a PD stand, an
 trotting over the course (its command is the behaviour check's). Every tick, ``env.step`` is
 timed, and so are the ``mj_step`` calls made inside it (``substeps`` per tick, each timed by
 a thin wrapper around ``mujoco.mj_step``). The ratio is env tick time / the physics inside
-it (goal: <= 1.3), from the medians over the ticks (a tick interrupted by another process
-does not count) and from the means; the overhead is their difference. The expert's own time
+it (target <= 1.5, goal 1.3), from the medians over the ticks (a tick interrupted by another
+process does not count) and from the means; the overhead is their difference. The expert's own time
 is outside both.
 """
 
@@ -80,7 +80,8 @@ def main() -> None:
     env = gym.make(gaitor_env.ENV_ID).unwrapped
     obs, _ = env.reset(seed=args.seed)
     print(f"{len(env.terrain.pallets)} pallets on the course, {env.config.substeps} physics "
-          f"steps of {1e3 * env.config.physics_dt_s:.2f} ms per tick; goal: ratio <= 1.3x")
+          f"steps of {1e3 * env.config.physics_dt_s:.2f} ms per tick; "
+          "target ratio <= 1.5x, goal 1.3x")
     report("stand", *timed_episode(env, obs, lambda obs, tick: STAND, args.ticks))
 
     expert = ExpertController(gait="trot")

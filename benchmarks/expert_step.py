@@ -5,7 +5,7 @@
 One run, flat ground, the gait's evaluation speed: the rigid-body dynamics of the measured
 state, the inverse kinematics of the planned feet, the whole-body QP solve (problem assembly +
 proxsuite), the expert's whole tick (planning, IK, QP), the env's step, and the real-time
-factor of the closed loop (goal: >= 10x). benchmarks/wbc_ab.py compares the WBC's parts of
+factor of the closed loop (target >= 6x, goal 10x). benchmarks/wbc_ab.py compares the WBC's parts of
 two code trees in one run.
 """
 
@@ -50,7 +50,7 @@ def main() -> None:
     print(f"expert tick (all of it)   {act.per_call_us():8.1f} us")
     print(f"env step                  {step.per_call_us():8.1f} us")
     print(f"closed loop               {1e6 * loop:8.1f} us per tick, "
-          f"{CONTROL_DT_S / loop:5.1f}x real time (goal >= 10x)")
+          f"{CONTROL_DT_S / loop:5.1f}x real time (target >= 6x, goal 10x)")
 
 
 if __name__ == "__main__":

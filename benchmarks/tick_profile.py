@@ -60,9 +60,11 @@ ENV_PARTS = (
 
 
 def wrap(root, parts) -> list[tuple[str, Stopwatch]]:
-    """Replace each found attribute of ``root`` by a Stopwatch around it."""
+    """Replace each found attribute of ``root`` by a Stopwatch around it: (label, watch)."""
     found = []
     for label, path in parts:
+        if label in (f[0] for f in found):  # the first path found for a label counts
+            continue
         *owners, name = path.split(".")
         obj = root
         try:
