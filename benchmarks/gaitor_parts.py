@@ -1,7 +1,7 @@
 """Where a Gaitor tick's time goes, part by part, on one core; with ``--baseline``, before ->
 after against another source tree, interleaved in one run.
 
-    python benchmarks/gaitor_parts.py [--ticks 800] [--rounds 3] [--baseline /work/baseline]
+    python benchmarks/gaitor_parts.py [--ticks 800] [--rounds 3] [--baseline ../before]
 
 Gaitor trots at 0.5 m/s on flat ground (seed 0) and on the seed's random course (seed 1), a
 stopwatch on each part of ``GaitorPolicy.act``. Each row is the part's mean time per tick [us];

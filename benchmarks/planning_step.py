@@ -1,6 +1,6 @@
 """Time of the expert's planning parts per tick, this tree against another, interleaved.
 
-    python benchmarks/planning_step.py [--other /work/baseline] [--rounds 3] [--replays 3]
+    python benchmarks/planning_step.py --other ../before [--rounds 3] [--replays 3]
                                        [--lean] [--replan-ticks N]
 
 The observations of one closed-loop trot episode on the random course of ``--seed`` (recorded
@@ -143,7 +143,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("mode", nargs="?", default="compare", choices=["compare", "worker", "record"])
     p.add_argument("path", nargs="?", help="worker/record: the observations' pickle")
-    p.add_argument("--other", default="/work/baseline", help="the tree to compare against (A)")
+    p.add_argument("--other", help="compare: the code tree to compare against (A)")
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--replays", type=int, default=3, help="replays per worker process")
     p.add_argument("--ticks", type=int, default=2000)
@@ -157,6 +157,8 @@ def main() -> None:
         return worker(args.path, args.replays, args.lean, args.replan_ticks)
     if args.mode == "record":
         return record(args.path, args.seed, args.ticks)
+    if not args.other:
+        p.error("compare needs --other TREE (a checkout of the code to compare against)")
     this = str(HERE.parent)
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "obs.pkl")

@@ -1,6 +1,6 @@
 """Record whole-body QP cases of a walking expert, with the answers of the code that runs it.
 
-    PYTHONPATH=/work/baseline python benchmarks/record_wbc_cases.py tests/data/wbc_cases.npz
+    PYTHONPATH=../before python benchmarks/record_wbc_cases.py tests/data/wbc_cases.npz
 
 Walks the trot expert on the seed-1 course (vx 0.5 m/s) and keeps, at chosen ticks, what the
 guarded WBC got (the ``Dynamics`` and the ``WBCReference``) and the inverse-kinematics query of

@@ -1,6 +1,6 @@
 """Per-part time of the expert's tick, two code trees interleaved in one run (A, B, A, B ...).
 
-    python benchmarks/wbc_ab.py --a /work/baseline --b . [--rounds 10] [--ticks 200]
+    python benchmarks/wbc_ab.py --a ../before --b . [--rounds 10] [--ticks 200]
 
 Each tree runs in a worker process of its own (PYTHONPATH set to the tree) that walks the trot
 expert on the seed-1 course (a fresh episode every 1600 ticks or on a fall); the driver asks the
