@@ -12,7 +12,6 @@ import dataclasses
 import numpy as np
 
 from expert.footstep import FootstepPlanner, FootstepState
-from expert.height_queries import HeightFn, HeightQueries
 from expert.legs import LegStates
 from gaitor_env.height_map import HeightMap
 
@@ -39,7 +38,6 @@ class FootholdScheduler:
     def reset(self) -> None:
         """Restart the tick count."""
         self.ticks = 0  # ticks since the episode started
-        self._queries: tuple[HeightMap, HeightFn] | None = None  # the last map, its queries
 
     def tick(self, lifted: np.ndarray) -> bool:
         """Count this tick; whether to re-plan now (a leg in ``lifted`` (4,) bool lifted off
@@ -51,11 +49,8 @@ class FootholdScheduler:
                legs: LegStates) -> None:
         """Plan footholds for ``state`` and ``command`` (5,) over ``height_map`` and move
         those of ``legs`` that may still move."""
-        if self._queries is None or self._queries[0] is not height_map:
-            self._queries = (height_map, HeightQueries.of(height_map))
-        queries = self._queries[1]  # the same map until a new scan arrives
-        plan = self.planner.plan(state, command, queries)  # (4, 3) [m] world
-        legs.retarget(plan, self.movable(plan, legs), queries.height_at,
+        plan = self.planner.plan(state, command, height_map)  # (4, 3) [m] world
+        legs.retarget(plan, self.movable(plan, legs), height_map.height_at,
                       state.gait.swing_height_m)
 
     def movable(self, plan: np.ndarray, legs: LegStates) -> np.ndarray:

@@ -19,8 +19,8 @@ from typing import Protocol
 import numpy as np
 
 from expert.gaits import Gait
-from expert.height_queries import HeightFn, HeightQueries
 from gaitor_env.constants import GRAVITY_MPS2, LEG_IS_FRONT, LEG_IS_LEFT, NUM_LEGS
+from gaitor_env.height_map import HeightFn
 from gaitor_env.state import RobotState
 
 ReachMask = Callable[[np.ndarray], np.ndarray]
@@ -178,7 +178,6 @@ class HeuristicFootstepPlanner:
         self._disk = np.vstack([[0.0, 0.0], ring, 0.5 * ring])  # (17, 2) samples of a foothold
 
     def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
-        height_at = HeightQueries.of(height_at)
         xy = self.search(state, command, height_at).xy
         return np.column_stack([xy, height_at(xy) + state.foot_radius_m])
 
@@ -195,17 +194,12 @@ class HeuristicFootstepPlanner:
     def _heights(self, candidates: np.ndarray, height_at: HeightFn):
         """Centre, lowest and highest terrain height over each candidate's disk (each (4, K)).
 
-        A :class:`~gaitor_env.height_map.HeightMap` answers from its min/max-filtered grids
-        (a :class:`~expert.height_queries.HeightQueries` all three in one pass); any other
-        ``height_at`` callable is sampled on the disk.
+        A :class:`~gaitor_env.height_map.HeightMap` answers all three in one pass from its
+        min/max-filtered grids; any other ``height_at`` callable is sampled on the disk.
         """
         both = getattr(height_at, "heights_and_span", None)
         if both is not None:
             return both(candidates, self.config.edge_margin_m)
-        span = getattr(height_at, "local_span_at", None)
-        if span is not None:
-            low, high = span(candidates, self.config.edge_margin_m)
-            return height_at(candidates), low, high
         heights = height_at(candidates[:, :, None, :] + self._disk)  # (4, K, D)
         return heights[:, :, 0], heights.min(axis=2), heights.max(axis=2)
 
@@ -231,7 +225,7 @@ class HeuristicFootstepPlanner:
     def acceptable(self, candidates: np.ndarray, state: FootstepState, command: np.ndarray,
                    height_at: HeightFn) -> np.ndarray:
         """(4, K) bool: the world candidates (4, K, 2) are flat and within each leg's reach."""
-        return self.assess(candidates, HeightQueries.of(height_at),
+        return self.assess(candidates, height_at,
                            self.reachable(state, command))[0]
 
     def assess(self, candidates: np.ndarray, height_at: HeightFn,

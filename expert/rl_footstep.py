@@ -25,7 +25,6 @@ from expert.footstep_env import (
     foothold_observations,
     patch_points,
 )
-from expert.height_queries import HeightQueries
 from expert.numpy_mlp import NumpyMLP
 from gaitor_env.io import atomic_path
 
@@ -94,7 +93,6 @@ class RLFootstepPlanner:
         return np.clip(self.net(np.asarray(obs, dtype=float)), -1.0, 1.0)
 
     def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
-        height_at = HeightQueries.of(height_at)
         # the heuristic's footholds (4, 2), with the nominal ones of its default feedback gain
         heuristic = self._heuristic.search(state, command, height_at)
         base = heuristic.xy

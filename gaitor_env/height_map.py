@@ -15,12 +15,18 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 
 import numpy as np
 
 from gaitor_env.terrain import TerrainSpec
 
 FEW_POINTS = 32  # height queries of up to this many points run in plain floats
+_CORNER_DI = np.array([0, 1, 0, 1])  # row offsets of a cell's bilinear corners
+_CORNER_DJ = np.array([0, 0, 1, 1])  # their column offsets
+
+HeightFn = Callable[[np.ndarray], np.ndarray]
+"""World points (..., 2) -> terrain heights (...) [m]; a :class:`HeightMap` is one."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -147,7 +153,7 @@ class HeightMap:
 
         Points outside the map take the value of the nearest border cell.
         """
-        return self._interpolate(self.heights, xy)
+        return self._sample(xy, (self.heights,))[0]
 
     __call__ = height_at  # a HeightMap is itself a height_at callable
 
@@ -155,26 +161,52 @@ class HeightMap:
         """(lowest, highest) terrain height [m] over a disk of ``radius_m`` around world
         points ``xy`` (..., 2); equal on flat ground, a step apart near an edge. The min/max
         filtered grids are computed once per map and radius."""
+        low, high = self._sample(xy, self._span(radius_m))
+        return low, high
+
+    def heights_and_span(self, xy: np.ndarray,
+                         radius_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(height, lowest, highest) [m] at world points ``xy`` (..., 2): :meth:`height_at`
+        and :meth:`local_span_at` in one pass (the interpolation weights computed once)."""
+        height, low, high = self._sample(xy, (self.heights, *self._span(radius_m)))
+        return height, low, high
+
+    def _span(self, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_span_grids` of ``radius_m``, computed once per radius."""
         grids = self._ranges.get(radius_m)
         if grids is None:
             grids = self._ranges[radius_m] = self._span_grids(radius_m)
-        return self._interpolate(grids[0], xy), self._interpolate(grids[1], xy)
+        return grids
 
     def _span_grids(self, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """(lowest, highest) (nx, ny) [m] of the sensed grid over the cells within
+        ``radius_m`` plus half a cell of each cell, the grid's edge cells repeated outward.
+
+        The disk is a stack of rows, row ``di`` spanning ``|dj| <= half[di]`` cells: the
+        extremes over each row width are taken along the rows first, then over the disk's
+        rows; of equal values (0.0 and -0.0) the last one in (di, dj) order is kept.
+        """
         r = radius_m / self.config.resolution_m
         reach = int(np.ceil(r))
         padded = np.pad(self.heights, reach, mode="edge")
         nx, ny = self.heights.shape
-        high = np.full((nx, ny), -np.inf)
-        low = np.full((nx, ny), np.inf)
+        half: dict[int, int] = {}  # row di of the disk -> its half width [cells]
         for di in range(-reach, reach + 1):
-            for dj in range(-reach, reach + 1):
-                if di * di + dj * dj > (r + 0.5) ** 2:
-                    continue
-                window = padded[reach + di:reach + di + nx, reach + dj:reach + dj + ny]
-                np.maximum(high, window, out=high)
-                np.minimum(low, window, out=low)
-        return low, high
+            for dj in range(0, reach + 1):
+                if di * di + dj * dj <= (r + 0.5) ** 2:
+                    half[di] = dj
+        out = []
+        for extreme in (np.minimum, np.maximum):
+            along = [padded[:, reach:reach + ny]]  # half width w -> (nx + 2 reach, ny) extremes
+            for w in range(1, max(half.values()) + 1):  # cells -w ... w in ascending order
+                along.append(extreme(extreme(padded[:, reach - w:reach - w + ny], along[-1]),
+                                     padded[:, reach + w:reach + w + ny]))
+            result = None
+            for di, w in half.items():
+                band = along[w][reach + di:reach + di + nx]
+                result = band if result is None else extreme(result, band)
+            out.append(result)
+        return out[0], out[1]
 
     def _cos_sin(self) -> tuple[float, float]:
         """(cos, sin) of the map's yaw, computed once per yaw."""
@@ -183,11 +215,13 @@ class HeightMap:
             self._turn_yaw, self._turn = self.yaw, (float(c), float(s))
         return self._turn
 
-    def _interpolate(self, grid: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    def _sample(self, xy: np.ndarray, grids: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+        """Bilinear values (...) of each (nx, ny) grid of ``grids`` at world points ``xy``
+        (..., 2), the interpolation weights computed once for all of them."""
         xy = np.asarray(xy, dtype=float)
         c, s = self._cos_sin()
         if 0 < xy.size <= 2 * FEW_POINTS and xy.ndim and xy.shape[-1] == 2:
-            few = self._interpolate_few(grid, xy, c, s)
+            few = self._sample_few(grids, xy, c, s)
             if few is not None:
                 return few
         dx, dy = xy[..., 0] - self.base_xy[0], xy[..., 1] - self.base_xy[1]
@@ -200,19 +234,24 @@ class HeightMap:
         i, j = np.minimum(u.astype(int), nx - 2), np.minimum(v.astype(int), ny - 2)
         fu, fv = u - i, v - j
         gu, gv = 1 - fu, 1 - fv
-        h = grid
-        return (gu * gv * h[i, j] + fu * gv * h[i + 1, j]
-                + gu * fv * h[i, j + 1] + fu * fv * h[i + 1, j + 1])
+        w00, w10, w01, w11 = gu * gv, fu * gv, gu * fv, fu * fv
+        # corners [i, j], [i+1, j], [i, j+1], [i+1, j+1]; a NaN point's index is out of bounds
+        rows, cols = i[..., None] + _CORNER_DI, j[..., None] + _CORNER_DJ  # (..., 4)
+        out = []
+        for grid in grids:
+            h = grid[rows, cols]  # (..., 4)
+            out.append(w00 * h[..., 0] + w10 * h[..., 1] + w01 * h[..., 2] + w11 * h[..., 3])
+        return tuple(out)
 
-    def _interpolate_few(self, grid: np.ndarray, xy: np.ndarray, c: float,
-                         s: float) -> np.ndarray | None:
-        """:meth:`_interpolate` of a few points in plain floats, operation by operation the
+    def _sample_few(self, grids: tuple[np.ndarray, ...], xy: np.ndarray, c: float,
+                    s: float) -> tuple[np.ndarray, ...] | None:
+        """:meth:`_sample` of a few points in plain floats, operation by operation the
         same; None when an offset is not finite (the array path then decides)."""
         bx, by = self.base_xy.tolist()
         x0, y0 = self.config.origin
         res = self.config.resolution_m
         nx, ny = self.heights.shape
-        out = []
+        out: list[list[float]] = [[] for _ in grids]
         for px, py in xy.reshape(-1, 2).tolist():
             dx, dy = px - bx, py - by
             u, v = (c * dx + s * dy - x0) / res, (-s * dx + c * dy - y0) / res
@@ -221,10 +260,11 @@ class HeightMap:
             u, v = min(max(u, 0.0), nx - 1.0), min(max(v, 0.0), ny - 1.0)
             i, j = min(int(u), nx - 2), min(int(v), ny - 2)
             fu, fv = u - i, v - j
-            out.append((1 - fu) * (1 - fv) * grid.item(i, j) + fu * (1 - fv) * grid.item(i + 1, j)
-                       + (1 - fu) * fv * grid.item(i, j + 1)
-                       + fu * fv * grid.item(i + 1, j + 1))
-        return np.array(out).reshape(xy.shape[:-1])
+            w00, w10, w01, w11 = (1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv
+            for values, grid in zip(out, grids, strict=True):
+                values.append(w00 * grid.item(i, j) + w10 * grid.item(i + 1, j)
+                              + w01 * grid.item(i, j + 1) + w11 * grid.item(i + 1, j + 1))
+        return tuple(np.array(values).reshape(xy.shape[:-1]) for values in out)
 
 
 class HeightMapCache:
