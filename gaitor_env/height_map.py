@@ -21,9 +21,7 @@ import numpy as np
 
 from gaitor_env.terrain import TerrainSpec
 
-FEW_POINTS = 32  # height queries of up to this many points run in plain floats
-_CORNER_DI = np.array([0, 1, 0, 1])  # row offsets of a cell's bilinear corners
-_CORNER_DJ = np.array([0, 0, 1, 1])  # their column offsets
+FEW_POINTS = 8  # height queries of up to this many points run in plain floats
 
 HeightFn = Callable[[np.ndarray], np.ndarray]
 """World points (..., 2) -> terrain heights (...) [m]; a :class:`HeightMap` is one."""
@@ -234,14 +232,11 @@ class HeightMap:
         i, j = np.minimum(u.astype(int), nx - 2), np.minimum(v.astype(int), ny - 2)
         fu, fv = u - i, v - j
         gu, gv = 1 - fu, 1 - fv
-        w00, w10, w01, w11 = gu * gv, fu * gv, gu * fv, fu * fv
-        # corners [i, j], [i+1, j], [i, j+1], [i+1, j+1]; a NaN point's index is out of bounds
-        rows, cols = i[..., None] + _CORNER_DI, j[..., None] + _CORNER_DJ  # (..., 4)
-        out = []
-        for grid in grids:
-            h = grid[rows, cols]  # (..., 4)
-            out.append(w00 * h[..., 0] + w10 * h[..., 1] + w01 * h[..., 2] + w11 * h[..., 3])
-        return tuple(out)
+        weights = gu * gv, fu * gv, gu * fv, fu * fv
+        if (i | j).min(initial=0) < 0:  # a NaN point: grid[i, j]'s IndexError
+            grids[0][i, j]
+        cell = (i * ny + j)[..., None] + (0, ny, 1, ny + 1)  # (..., 4) flat corner indices
+        return tuple(_bilinear(weights, grid.ravel()[cell]) for grid in grids)
 
     def _sample_few(self, grids: tuple[np.ndarray, ...], xy: np.ndarray, c: float,
                     s: float) -> tuple[np.ndarray, ...] | None:
@@ -251,7 +246,7 @@ class HeightMap:
         x0, y0 = self.config.origin
         res = self.config.resolution_m
         nx, ny = self.heights.shape
-        out: list[list[float]] = [[] for _ in grids]
+        corners = []  # (i, j, weights of [i, j], [i+1, j], [i, j+1], [i+1, j+1]) per point
         for px, py in xy.reshape(-1, 2).tolist():
             dx, dy = px - bx, py - by
             u, v = (c * dx + s * dy - x0) / res, (-s * dx + c * dy - y0) / res
@@ -260,11 +255,17 @@ class HeightMap:
             u, v = min(max(u, 0.0), nx - 1.0), min(max(v, 0.0), ny - 1.0)
             i, j = min(int(u), nx - 2), min(int(v), ny - 2)
             fu, fv = u - i, v - j
-            w00, w10, w01, w11 = (1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv
-            for values, grid in zip(out, grids, strict=True):
-                values.append(w00 * grid.item(i, j) + w10 * grid.item(i + 1, j)
-                              + w01 * grid.item(i, j + 1) + w11 * grid.item(i + 1, j + 1))
-        return tuple(np.array(values).reshape(xy.shape[:-1]) for values in out)
+            corners.append((i, j, (1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv))
+        return tuple(np.array([w00 * h(i, j) + w10 * h(i + 1, j) + w01 * h(i, j + 1)
+                               + w11 * h(i + 1, j + 1) for i, j, w00, w10, w01, w11 in corners]
+                              ).reshape(xy.shape[:-1]) for h in [grid.item for grid in grids])
+
+
+def _bilinear(weights: tuple[np.ndarray, ...], values: np.ndarray) -> np.ndarray:
+    """The sum of the corner ``values`` (..., 4) times their ``weights`` (4 of (...))."""
+    w00, w10, w01, w11 = weights
+    return (w00 * values[..., 0] + w10 * values[..., 1] + w01 * values[..., 2]
+            + w11 * values[..., 3])
 
 
 class HeightMapCache:
