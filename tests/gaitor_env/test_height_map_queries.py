@@ -58,11 +58,12 @@ def reference_span(heights, radius_cells):
     return low, high
 
 
-@pytest.mark.parametrize("shape", [(4,), (4, 8), (4, 75), (3, 12), (1,)])
+@pytest.mark.parametrize("shape", [(1,), (4,), (FEW_POINTS,), (FEW_POINTS + 1,), (4, 8),
+                                   (4, 75), (3, 12)])
 def test_heights_and_spans_are_the_reference_formulas(shape):
+    """Up to FEW_POINTS points the queries run in plain floats, past it in arrays."""
     hmap = sensed()
     xy = points(shape)
-    assert (xy.size <= 2 * FEW_POINTS) == (shape in [(4,), (4, 8), (1,)])  # both paths run
     low_ref, high_ref = reference_span(hmap.heights, 0.07 / hmap.config.resolution_m)
     centre = reference_bilinear(hmap, hmap.heights, xy)
     low, high = reference_bilinear(hmap, low_ref, xy), reference_bilinear(hmap, high_ref, xy)
