@@ -186,8 +186,12 @@ class HeightMap:
         """
         r = radius_m / self.config.resolution_m
         reach = int(np.ceil(r))
-        padded = np.pad(self.heights, reach, mode="edge")
+        if reach < 0:
+            raise ValueError("index can't contain negative values")  # np.pad's, as it was
         nx, ny = self.heights.shape
+        rows = np.minimum(np.maximum(np.arange(-reach, nx + reach), 0), nx - 1)
+        cols = np.minimum(np.maximum(np.arange(-reach, ny + reach), 0), ny - 1)
+        padded = self.heights[rows[:, None], cols]  # the edge cells repeated reach cells outward
         half: dict[int, int] = {}  # row di of the disk -> its half width [cells]
         for di in range(-reach, reach + 1):
             for dj in range(0, reach + 1):
