@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import typing
 from typing import Any, Literal
 
@@ -20,7 +21,8 @@ class GaitorPolicyConfig:
     """How Gaitor's outputs become the whole-body controller's references.
 
     Raises:
-        ValueError: for an unknown ``footholds`` source or a negative guard setting.
+        ValueError: for a ``stance_threshold`` outside [0, 1], an unknown ``footholds``
+            source, a negative or non-finite guard setting, or a count below 1.
     """
 
     stance_threshold: float = 0.5  # contact probability above which a foot carries load
@@ -46,6 +48,14 @@ class GaitorPolicyConfig:
     landing_depth_m: float = 0.02
 
     def __post_init__(self) -> None:
+        if not 0.0 <= self.stance_threshold <= 1.0:  # also refuses nan
+            raise ValueError(f"stance_threshold must be a finite number in [0, 1], "
+                             f"got {self.stance_threshold}")
+        if not 0.0 <= self.unload_s < math.inf:
+            raise ValueError(f"unload_s must be a finite number >= 0 s, got {self.unload_s}")
+        for name in ("max_qp_failures", "encoder_stages"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {getattr(self, name)}")
         if self.footholds not in FOOTHOLD_SOURCES:
             raise ValueError(f"footholds must be one of {FOOTHOLD_SOURCES}, "
                              f"got {self.footholds!r}")
@@ -65,7 +75,20 @@ class GaitorPolicyConfig:
             TypeError: if a value is not of its field's type.
             ValueError: if a name is not a field, or the result fails the config's checks.
         """
+        _check_finite(overrides, "GaitorPolicyConfig")
         return with_overrides(self, overrides, "GaitorPolicyConfig")
+
+
+def _check_finite(value: Any, where: str) -> None:
+    """Refuse nan and inf anywhere in (nested) override values, naming the field."""
+    if isinstance(value, dict):
+        for name, item in value.items():
+            _check_finite(item, f"{where}.{name}")
+    elif isinstance(value, (list, tuple)):
+        for i, item in enumerate(value):
+            _check_finite(item, f"{where}[{i}]")
+    elif isinstance(value, float) and not math.isfinite(value):
+        raise ValueError(f"{where} must be a finite number, got {value}")
 
 
 __all__ = ["FOOTHOLD_SOURCES", "FootholdSource", "GaitorPolicyConfig"]

@@ -10,34 +10,48 @@ gives numpy arrays per episode. Kill it at any time; ``--resume`` continues the 
 
 import argparse
 import json
-import os
 import sys
 
 from expert.dataset import GenerationConfig, generate
+from expert.dataset.startup import check_generation_config
+from gaitor_env.arguments import (
+    check_workers,
+    max_workers,
+    non_negative_int,
+    output_dir,
+    positive_float,
+    worker_count,
+)
 from gaitor_env.config import with_overrides
 from gaitor_env.errors import DatasetError
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    """Check every argument (exit 2 before anything is written), then generate."""
     defaults = GenerationConfig()
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--minutes", type=float, default=defaults.minutes, help="minutes of kept data")
-    p.add_argument("--out", required=True, help="dataset folder")
-    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    p.add_argument("--seed", type=int, default=defaults.seed)
+    p.add_argument("--minutes", type=positive_float, default=defaults.minutes,
+                   help="minutes of kept data (> 0)")
+    p.add_argument("--out", type=output_dir, required=True, help="dataset folder")
+    p.add_argument("--workers", type=worker_count, default=min(2, max_workers()),
+                   help=f"worker processes, at most {max_workers()} (the cores) unless "
+                        "--force-workers")
+    p.add_argument("--force-workers", action="store_true",
+                   help="allow more --workers than cores (each holds about 450 MB)")
+    p.add_argument("--seed", type=non_negative_int, default=defaults.seed)
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--episode-lines", action="store_true",
                    help="print one JSON line per finished episode (kept or rejected) to stdout")
     p.add_argument("--config", default=None,
                    help='JSON overrides of GenerationConfig fields, e.g. \'{"pace_seconds": 10}\'')
-    args = p.parse_args()
-    if args.minutes <= 0 or args.workers < 1:
-        p.error("--minutes must be > 0 and --workers >= 1")
+    args = p.parse_args(argv)
+    check_workers(p, args.workers, args.force_workers)
     try:
         overrides = json.loads(args.config) if args.config else {}
         config = with_overrides(GenerationConfig(minutes=args.minutes, seed=args.seed),
                                 overrides, "GenerationConfig")
+        check_generation_config(config)
     except (json.JSONDecodeError, TypeError, ValueError) as err:
         p.error(f"--config: {err}")
     try:

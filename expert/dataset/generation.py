@@ -21,6 +21,12 @@ from pathlib import Path
 import numpy as np
 
 from expert.dataset.episode import EpisodeRecorder, write_episode_file
+from expert.dataset.startup import (
+    CONFIG_FILE,
+    REJECTED_LOG,
+    check_generation_config,
+    check_output_folder,
+)
 from expert.rl_footstep import PlannerName
 from gaitor_env.constants import CONTROL_DT_S, ENV_ID
 from gaitor_env.dataset.schema import FORMAT
@@ -31,14 +37,10 @@ from gaitor_env.dataset.storage import (
     finished_episode_files,
     parse_episode_file_name,
 )
-from gaitor_env.errors import DatasetError
 from gaitor_env.evaluation import single_threaded_children
 from gaitor_env.gaits import GAIT_LABELS, GAIT_TABLE, GaitName, speed_ranges
 from gaitor_env.io import TMP_SUFFIX, atomic_write_text
 from gaitor_env.terrain import TerrainSpec
-
-REJECTED_LOG = "rejected.jsonl"
-CONFIG_FILE = "generation.json"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -217,15 +219,8 @@ def _prepare(out: Path, config: GenerationConfig, resume: bool) -> tuple[set, li
     """Check the output folder; return the task indices already done and the rejected log."""
     episodes = out / EPISODES_DIR
     config_file = out / CONFIG_FILE
-    if config_file.exists() and not resume:
-        raise DatasetError(f"{out} already holds a dataset run; pass --resume to continue it "
-                           "or choose another --out")
-    if resume and config_file.exists():
-        # Fields added after that run was made count as their defaults.
-        saved = {**GenerationConfig().to_dict(), **json.loads(config_file.read_text())}
-        if saved != config.to_dict():
-            raise DatasetError(f"--resume with a different configuration than the run in {out} "
-                               f"(saved: {saved})")
+    # Fields added after a saved run was made count as their defaults.
+    check_output_folder(out, config.to_dict(), GenerationConfig().to_dict(), resume)
     episodes.mkdir(parents=True, exist_ok=True)
     for stale in episodes.glob(f"*{TMP_SUFFIX}"):  # episodes in flight when the last run was killed
         stale.unlink()
@@ -248,7 +243,14 @@ def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
     """Generate (or continue) a dataset in ``out``; returns the run's summary.
 
     ``on_episode`` is called with each finished episode's summary (kept or rejected), once
-    its file or its line in the rejected log is on disk: the run's progress signal."""
+    its file or its line in the rejected log is on disk: the run's progress signal.
+
+    Raises:
+        ValueError: if ``config`` holds a value the run could not use (nothing is written).
+        DatasetError: if ``out`` cannot take the run (see
+            :func:`~expert.dataset.startup.check_output_folder`; nothing is written).
+    """
+    check_generation_config(config)
     out = Path(out)
     done, rejected = _prepare(out, config, resume)
     kept_s = _kept_seconds(out, config)  # [s] per gait, of the episodes already kept

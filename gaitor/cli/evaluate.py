@@ -19,13 +19,24 @@ from __future__ import annotations
 import argparse
 import functools
 import json
-import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Literal, get_args
 
 from expert.controller import ExpertController
 from expert.rl_footstep import PLANNER_NAMES, RLFootstepPlanner
+from gaitor_env.arguments import (
+    check_workers,
+    float_in,
+    max_workers,
+    non_negative_int,
+    output_dir,
+    output_path,
+    positive_float,
+    positive_int,
+    worker_count,
+)
+from gaitor_env.commands import CommandSchedule
 from gaitor_env.evaluation import FLAT_EPISODE_S, evaluate, format_table, side_by_side, summarize
 from gaitor_env.gaits import GAIT_NAMES, GAIT_TABLE
 from gaitor_env.io import atomic_write_text
@@ -36,6 +47,10 @@ ControllerName = Literal["expert", "gaitor"]
 Experiment = Literal["courses", "transition"]
 FLAT_TERRAIN = "flat"
 """``--terrain flat``: flat ground instead of a course."""
+MAX_EPISODE_S = 3600.0
+"""[s] the longest ``--max-seconds`` (an hour of simulated time per episode)."""
+MAX_ADDED_MASS_KG = 20.0
+"""[kg] the heaviest ``--added-mass`` payload accepted."""
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -51,24 +66,38 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--policy-config", type=json_dict, default=None,
                    help='Gaitor: JSON overrides of GaitorPolicyConfig fields, e.g. '
                         '\'{"stance_threshold": 0.6, "wbc": {"swing_weight": 10}}\'')
-    p.add_argument("--episodes", type=int, default=20)
-    p.add_argument("--seed", type=int, default=0, help="first seed; episodes use seed .. seed+N-1")
+    p.add_argument("--episodes", type=positive_int, default=20)
+    p.add_argument("--seed", type=non_negative_int, default=0,
+                   help="first seed; episodes use seed .. seed+N-1")
     p.add_argument("--seeds", type=seed_list, default=None,
                    help="comma-separated seeds, e.g. 1,2,4 (instead of --seed and --episodes)")
     p.add_argument("--terrain", default=None,
                    help=f"course JSON, '{FLAT_TERRAIN}', or omit for random")
-    p.add_argument("--command", default=None, help='JSON, e.g. \'{"vx": 0.4, "gait": 1}\'')
-    p.add_argument("--max-seconds", type=float, default=None,
+    p.add_argument("--command", type=command_json, default=None,
+                   help='JSON, e.g. \'{"vx": 0.4, "gait": 1}\'')
+    p.add_argument("--max-seconds", type=float_in(0.1, MAX_EPISODE_S, "s"), default=None,
                    help=f"episode length; default {FLAT_EPISODE_S:g} s on flat ground, 1.5x "
                         "the course time")
-    p.add_argument("--friction", type=float, default=None, help="override the ground friction")
-    p.add_argument("--added-mass", type=float, default=0.0, help="payload on the base [kg]")
-    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    p.add_argument("--json", type=Path, default=None, help="write the report here")
-    p.add_argument("--markdown", type=Path, default=None, help="write a Markdown table here")
-    p.add_argument("--figures", type=Path, default=Path("outputs/transition"),
+    p.add_argument("--friction", type=positive_float, default=None,
+                   help="override the ground friction (> 0)")
+    p.add_argument("--added-mass", type=float_in(0.0, MAX_ADDED_MASS_KG, "kg"), default=0.0,
+                   help="payload on the base [kg]")
+    p.add_argument("--workers", type=worker_count, default=min(2, max_workers()),
+                   help=f"worker processes, at most {max_workers()} (the cores) unless "
+                        "--force-workers")
+    p.add_argument("--force-workers", action="store_true",
+                   help="allow more --workers than cores (each holds about 450 MB)")
+    p.add_argument("--json", type=output_path, default=None, help="write the report here")
+    p.add_argument("--markdown", type=output_path, default=None,
+                   help="write a Markdown table here")
+    p.add_argument("--figures", type=output_dir, default=Path("outputs/transition"),
                    help="transition experiment: where the figures go")
     args = p.parse_args(argv)
+    check_workers(p, args.workers, args.force_workers)
+    try:
+        args.course = course_override(args)
+    except (OSError, TypeError, ValueError) as err:
+        p.error(f"argument --terrain: {err}")
     if args.policy_config is not None:
         if "gaitor" not in args.controller:
             p.error("--policy-config configures Gaitor; add gaitor to --controller")
@@ -91,6 +120,20 @@ def seed_list(text: str) -> list[int]:
     if any(seed < 0 for seed in seeds):
         raise argparse.ArgumentTypeError(f"seeds must be non-negative, got {text!r}")
     return seeds
+
+
+def command_json(text: str) -> dict | list:
+    """``--command``: a command as JSON, a dict (``{"vx": 0.4}``) or a schedule (a list of
+    dicts with ``"t"``), checked as the env checks it."""
+    try:
+        value = json.loads(text)
+        CommandSchedule.coerce(value)
+    except json.JSONDecodeError as err:
+        raise argparse.ArgumentTypeError(f"expected a JSON command such as "
+                                         f"'{{\"vx\": 0.4}}', got {text!r} ({err})") from None
+    except (TypeError, ValueError) as err:
+        raise argparse.ArgumentTypeError(f"{err}") from None
+    return value
 
 
 def json_dict(text: str) -> dict:
@@ -126,9 +169,16 @@ def policy_factory(name: ControllerName,
 
 
 def course_override(args: argparse.Namespace) -> dict | None:
-    """The fixed course of ``--terrain`` (with ``--friction``) as a dict; None: random ones."""
+    """The fixed course of ``--terrain`` (with ``--friction``) as a dict; None: random ones.
+
+    Raises:
+        ValueError: if the file is not a course (or ``--terrain`` names a folder).
+    """
     if args.terrain is None:
         return None
+    if args.terrain != FLAT_TERRAIN and Path(args.terrain).is_dir():
+        raise ValueError(f"expected a course JSON file or '{FLAT_TERRAIN}', got the folder "
+                         f"{args.terrain!r}")
     spec = (TerrainSpec.flat() if args.terrain == FLAT_TERRAIN
             else TerrainSpec.from_json(args.terrain))
     data = spec.to_dict()
@@ -147,9 +197,9 @@ def write(path: Path | None, text: str) -> None:
 
 def courses(args: argparse.Namespace) -> None:
     """The course experiment: every controller over the same seeds, a table each."""
-    command = (json.loads(args.command) if args.command
+    command = (args.command if args.command is not None
                else GAIT_TABLE[args.gait].evaluation_command)
-    terrain = course_override(args)
+    terrain = args.course
     env_kwargs = {"added_base_mass_kg": args.added_mass}
     if args.friction is not None and terrain is None:
         env_kwargs["random_course"] = RandomCourseConfig(friction=args.friction)
