@@ -73,7 +73,8 @@ class GaitorPolicyConfig:
 
         Raises:
             TypeError: if a value is not of its field's type.
-            ValueError: if a name is not a field, or the result fails the config's checks.
+            ValueError: if a name is not a field, a number is nan or inf (the field is
+                named), or the result fails the config's checks.
         """
         _check_finite(overrides, "GaitorPolicyConfig")
         return with_overrides(self, overrides, "GaitorPolicyConfig")
