@@ -87,10 +87,15 @@ class CommandSchedule:
     interpolation: Interpolation = "hold"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "times", tuple(float(t) for t in self.times))
+        times = tuple(_start_time(t, i) for i, t in enumerate(self.times))
+        object.__setattr__(self, "times", times)
         object.__setattr__(self, "commands", tuple(self.commands))
         if len(self.times) != len(self.commands) or not self.times:
             raise ValueError("a command schedule needs one start time per command, at least one")
+        for i, command in enumerate(self.commands):
+            if not isinstance(command, Command):
+                raise TypeError(f"command schedule entry {i} must be a Command, got "
+                                f"{type(command).__name__}")
         if self.times[0] != 0.0:
             raise ValueError(f"the first command must start at t=0, got t={self.times[0]}")
         if any(b <= a for a, b in zip(self.times, self.times[1:], strict=False)):
@@ -142,6 +147,15 @@ class CommandSchedule:
 
     def to_list(self) -> list[dict]:
         return [{"t": t, **c.to_dict()} for t, c in zip(self.times, self.commands, strict=True)]
+
+
+def _start_time(t: Any, i: int) -> float:
+    """Keyframe ``i``'s start time ``t`` [s] as a float, refused unless a finite number."""
+    if isinstance(t, bool) or not isinstance(t, (int, float, np.floating, np.integer)) \
+            or not math.isfinite(t):
+        raise ValueError(f"command schedule entry {i}: 't' must be a finite number of seconds "
+                         f">= 0, got {t!r}")
+    return float(t)
 
 
 def random_command(rng: np.random.Generator) -> Command:

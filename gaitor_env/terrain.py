@@ -7,7 +7,8 @@ The JSON form, in metres and radians, world frame, robot starting at ``start`` f
 
 Pallets stand on the ground (ground height 0), ``0 < height <= 0.125``; ``yaw`` defaults to 0,
 ``friction`` to 1.0 and ``start`` to ``[0, 0, 0]``. Footprints may touch but not overlap, and
-the robot starts on flat ground.
+the robot starts on flat ground. A course has at most ``MAX_PALLETS`` pallets and its file
+at most ``MAX_COURSE_FILE_BYTES`` bytes.
 """
 
 from __future__ import annotations
@@ -21,9 +22,12 @@ from typing import Any
 
 import numpy as np
 
+from gaitor_env.footprints import close_pairs, footprints_overlap
+
 MAX_PALLET_HEIGHT_M = 0.125
+MAX_PALLETS = 1000  # far beyond any walkable course; bounds the checks and the MuJoCo model
+MAX_COURSE_FILE_BYTES = 1 << 20  # 1 MiB: a MAX_PALLETS course as to_json writes it is ~0.25 MiB
 START_FOOTPRINT_HALF_M = (0.6, 0.4)  # half length / width of the robot's stance footprint [m]
-_OVERLAP_TOL_M = 1e-9
 _SKIP_MARGIN_M = 1e-6  # a box this close to a query point is tested point by point
 
 
@@ -91,17 +95,9 @@ class Pallet:
                    yaw=_number(data.get("yaw", 0.0), f"{where}.yaw"))
 
 
-def _footprints_overlap(a: np.ndarray, b: np.ndarray) -> bool:
-    """Separating-axis test of two convex quadrilaterals (4, 2); touching does not count."""
-    for poly in (a, b):
-        edges = np.roll(poly, -1, axis=0) - poly
-        for nx, ny in np.stack([-edges[:, 1], edges[:, 0]], 1):
-            pa, pb = a @ (nx, ny), b @ (nx, ny)
-            scale = math.hypot(nx, ny)
-            if pa.max() <= pb.min() + _OVERLAP_TOL_M * scale or \
-                    pb.max() <= pa.min() + _OVERLAP_TOL_M * scale:
-                return False
-    return True
+def _check_count(count: int) -> None:
+    if count > MAX_PALLETS:
+        raise ValueError(f"a course has at most {MAX_PALLETS} pallets (MAX_PALLETS), got {count}")
 
 
 def _misses(px: float, py: float, hx: float, hy: float, cos: float, sin: float,
@@ -131,6 +127,7 @@ class TerrainSpec:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "pallets", tuple(self.pallets))
+        _check_count(len(self.pallets))
         object.__setattr__(self, "start", _vector(self.start, 3, "start"))
         _number(self.goal_x, "goal_x")
         if _number(self.friction, "friction") <= 0:
@@ -138,11 +135,10 @@ class TerrainSpec:
         for i, pallet in enumerate(self.pallets):
             self._check_pallet(i, pallet)
         footprints = [p.corners() for p in self.pallets]
-        for i in range(len(footprints)):
-            for j in range(i + 1, len(footprints)):
-                if _footprints_overlap(footprints[i], footprints[j]):
-                    raise ValueError(f"pallets[{i}] and pallets[{j}] overlap; footprints may "
-                                     "touch but not overlap")
+        for i, j in close_pairs(footprints):
+            if footprints_overlap(footprints[i], footprints[j]):
+                raise ValueError(f"pallets[{i}] and pallets[{j}] overlap; footprints may "
+                                 "touch but not overlap")
         self._check_start(footprints)
         if self.goal_x <= self.start[0]:
             raise ValueError(f"goal_x must lie ahead of start x={self.start[0]}, got {self.goal_x}")
@@ -162,7 +158,7 @@ class TerrainSpec:
         robot = Pallet(center=(x, y), size=(2 * START_FOOTPRINT_HALF_M[0],
                                             2 * START_FOOTPRINT_HALF_M[1]), height=0.01, yaw=yaw)
         for i, footprint in enumerate(footprints):
-            if _footprints_overlap(robot.corners(), footprint):
+            if footprints_overlap(robot.corners(), footprint):
                 raise ValueError(f"start {list(self.start)} puts the robot on pallets[{i}]; the "
                                  "robot starts on flat ground")
 
@@ -185,6 +181,7 @@ class TerrainSpec:
                     "terrain")
         if not isinstance(data["pallets"], list):
             raise ValueError(f"pallets must be a list, got {data['pallets']!r}")
+        _check_count(len(data["pallets"]))
         pallets = tuple(Pallet.from_dict(p, f"pallets[{i}]") for i, p in enumerate(data["pallets"]))
         return cls(pallets=pallets, goal_x=_number(data["goal_x"], "goal_x"),
                    friction=_number(data.get("friction", 1.0), "friction"),
@@ -199,11 +196,18 @@ class TerrainSpec:
             ValueError: if it is not valid JSON or not a valid course.
         """
         path = Path(path)
+        if path.is_dir():
+            raise IsADirectoryError(f"terrain file {str(path)!r} is a directory; a course JSON "
+                                    "file was expected")
         if not path.is_file():
             raise FileNotFoundError(f"terrain file {str(path)!r} does not exist")
+        size = path.stat().st_size
+        if size > MAX_COURSE_FILE_BYTES:
+            raise ValueError(f"terrain file {str(path)!r} has {size} bytes; a course file has at "
+                             f"most {MAX_COURSE_FILE_BYTES} (MAX_COURSE_FILE_BYTES)")
         try:
-            data = json.loads(path.read_text())
-        except json.JSONDecodeError as err:
+            data = json.loads(path.read_bytes())
+        except (json.JSONDecodeError, UnicodeDecodeError) as err:
             raise ValueError(f"terrain file {str(path)!r} is not valid JSON: {err}") from err
         return cls.from_dict(data)
 
