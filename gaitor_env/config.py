@@ -1,11 +1,121 @@
-"""Frozen dataclass configs overridden from plain data (parsed JSON, command-line options)."""
+"""The env's config, :class:`EnvConfig`, and frozen dataclass configs overridden from plain
+data (parsed JSON, command-line options)."""
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any, TypeVar
 
+from gaitor_env import constants as C
+from gaitor_env.height_map import HeightMapConfig
+from gaitor_env.terrain import RandomCourseConfig
+
 Config = TypeVar("Config")
+
+# Accepted [low, high] of EnvConfig's number fields: finite, and physically sensible.
+ENV_CONFIG_RANGES = {
+    "physics_dt_s": (1e-5, 0.01), "control_dt_s": (1e-5, 0.1),
+    "kp_nm_per_rad": (0.0, 1e4), "kd_nms_per_rad": (0.0, 1e3),
+    "added_base_mass_kg": (0.0, 200.0), "episode_seconds": (1e-3, 3600.0),
+    "min_base_height_m": (0.0, 1.0), "max_tilt_rad": (0.0, math.pi),
+    "joint_noise_rad": (0.0, 0.5), "yaw_noise_rad": (0.0, math.pi),
+    "settle_seconds": (0.0, 60.0), "start_settle_seconds": (0.0, 60.0),
+    "start_height_offset_m": (0.0, 2.0), "contact_force_threshold_n": (0.0, 1e4),
+    "reward_tracking_sigma": (1e-3, 10.0),
+}
+TORQUE_LIMIT_RANGE = (1e-3, 1e4)  # [N·m], when torque_limit_nm is not None
+MAX_RENDER_SIZE_PX = 4096
+ENV_CONFIG_COUNTS = {"height_map_period_ticks": (1, 1000),
+                     "render_width": (1, MAX_RENDER_SIZE_PX),
+                     "render_height": (1, MAX_RENDER_SIZE_PX)}
+REWARD_TERMS = ("tracking_lin", "tracking_yaw", "alive", "effort", "slip")
+
+
+def check_number(value: Any, field: str, low: float, high: float) -> float:
+    """``value`` as a float if it is a finite number in [``low``, ``high``].
+
+    Raises:
+        ValueError: naming ``field``, the range and the value, otherwise.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+            or not low <= value <= high:
+        raise ValueError(f"{field} must be a finite number in [{low:g}, {high:g}], got {value!r}")
+    return float(value)
+
+
+@dataclasses.dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines a ``GaitorPallet-v0`` episode besides terrain and command.
+
+    Raises:
+        ValueError: naming the field and its accepted range (:data:`ENV_CONFIG_RANGES`,
+            :data:`ENV_CONFIG_COUNTS`) when a number is not finite or out of range.
+        TypeError: when a flag or a sub-config is of the wrong type.
+    """
+
+    physics_dt_s: float = C.PHYSICS_DT_S
+    control_dt_s: float = C.CONTROL_DT_S
+    kp_nm_per_rad: float = 300.0  # drive PD stiffness
+    kd_nms_per_rad: float = 8.0  # drive PD damping
+    torque_limit_nm: float | None = None  # None: the URDF's effort limit (80 N·m)
+    added_base_mass_kg: float = 0.0  # payload on the base (robustness studies)
+    episode_seconds: float = C.DEFAULT_EPISODE_SECONDS  # the registration's TimeLimit
+    min_base_height_m: float = 0.28  # fall: base this close to the terrain below it
+    max_tilt_rad: float = 0.8  # fall: |roll| or |pitch| beyond this
+    terminate_on_success: bool = True
+    joint_noise_rad: float = 0.01  # std of the start pose's joint noise
+    yaw_noise_rad: float = 0.02  # half-range of the start yaw noise
+    settle_seconds: float = 1.0  # settling of the nominal stance, once per env
+    start_settle_seconds: float = 0.2  # settling of each episode's noisy start pose
+    start_height_offset_m: float = 0.0  # start this much above the settled stance (drop tests)
+    contact_force_threshold_n: float = 1.0  # a foot is in contact above this normal force
+    height_map: HeightMapConfig = HeightMapConfig()
+    height_map_period_ticks: int = 8  # a new scan every 8 ticks: 50 Hz, like an elevation map
+    random_course: RandomCourseConfig = RandomCourseConfig()
+    reward_tracking_sigma: float = 0.25  # [m/s] and [rad/s]
+    reward_weights: tuple[tuple[str, float], ...] = (
+        ("tracking_lin", 1.0), ("tracking_yaw", 0.5), ("alive", 0.5),
+        ("effort", 2e-5), ("slip", 0.5))
+    render_width: int = 640
+    render_height: int = 480
+
+    def __post_init__(self) -> None:
+        for name, (low, high) in ENV_CONFIG_RANGES.items():
+            check_number(getattr(self, name), f"EnvConfig.{name}", low, high)
+        self._check_kinds()
+        substeps = self.control_dt_s / self.physics_dt_s
+        if abs(substeps - round(substeps)) > 1e-9 or substeps < 1:
+            raise ValueError(f"control_dt_s ({self.control_dt_s}) must be a whole multiple of "
+                             f"physics_dt_s ({self.physics_dt_s})")
+
+    def _check_kinds(self) -> None:
+        """The fields that are not plain numbers: flags, sub-configs, counts, reward weights."""
+        kinds = {"terminate_on_success": bool, "height_map": HeightMapConfig,
+                 "random_course": RandomCourseConfig}
+        for name, kind in kinds.items():
+            if not isinstance(getattr(self, name), kind):
+                raise TypeError(f"EnvConfig.{name} must be a {kind.__name__}, got "
+                                f"{getattr(self, name)!r}")
+        if self.torque_limit_nm is not None:
+            check_number(self.torque_limit_nm, "EnvConfig.torque_limit_nm", *TORQUE_LIMIT_RANGE)
+        for name, (low, high) in ENV_CONFIG_COUNTS.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise ValueError(f"EnvConfig.{name} must be a whole number in [{low}, {high}], "
+                                 f"got {value!r}")
+        pairs = self.reward_weights
+        if not isinstance(pairs, tuple) or not all(
+                isinstance(p, tuple) and len(p) == 2 and p[0] in REWARD_TERMS for p in pairs):
+            raise ValueError("EnvConfig.reward_weights must be (term, weight) pairs with terms "
+                             f"from {REWARD_TERMS}, got {pairs!r}")
+        for term, weight in pairs:
+            check_number(weight, f"EnvConfig.reward_weights[{term!r}]", -math.inf, math.inf)
+
+    @property
+    def substeps(self) -> int:
+        return int(round(self.control_dt_s / self.physics_dt_s))
+
 
 
 def with_overrides(config: Config, overrides: dict[str, Any], where: str = "config") -> Config:
@@ -52,4 +162,4 @@ def _as_tuple(value: list) -> tuple:
     return tuple(_as_tuple(v) if isinstance(v, list) else v for v in value)
 
 
-__all__ = ["with_overrides"]
+__all__ = ["EnvConfig", "check_number", "with_overrides"]

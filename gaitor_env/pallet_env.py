@@ -16,12 +16,15 @@ from gymnasium import spaces
 from gaitor_env import constants as C
 from gaitor_env.action import ACTION_DIM, checked_action
 from gaitor_env.commands import COMMAND_HIGH, COMMAND_LOW, CommandSchedule, random_command
-from gaitor_env.height_map import HeightMapConfig, HeightMapSensor
+from gaitor_env.config import EnvConfig
+from gaitor_env.height_map import HeightMapSensor
 from gaitor_env.rotations import quat_from_yaw, quat_mul, quat_to_matrix, roll_pitch_yaw
 from gaitor_env.scene import Scene
 from gaitor_env.state import RobotState
-from gaitor_env.terrain import RandomCourseConfig, TerrainSpec
+from gaitor_env.terrain import TerrainSpec
 
+MAX_PUSH_FORCE_N = 1e4  # per component; the robot weighs about 500 N
+MAX_PUSH_SECONDS = 60.0
 RenderMode = Literal["rgb_array", "human"]
 """``"rgb_array"``: offscreen frames from :meth:`GaitorPalletEnv.render`; ``"human"``: a viewer."""
 
@@ -31,50 +34,6 @@ def _display_available() -> bool:
     if sys.platform.startswith("linux"):
         return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
     return True
-
-
-@dataclasses.dataclass(frozen=True)
-class EnvConfig:
-    """Everything that defines a ``GaitorPallet-v0`` episode besides terrain and command."""
-
-    physics_dt_s: float = C.PHYSICS_DT_S
-    control_dt_s: float = C.CONTROL_DT_S
-    kp_nm_per_rad: float = 300.0  # drive PD stiffness
-    kd_nms_per_rad: float = 8.0  # drive PD damping
-    torque_limit_nm: float | None = None  # None: the URDF's effort limit (80 N·m)
-    added_base_mass_kg: float = 0.0  # payload on the base (robustness studies)
-    episode_seconds: float = C.DEFAULT_EPISODE_SECONDS  # the registration's TimeLimit
-    min_base_height_m: float = 0.28  # fall: base this close to the terrain below it
-    max_tilt_rad: float = 0.8  # fall: |roll| or |pitch| beyond this
-    terminate_on_success: bool = True
-    joint_noise_rad: float = 0.01  # std of the start pose's joint noise
-    yaw_noise_rad: float = 0.02  # half-range of the start yaw noise
-    settle_seconds: float = 1.0  # settling of the nominal stance, once per env
-    start_settle_seconds: float = 0.2  # settling of each episode's noisy start pose
-    start_height_offset_m: float = 0.0  # start this much above the settled stance (drop tests)
-    contact_force_threshold_n: float = 1.0  # a foot is in contact above this normal force
-    height_map: HeightMapConfig = HeightMapConfig()
-    height_map_period_ticks: int = 8  # a new scan every 8 ticks: 50 Hz, like an elevation map
-    random_course: RandomCourseConfig = RandomCourseConfig()
-    reward_tracking_sigma: float = 0.25  # [m/s] and [rad/s]
-    reward_weights: tuple[tuple[str, float], ...] = (
-        ("tracking_lin", 1.0), ("tracking_yaw", 0.5), ("alive", 0.5),
-        ("effort", 2e-5), ("slip", 0.5))
-    render_width: int = 640
-    render_height: int = 480
-
-    def __post_init__(self) -> None:
-        substeps = self.control_dt_s / self.physics_dt_s
-        if self.physics_dt_s <= 0 or abs(substeps - round(substeps)) > 1e-9 or substeps < 1:
-            raise ValueError(f"control_dt_s ({self.control_dt_s}) must be a whole multiple of "
-                             f"physics_dt_s ({self.physics_dt_s})")
-        if self.kp_nm_per_rad < 0 or self.kd_nms_per_rad < 0:
-            raise ValueError("PD gains must be >= 0, got "
-                             f"kp={self.kp_nm_per_rad}, kd={self.kd_nms_per_rad}")
-
-    @property
-    def substeps(self) -> int:
-        return int(round(self.control_dt_s / self.physics_dt_s))
 
 
 class GaitorPalletEnv(gym.Env):
@@ -148,7 +107,9 @@ class GaitorPalletEnv(gym.Env):
                  command: CommandSchedule | dict | list | None = None,
                  render_mode: RenderMode | None = None, config: EnvConfig | None = None,
                  **config_overrides: Any):
-        config = config or EnvConfig()
+        config = EnvConfig() if config is None else config
+        if not isinstance(config, EnvConfig):
+            raise TypeError(f"config must be an EnvConfig or None, got {type(config).__name__}")
         if config_overrides:
             fields = {f.name for f in dataclasses.fields(EnvConfig)}
             unknown = set(config_overrides) - fields
@@ -156,9 +117,6 @@ class GaitorPalletEnv(gym.Env):
                 raise TypeError(f"unknown GaitorPalletEnv option(s) {sorted(unknown)}; "
                                 f"EnvConfig fields are {sorted(fields)}")
             config = dataclasses.replace(config, **config_overrides)
-        if config.height_map_period_ticks < 1:
-            raise ValueError(f"height_map_period_ticks must be >= 1, got "
-                             f"{config.height_map_period_ticks}")
         if render_mode == "human" and not _display_available():
             raise ValueError("render_mode='human' needs a display (DISPLAY is not set); use "
                              "render_mode='rgb_array' with MUJOCO_GL=egl or osmesa instead")
@@ -220,6 +178,13 @@ class GaitorPalletEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None,
               options: dict | None = None) -> tuple[dict, dict]:
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
+            raise TypeError(f"reset seed must be None or an int >= 0, got {seed!r}")
+        if seed is not None and seed < 0:
+            raise ValueError(f"reset seed must be None or an int >= 0, got {seed}")
+        if options is not None and not isinstance(options, dict):
+            raise TypeError(f"reset options must be a dict with keys 'terrain' and/or "
+                            f"'command', got {type(options).__name__}")
         super().reset(seed=seed)
         options = dict(options or {})
         unknown = set(options) - {"terrain", "command"}
@@ -266,11 +231,18 @@ class GaitorPalletEnv(gym.Env):
         """Push the base with a constant force ``force_n`` [N] ((2,) horizontal or (3,)), world
         frame, for the next ``seconds`` of steps: a disturbance for robustness tests and for
         recovery data."""
-        force = np.asarray(force_n, dtype=float).reshape(-1)
-        if force.shape not in ((2,), (3,)) or not np.isfinite(force).all():
-            raise ValueError(f"push force must be 2 or 3 finite numbers [N], got {force_n!r}")
-        if not np.isfinite(seconds) or seconds <= 0:
-            raise ValueError(f"push seconds must be > 0, got {seconds!r}")
+        try:
+            force = np.asarray(force_n, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            force = np.full(1, np.nan)
+        if force.shape not in ((2,), (3,)) or not np.isfinite(force).all() \
+                or np.abs(force).max() > MAX_PUSH_FORCE_N:
+            raise ValueError(f"push force must be 2 or 3 finite numbers in [-{MAX_PUSH_FORCE_N:g}, "
+                             f"{MAX_PUSH_FORCE_N:g}] N, got {force_n!r}")
+        if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) \
+                or not 0 < seconds <= MAX_PUSH_SECONDS:
+            raise ValueError("push seconds must be a finite number in "
+                             f"(0, {MAX_PUSH_SECONDS:g}] s, got {seconds!r}")
         self._push_force = np.pad(force, (0, 3 - len(force)))
         self._push_ticks = max(1, int(round(seconds / self.config.control_dt_s)))
 
@@ -372,8 +344,7 @@ class GaitorPalletEnv(gym.Env):
     def render(self) -> np.ndarray | None:
         if self.render_mode == "rgb_array":
             if self._renderer is None:
-                self._renderer = mujoco.Renderer(self.scene.model, self.config.render_height,
-                                                 self.config.render_width)
+                self._renderer = self._make_renderer()
             self._renderer.update_scene(self.scene.data, camera=self.scene.tracking_camera())
             return self._renderer.render()
         if self.render_mode == "human":
@@ -383,6 +354,15 @@ class GaitorPalletEnv(gym.Env):
                 self._viewer = viewer.launch_passive(self.scene.model, self.scene.data)
             self._viewer.sync()
         return None
+
+    def _make_renderer(self) -> mujoco.Renderer:
+        """An offscreen renderer of the configured size; the model's offscreen buffer is
+        enlarged to fit it (it only sizes the framebuffer, nothing the physics reads)."""
+        width, height = self.config.render_width, self.config.render_height
+        buffer = self.scene.model.vis.global_
+        buffer.offwidth, buffer.offheight = max(buffer.offwidth, width), \
+            max(buffer.offheight, height)
+        return mujoco.Renderer(self.scene.model, height, width)
 
     def _close_renderer(self) -> None:
         if self._renderer is not None:
