@@ -110,6 +110,16 @@ def test_a_100k_pallet_course_file_is_refused(tmp_path):
         TerrainSpec.from_json(path)
 
 
+@pytest.mark.parametrize("terrain, error, match", [
+    (grid_course(100_000), ValueError, "MAX_PALLETS"),
+    (".", IsADirectoryError, "is a directory"),
+    ("/no/such/course.json", FileNotFoundError, "course.json"),
+], ids=["100k pallets", "directory", "missing file"])
+def test_gym_make_refuses_a_bad_course_before_building_the_model(terrain, error, match):
+    with pytest.raises(error, match=match):
+        gym.make(C.ENV_ID, terrain=terrain)
+
+
 def test_200_and_max_pallet_courses_still_load(tmp_path):
     path = tmp_path / "200.json"
     path.write_text(json.dumps(grid_course(200)))
