@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from collections.abc import Sequence
 from typing import Any, Literal, get_args
 
@@ -48,7 +49,7 @@ class Command:
             object.__setattr__(self, "cadence", default_cadence(self.gait))
         for key, low, high in zip(COMMAND_KEYS, COMMAND_LOW, COMMAND_HIGH, strict=True):
             value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            if isinstance(value, bool) or not isinstance(value, numbers.Real) \
                     or not math.isfinite(value):
                 raise ValueError(f"command {key!r} must be a finite number, got {value!r}")
             if not low <= value <= high:
@@ -151,8 +152,7 @@ class CommandSchedule:
 
 def _start_time(t: Any, i: int) -> float:
     """Keyframe ``i``'s start time ``t`` [s] as a float, refused unless a finite number."""
-    if isinstance(t, bool) or not isinstance(t, (int, float, np.floating, np.integer)) \
-            or not math.isfinite(t):
+    if isinstance(t, bool) or not isinstance(t, numbers.Real) or not math.isfinite(t):
         raise ValueError(f"command schedule entry {i}: 't' must be a finite number of seconds "
                          f">= 0, got {t!r}")
     return float(t)

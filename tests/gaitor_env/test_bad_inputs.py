@@ -208,6 +208,8 @@ COMMAND_CASES = {
     "yaw rate out of range": ({"yaw_rate": 5.0}, ValueError, "'yaw_rate' must be in"),
     "nan vy in a schedule": ([{"t": 0, "vy": NAN}], ValueError, "'vy'"),
     "a string": ("vx=0.5", TypeError, "command must be"),
+    "a string value": ({"vx": "0.5"}, ValueError, "'vx' must be a finite number"),
+    "a bool value": ({"gait": True}, ValueError, "'gait' must be a finite number"),
 }
 
 
@@ -229,6 +231,7 @@ def test_good_schedules_still_pass():
     schedule = CommandSchedule.coerce([{"t": 0, "vx": 0.1}, {"t": np.float64(1.5), "vx": 0.2}])
     assert schedule.times == (0.0, 1.5) and schedule.at(2.0)[0] == 0.2
     assert CommandSchedule.constant(Command(vx=1)).at(0.0)[0] == 1.0
+    assert Command(vx=np.float32(0.5), gait=np.int64(0)).to_dict()["vx"] == 0.5
 
 
 # --- reset, push, render ---------------------------------------------------------------------
