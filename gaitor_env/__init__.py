@@ -17,10 +17,19 @@ from gaitor_env.pallet_env import EnvConfig, GaitorPalletEnv
 from gaitor_env.state import RobotState
 from gaitor_env.terrain import Pallet, RandomCourseConfig, TerrainSpec
 
+
+def make_pallet_env(**kwargs) -> GaitorPalletEnv:
+    """``gym.make``'s entry point: the env itself. A function, not the class, so that Gymnasium
+    passes ``render_mode`` through and the env's own check answers it (without a display,
+    ``render_mode="human"`` says so, instead of Gymnasium wrapping the env in its
+    pygame-based HumanRendering)."""
+    return GaitorPalletEnv(**kwargs)
+
+
 if ENV_ID not in gym.registry:
     gym.register(
         id=ENV_ID,
-        entry_point="gaitor_env.pallet_env:GaitorPalletEnv",
+        entry_point=make_pallet_env,
         max_episode_steps=int(round(DEFAULT_EPISODE_SECONDS / CONTROL_DT_S)),
     )
 

@@ -18,6 +18,7 @@ import gaitor_env  # noqa: F401  (registers GaitorPallet-v0)
 from gaitor_env import constants as C
 from gaitor_env.commands import Command, CommandSchedule
 from gaitor_env.config import EnvConfig
+from gaitor_env.constants import ENV_ID
 from gaitor_env.height_map import HeightMapConfig
 from gaitor_env.pallet_env import GaitorPalletEnv
 from gaitor_env.terrain import MAX_COURSE_FILE_BYTES, MAX_PALLETS, Pallet, TerrainSpec
@@ -287,6 +288,8 @@ def test_human_rendering_without_a_display_says_so(monkeypatch):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     with pytest.raises(ValueError, match="render_mode='human' needs a display"):
         GaitorPalletEnv(render_mode="human")
+    with pytest.raises(ValueError, match="render_mode='human' needs a display"):
+        gym.make(ENV_ID, render_mode="human")  # not Gymnasium's "pygame is not installed"
 
 
 def test_a_render_larger_than_the_default_buffer_works():
