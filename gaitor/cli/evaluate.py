@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import functools
 import json
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Literal, get_args
@@ -187,6 +188,21 @@ def course_override(args: argparse.Namespace) -> dict | None:
     return data
 
 
+def report_json(report: dict) -> str:
+    """``report`` as strict JSON text: a value that was not measured (NaN, e.g. the tracking
+    error of an episode shorter than its skip) is ``null``, as JSON has no NaN."""
+    def strict(value):
+        if isinstance(value, float) and not math.isfinite(value):
+            return None
+        if isinstance(value, dict):
+            return {k: strict(v) for k, v in value.items()}
+        if isinstance(value, list | tuple):
+            return [strict(v) for v in value]
+        return value
+
+    return json.dumps(strict(report), indent=2, allow_nan=False)
+
+
 def write(path: Path | None, text: str) -> None:
     """Write ``text`` to ``path`` atomically and say so; nothing without a path."""
     if path is None:
@@ -221,8 +237,7 @@ def courses(args: argparse.Namespace) -> None:
     if len(report) > 1:
         print(side_by_side(report))
         write(args.markdown, side_by_side(report) + "\n")
-    write(args.json, json.dumps(report if len(report) > 1 else next(iter(report.values())),
-                                indent=2))
+    write(args.json, report_json(report if len(report) > 1 else next(iter(report.values()))))
 
 
 def transition(args: argparse.Namespace) -> None:
@@ -260,7 +275,7 @@ def transition(args: argparse.Namespace) -> None:
     for name, table in tables.items():
         print(f"{name}: lag monotone {table['lag_monotone']}")
         print(format_by_gait_label(table))
-    write(args.json, json.dumps(report, indent=2))
+    write(args.json, report_json(report))
 
 
 def main(argv: list[str] | None = None) -> None:

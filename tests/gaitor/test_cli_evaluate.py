@@ -53,3 +53,18 @@ def test_the_command_line_starts_without_torch():
     done = subprocess.run([sys.executable, "-c", "import sys, gaitor.cli.evaluate; "
                            "print('torch' in sys.modules)"], capture_output=True, text=True)
     assert done.stdout.strip() == "False", done.stderr
+
+
+def test_an_episode_shorter_than_the_tracking_skip_gives_strict_json_with_null(tmp_path):
+    import json
+    import math
+
+    out = tmp_path / "report.json"
+    evaluate_script.main(["--controller", "expert", "--planner", "heuristic", "--episodes", "1",
+                          "--terrain", "flat", "--max-seconds", "0.5", "--json", str(out)])
+    text = out.read_text()
+    report = json.loads(text, parse_constant=lambda c: pytest.fail(f"{c} in the report"))
+    assert report["tracking_rmse_rad"] is None  # not measured: the 1 s skip is longer
+    assert report["episodes_run"] == 1 and report["success_rate"] == 1.0  # flat: no fall
+    assert evaluate_script.report_json({"a": [math.nan, 1.5, math.inf], "b": {"c": -math.inf}}) \
+        == json.dumps({"a": [None, 1.5, None], "b": {"c": None}}, indent=2)
