@@ -1,4 +1,6 @@
-"""Validate a dataset folder: schema, lengths, no NaN, totals; print minutes per gait.
+"""Validate a dataset folder: schema, value ranges, no NaN, totals; print minutes per gait.
+
+Exits 1 naming the first problem (file, episode, field, accepted range and the value found).
 
     python scripts/validate_dataset.py outputs/datasets/gaitor/pallets-v0
 """
@@ -18,9 +20,9 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("path", help="dataset folder (or its data/ folder or main_data.hdf5)")
     args = p.parse_args()
-    space = gym.make(gaitor_env.ENV_ID).observation_space
+    env = gym.make(gaitor_env.ENV_ID)
     try:
-        report = validate(args.path, space)
+        report = validate(args.path, env.observation_space, env.action_space)
     except (DatasetError, FileNotFoundError) as err:
         sys.exit(f"invalid dataset: {err}")
     print(json.dumps({"valid": True, "episodes": report.episodes, "steps": report.steps,

@@ -4,6 +4,7 @@ The expert writes datasets (:mod:`expert.dataset`); Gaitor and the scripts read 
 """
 
 from gaitor_env.dataset.schema import DATASET_ID, INFO_FIELDS
-from gaitor_env.dataset.storage import DatasetReader, ValidationReport, validate
+from gaitor_env.dataset.storage import DatasetReader
+from gaitor_env.dataset.validation import ValidationReport, validate
 
 __all__ = ["DATASET_ID", "DatasetReader", "INFO_FIELDS", "ValidationReport", "validate"]

@@ -23,6 +23,7 @@ import json
 import numpy as np
 from gymnasium import spaces
 
+from gaitor_env.constants import NUM_JOINTS
 from gaitor_env.gaits import GAIT_TABLE, GaitName
 
 DATASET_ID = "gaitor/pallets-v0"
@@ -36,14 +37,16 @@ class Field:
     shape: tuple[int, ...]
     dtype: str
     doc: str
+    bounds: tuple[float, float] | None = None  # the accepted [low, high] of every entry
 
 
 INFO_FIELDS: tuple[Field, ...] = (
-    Field("time", (), "float64", "[s] time since reset"),
-    Field("gait_label", (), "float64", "gait label of the expert: trot 1, crawl 0, pace -1"),
-    Field("gait_phase", (), "float64", "gait phase phi in [0, 1)"),
-    Field("contact_schedule", (4,), "int8", "scheduled stance per leg"),
-    Field("stance", (4,), "int8", "legs the whole-body controller loaded"),
+    Field("time", (), "float64", "[s] time since reset", (0.0, np.inf)),
+    Field("gait_label", (), "float64", "gait label of the expert: trot 1, crawl 0, pace -1",
+          (-1.0, 1.0)),
+    Field("gait_phase", (), "float64", "gait phase phi in [0, 1)", (0.0, 1.0)),
+    Field("contact_schedule", (4,), "int8", "scheduled stance per leg", (0, 1)),
+    Field("stance", (4,), "int8", "legs the whole-body controller loaded", (0, 1)),
     Field("footholds", (4, 3), "float64", "[m] next touchdown of each foot centre, world"),
     Field("foothold_terrain", (4,), "float64", "[m] sensed terrain height at the footholds"),
     Field("control_pitch", (2,), "float64",
@@ -54,8 +57,9 @@ INFO_FIELDS: tuple[Field, ...] = (
     Field("commanded_joint_pos", (12,), "float64", "[rad] the WBC's joint command"),
     Field("commanded_joint_vel", (12,), "float64", "[rad/s] the WBC's joint velocity command"),
     Field("torque_feedforward", (12,), "float64", "[N·m] the WBC's feed-forward torques"),
-    Field("torque_clipped", (), "int16", "joints at the drive limit in the step"),
-    Field("qp_failed", (), "int8", "the full whole-body QP was infeasible this tick"),
+    Field("torque_clipped", (), "int16", "joints at the drive limit in the step",
+          (0, NUM_JOINTS)),
+    Field("qp_failed", (), "int8", "the full whole-body QP was infeasible this tick", (0, 1)),
 )
 INFO_BY_NAME = {f.name: f for f in INFO_FIELDS}
 STEP_KEYS = ("actions", "rewards", "terminations", "truncations")

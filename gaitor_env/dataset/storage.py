@@ -1,4 +1,4 @@
-"""Assembling, reading and validating a dataset directory (layout:
+"""Assembling and reading a dataset directory (layout:
 :mod:`gaitor_env.dataset.schema`).
 
 Generation writes each finished episode to ``<dir>/episodes/`` as its own file, atomically;
@@ -10,17 +10,15 @@ half-written file under a final name, and the episode files are the source of tr
 
 from __future__ import annotations
 
-import dataclasses
 import json
+import re
 from collections.abc import Iterator
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from gaitor_env.action import ACTION_DIM
-from gaitor_env.constants import CONTROL_DT_S
-from gaitor_env.dataset.schema import INFO_FIELDS, STEP_KEYS, gait_name, minari_metadata
+from gaitor_env.dataset.schema import STEP_KEYS, minari_metadata
 from gaitor_env.errors import DatasetError
 from gaitor_env.io import atomic_path, atomic_write_text
 
@@ -85,8 +83,26 @@ def _data_dir(path: str | Path) -> Path:
     return path
 
 
+_EPISODE_NAME = re.compile(r"episode_\d+")
+
+
+def _read_metadata(path: Path) -> dict:
+    try:
+        meta = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise DatasetError(f"{path} is not valid JSON: {err}") from err
+    if not isinstance(meta, dict):
+        raise DatasetError(f"{path} must hold a JSON object (Minari's metadata), got "
+                           f"{type(meta).__name__}")
+    return meta
+
+
 def _read_keys(group: h5py.Group, keys) -> dict:
-    return {k: group[k][()] for k in (group.keys() if keys is None else keys)}
+    keys = list(group.keys() if keys is None else keys)
+    missing = [k for k in keys if k not in group]
+    if missing:
+        raise DatasetError(f"{group.file.filename}: {group.name} lacks {missing}")
+    return {k: group[k][()] for k in keys}
 
 
 class DatasetReader:
@@ -99,17 +115,19 @@ class DatasetReader:
 
     def __init__(self, path: str | Path):
         self.data_dir = _data_dir(path)
-        try:
-            self.metadata = json.loads((self.data_dir / METADATA_FILE).read_text())
-        except json.JSONDecodeError as err:
-            raise DatasetError(f"{self.data_dir / METADATA_FILE} is not valid JSON: {err}") from err
+        self.metadata = _read_metadata(self.data_dir / METADATA_FILE)
         self.main_file = self.data_dir / MAIN_FILE
         try:
             with h5py.File(self.main_file, "r") as f:
-                self._names = sorted(f.keys(), key=lambda n: int(n.split("_")[1]))
+                names = list(f.keys())
         except (OSError, ValueError) as err:
             raise DatasetError(f"{self.main_file} is not a readable HDF5 file (truncated or "
                                f"corrupt?): {err}") from err
+        odd = [n for n in names if not _EPISODE_NAME.fullmatch(n)]
+        if odd:
+            raise DatasetError(f"{self.main_file} holds {odd[:3]}: expected only groups "
+                               f"'episode_<i>' (a dataset of scripts/generate_dataset.py)")
+        self._names = sorted(names, key=lambda n: int(n.split("_")[1]))
 
     def __len__(self) -> int:
         return len(self._names)
@@ -119,6 +137,9 @@ class DatasetReader:
         try:
             with h5py.File(self.main_file, "r") as f:
                 group = f[self._names[index]]
+                missing = [k for k in (*STEP_KEYS, "observations", "infos") if k not in group]
+                if missing:
+                    raise DatasetError(f"episode {index} of {self.main_file} lacks {missing}")
                 out = {k: group[k][()] for k in STEP_KEYS}
                 out["observations"] = _read_keys(group["observations"], observations)
                 out["infos"] = _read_keys(group["infos"], infos)
@@ -149,76 +170,5 @@ def _decode_attr(value):
     return value.item() if isinstance(value, np.generic) else value
 
 
-@dataclasses.dataclass(frozen=True)
-class ValidationReport:
-    episodes: int
-    steps: int
-    minutes_per_gait: dict
-
-    @property
-    def minutes(self) -> float:
-        return float(sum(self.minutes_per_gait.values()))
-
-
-def validate(path: str | Path, observation_space) -> ValidationReport:
-    """Check a dataset: schema, lengths, no NaN, totals; minutes per gait.
-
-    Raises:
-        FileNotFoundError: if there is no dataset there.
-        DatasetError: naming the first problem found (a truncated or corrupt file included).
-    """
-    reader = DatasetReader(path)
-    meta = reader.metadata
-    for key in ("dataset_id", "minari_version", "observation_space", "action_space",
-                "total_episodes", "total_steps"):
-        if key not in meta:
-            raise DatasetError(f"metadata.json lacks {key!r}")
-    steps, minutes = 0, {}
-    for i in range(len(reader)):
-        ep = reader.episode(i)
-        t = _check_episode(i, ep, observation_space)
-        steps += t
-        gait = gait_name(float(ep["infos"]["gait_label"][0]))
-        minutes[gait] = minutes.get(gait, 0.0) + t * CONTROL_DT_S / 60
-    if len(reader) != meta["total_episodes"] or steps != meta["total_steps"]:
-        raise DatasetError(f"metadata says {meta['total_episodes']} episodes / "
-                           f"{meta['total_steps']} steps, the file holds {len(reader)} / {steps}")
-    return ValidationReport(len(reader), steps, minutes)
-
-
-def _check_episode(i: int, ep: dict, observation_space) -> int:
-    where = f"episode {i}"
-    missing = {"observations", "infos", *STEP_KEYS} - set(ep)
-    if missing:
-        raise DatasetError(f"{where} lacks {sorted(missing)}")
-    t = len(ep["actions"])
-    if t == 0 or ep["attrs"].get("total_steps") != t:
-        raise DatasetError(f"{where}: {t} actions but total_steps={ep['attrs'].get('total_steps')}")
-    for key in STEP_KEYS[1:]:
-        if ep[key].shape != (t,):
-            raise DatasetError(f"{where}: {key} has shape {ep[key].shape}, expected ({t},)")
-    if ep["actions"].shape != (t, ACTION_DIM):
-        raise DatasetError(f"{where}: actions have shape {ep['actions'].shape}, expected "
-                           f"({t}, {ACTION_DIM})")
-    for key, space in observation_space.items():
-        _check_array(f"{where} observations/{key}", ep["observations"].get(key),
-                     (t + 1,) + space.shape)
-    for field in INFO_FIELDS:
-        _check_array(f"{where} infos/{field.name}", ep["infos"].get(field.name),
-                     (t + 1,) + field.shape)
-    _check_array(f"{where} actions", ep["actions"], (t, ACTION_DIM))
-    return t
-
-
-def _check_array(where: str, value, shape) -> None:
-    if value is None:
-        raise DatasetError(f"{where} is missing")
-    if value.shape != tuple(shape):
-        raise DatasetError(f"{where} has shape {value.shape}, expected {tuple(shape)}")
-    if np.issubdtype(value.dtype, np.floating) and not np.isfinite(value).all():
-        bad = int(np.argmax(~np.isfinite(value).reshape(len(value), -1).all(axis=1)))
-        raise DatasetError(f"{where} has a NaN or infinite value (row {bad})")
-
-
-__all__ = ["DatasetReader", "ValidationReport", "assemble", "episode_file_name",
-           "finished_episode_files", "parse_episode_file_name", "validate"]
+__all__ = ["DatasetReader", "assemble", "episode_file_name", "finished_episode_files",
+           "parse_episode_file_name"]
