@@ -66,28 +66,31 @@ class RLFootstepPlanner:
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> RLFootstepPlanner:
-        """Load a checkpoint written by :func:`export_policy` (the shipped one by default).
+        """Load a checkpoint written by :func:`export_policy` (the shipped one for ``None``).
 
         Raises:
             FileNotFoundError: if there is no such file.
-            ValueError: if it is not a footstep-planner checkpoint.
+            ValueError: naming the file, if the path is empty or a directory, or the file is
+                not a footstep-planner checkpoint (not torch, pickled code, another kind, keys
+                or shapes missing or wrong).
         """
-        import torch
-
-        path = Path(path or DEFAULT_WEIGHTS)
-        if not path.is_file():
-            raise FileNotFoundError(f"no footstep-planner weights at {path}; train them with "
-                                    "scripts/train_footstep_planner.py")
-        data = torch.load(path, map_location="cpu", weights_only=True)
-        if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
-            raise ValueError(f"{path} is not a footstep-planner checkpoint "
-                             f"(expected format {CHECKPOINT_FORMAT!r})")
-        state = data["state_dict"]
-        layers = [(state[f"{i}.weight"].numpy(), state[f"{i}.bias"].numpy())
-                  for i in range(data["config"]["num_layers"])]
-        env_config = FootholdEnvConfig(**{k: (tuple(map(tuple, v)) if k == "speeds" else v)
-                                          for k, v in data["config"]["env"].items()})
-        return cls(layers, env_config)
+        if isinstance(path, str) and not path.strip():
+            raise ValueError("footstep-planner checkpoint path is empty; give a file, or None "
+                             "for the shipped weights")
+        path = Path(DEFAULT_WEIGHTS if path is None else path)
+        data = read_weights_only(path, "footstep-planner", PLANNER_CHECKPOINT, CHECKPOINT_FORMAT)
+        try:
+            state, config = data["state_dict"], data["config"]
+            layers = [(state[f"{i}.weight"].numpy(), state[f"{i}.bias"].numpy())
+                      for i in range(config["num_layers"])]
+            env_config = FootholdEnvConfig(**{k: (tuple(map(tuple, v)) if k == "speeds" else v)
+                                              for k, v in config["env"].items()})
+            return cls(layers, env_config)
+        except KeyError as err:
+            raise ValueError(f"{path} lacks {err} (expected {PLANNER_CHECKPOINT})") from None
+        except (TypeError, ValueError, AttributeError) as err:
+            raise ValueError(f"{path} does not fit the planner: {err} (expected "
+                             f"{PLANNER_CHECKPOINT})") from None
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """(L, 2) deterministic actions (the policy mean, clipped to [-1, 1]) for obs (L, D)."""
@@ -200,6 +203,51 @@ def export_policy(model, path: str | Path, env_config: FootholdEnvConfig, traini
     return path
 
 
+PLANNER_CHECKPOINT = "a state_dict + config checkpoint written by scripts/train_footstep_planner.py"
+
+
+def read_weights_only(path: str | Path, kind: str, expected: str, checkpoint_format: str,
+                      device: str = "cpu") -> dict:
+    """The dict of a weights-only torch checkpoint of format ``checkpoint_format`` (no code runs).
+
+    Args:
+        path: the file.
+        kind: what the file should be, for the messages ("footstep-planner").
+        expected: what a right file is and where it comes from, for the messages.
+        checkpoint_format: the value its ``"format"`` key must have.
+        device: torch's ``map_location``.
+
+    Raises:
+        FileNotFoundError: if there is no such file.
+        ValueError: naming the file, what it is and what was expected, if it is a directory,
+            not a torch checkpoint, one that needs code to load (refused), or another format.
+    """
+    import pickle
+
+    import torch
+
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{path} is a directory, not a {kind} checkpoint; expected {expected}")
+    if not path.is_file():
+        raise FileNotFoundError(f"no {kind} checkpoint at {path}; expected {expected}")
+    try:
+        data = torch.load(path, map_location=device, weights_only=True)
+    except pickle.UnpicklingError as err:
+        found = [line for line in str(err).splitlines() if "GLOBAL" in line]
+        raise ValueError(f"{path} is refused: it holds pickled objects other than tensors and "
+                         f"plain data ({found[0].strip() if found else 'unsafe content'}), and "
+                         f"loading it could run code; expected {expected}") from None
+    except Exception as err:  # torch's readers raise many kinds for a file that is not theirs
+        raise ValueError(f"{path} is not a torch checkpoint ({type(err).__name__} while reading "
+                         f"it); expected {expected}") from None
+    found = data.get("format") if isinstance(data, dict) else type(data).__name__
+    if found != checkpoint_format:
+        raise ValueError(f"{path} is not a {kind} checkpoint: its format is {found!r}, expected "
+                         f"{checkpoint_format!r} ({expected})")
+    return data
+
+
 def mean_reward(planner_act: Callable[[np.ndarray], np.ndarray], episodes: int = 500,
                 seed: int = 10_000) -> float:
     """Mean FootholdEnv reward of a deterministic policy over fresh seeded scenarios."""
@@ -212,4 +260,5 @@ def mean_reward(planner_act: Callable[[np.ndarray], np.ndarray], episodes: int =
 
 
 __all__ = ["DEFAULT_WEIGHTS", "PLANNER_NAMES", "PlannerName", "RLFootstepPlanner", "TrainingConfig",
-           "default_planner", "export_policy", "mean_reward", "planner_by_name", "train"]
+           "default_planner", "export_policy", "mean_reward", "planner_by_name",
+           "read_weights_only", "train"]

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
+from expert.rl_footstep import read_weights_only
 from gaitor.data import Normalizer, WindowConfig
 from gaitor.model import GaitorConfig, GaitorVAE, LatentPlanner
 from gaitor_env.io import atomic_path
@@ -59,30 +60,34 @@ def save_checkpoint(path: str | Path, vae: GaitorVAE, planner: LatentPlanner,
     return path
 
 
+GAITOR_CHECKPOINT = "a Gaitor checkpoint (state_dicts + configs) written by scripts/train_gaitor.py"
+
+
 def load_checkpoint(path: str | Path, device: str = "cpu") -> GaitorBundle:
     """Load a checkpoint of :func:`save_checkpoint` (``weights_only=True``: no code runs).
 
     Raises:
         FileNotFoundError: if there is no such file.
-        ValueError: if it is not a Gaitor checkpoint, holds anything but weights and plain
-            data (pickled objects are refused), or its model sizes do not match its window.
+        ValueError: naming the file, if it is a directory, not a torch checkpoint, one with
+            pickled objects (refused), not a Gaitor checkpoint, lacks a key, or its weights
+            do not fit the model its config describes.
     """
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no Gaitor checkpoint at {path}")
+    data = read_weights_only(path, "Gaitor", GAITOR_CHECKPOINT, CHECKPOINT_FORMAT, device)
     try:
-        data = torch.load(path, map_location=device, weights_only=True)
-    except Exception as err:  # torch raises UnpicklingError (and others) on unsafe content
-        raise ValueError(f"{path} is not a safe weights-only checkpoint: {err}") from err
-    if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
-        raise ValueError(f"{path} is not a Gaitor checkpoint (expected format "
-                         f"{CHECKPOINT_FORMAT!r})")
+        return _bundle(data)
+    except KeyError as err:
+        raise ValueError(f"{path} lacks {err} (expected {GAITOR_CHECKPOINT})") from None
+    except (TypeError, ValueError, RuntimeError, AttributeError, IndexError) as err:
+        raise ValueError(f"{path} does not fit the Gaitor model: {err} (expected "
+                         f"{GAITOR_CHECKPOINT})") from None
+
+
+def _bundle(data: dict) -> GaitorBundle:
+    """The networks of a checkpoint's dict (raises as torch and the configs do)."""
     model_config = GaitorConfig(**data["config"])
     window = WindowConfig(**data["window"])
-    try:
-        model_config.check_window(window)
-    except ValueError as err:
-        raise ValueError(f"{path}: {err}") from None
+    model_config.check_window(window)
     vae = GaitorVAE(model_config)
     vae.load_state_dict(data["vae"])
     planner = LatentPlanner(model_config, float(data["planner"]["bins"][-1]))
@@ -95,5 +100,5 @@ def load_checkpoint(path: str | Path, device: str = "cpu") -> GaitorBundle:
                         posterior_variance=np.asarray(data["metrics"]["posterior_variance"]),
                         metrics=data["metrics"])
 
-
-__all__ = ["CHECKPOINT_FORMAT", "GaitorBundle", "load_checkpoint", "save_checkpoint"]
+__all__ = ["CHECKPOINT_FORMAT", "GAITOR_CHECKPOINT", "GaitorBundle", "load_checkpoint",
+           "save_checkpoint"]

@@ -92,8 +92,16 @@ class GaitorPolicy(Policy):
     @classmethod
     def load(cls, path: str | Path | None = None,
              config: GaitorPolicyConfig | None = None) -> GaitorPolicy:
-        """The policy from a checkpoint (default: the weights shipped in the package)."""
-        return cls(load_checkpoint(path or DEFAULT_WEIGHTS), config)
+        """The policy from a checkpoint (``None``: the weights shipped in the package).
+
+        Raises:
+            FileNotFoundError, ValueError: as :func:`gaitor.checkpoint.load_checkpoint`; also
+                ValueError for an empty path.
+        """
+        if isinstance(path, str) and not path.strip():
+            raise ValueError("Gaitor checkpoint path is empty; give a file, or None for the "
+                             "shipped weights")
+        return cls(load_checkpoint(DEFAULT_WEIGHTS if path is None else path), config)
 
     def act(self, obs: dict) -> np.ndarray:
         """The action (36,) (:func:`gaitor_env.action.encode_action`) for one observation."""
