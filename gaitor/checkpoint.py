@@ -79,8 +79,8 @@ def load_checkpoint(path: str | Path, device: str = "cpu") -> GaitorBundle:
     except KeyError as err:
         raise ValueError(f"{path} lacks {err} (expected {GAITOR_CHECKPOINT})") from None
     except (TypeError, ValueError, RuntimeError, AttributeError, IndexError) as err:
-        raise ValueError(f"{path} does not fit the Gaitor model: {err} (expected "
-                         f"{GAITOR_CHECKPOINT})") from None
+        raise ValueError(f"{path}: {err} (the weights and configs of {GAITOR_CHECKPOINT} "
+                         f"must fit together)") from None
 
 
 def _bundle(data: dict) -> GaitorBundle:

@@ -99,10 +99,19 @@ INFO_KEYS = ("stance", "terrain_signal", "gait_label", "gait_phase")
 
 
 def load_dataset(path: str | Path) -> EpisodeArrays:
-    """The training arrays of a dataset folder (reads only what x_k and the targets need)."""
+    """The training arrays of a dataset folder (reads only what x_k and the targets need).
+
+    Raises:
+        FileNotFoundError: if there is no dataset there.
+        DatasetError: if it holds no episodes, or cannot be read (check it with
+            scripts/validate_dataset.py).
+    """
     from gaitor_env.dataset import DatasetReader
+    from gaitor_env.errors import DatasetError
 
     reader = DatasetReader(path)
+    if len(reader) == 0:
+        raise DatasetError(f"{reader.main_file} holds no episodes; training needs at least one")
     return episode_arrays(reader.iter_episodes(observations=OBS_KEYS + ("command",),
                                                infos=INFO_KEYS))
 
