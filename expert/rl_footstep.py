@@ -233,12 +233,13 @@ def read_weights_only(path: str | Path, kind: str, expected: str, checkpoint_for
         raise FileNotFoundError(f"no {kind} checkpoint at {path}; expected {expected}")
     try:
         data = torch.load(path, map_location=device, weights_only=True)
-    except pickle.UnpicklingError as err:
-        found = [line for line in str(err).splitlines() if "GLOBAL" in line]
-        raise ValueError(f"{path} is refused: it holds pickled objects other than tensors and "
-                         f"plain data ({found[0].strip() if found else 'unsafe content'}), and "
-                         f"loading it could run code; expected {expected}") from None
     except Exception as err:  # torch's readers raise many kinds for a file that is not theirs
+        # torch's own message advises weights_only=False, the wrong advice for such a file
+        found = [line for line in str(err).splitlines() if "GLOBAL" in line]
+        if isinstance(err, pickle.UnpicklingError) and found:
+            raise ValueError(f"{path} is refused: it holds pickled objects other than tensors "
+                             f"and plain data ({found[0].strip()}), and loading it could run "
+                             f"code; expected {expected}") from None
         raise ValueError(f"{path} is not a torch checkpoint ({type(err).__name__} while reading "
                          f"it); expected {expected}") from None
     found = data.get("format") if isinstance(data, dict) else type(data).__name__
