@@ -10,6 +10,7 @@ weights (``expert/weights/footstep_planner.pt``) are a state_dict plus config, l
 from __future__ import annotations
 
 import dataclasses
+import pickle
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal, get_args
@@ -78,6 +79,9 @@ class RLFootstepPlanner:
             raise ValueError("footstep-planner checkpoint path is empty; give a file, or None "
                              "for the shipped weights")
         path = Path(DEFAULT_WEIGHTS if path is None else path)
+        if not path.exists():
+            raise FileNotFoundError(f"no footstep-planner weights at {path}; train them with "
+                                    "scripts/train_footstep_planner.py")
         data = read_weights_only(path, "footstep-planner", PLANNER_CHECKPOINT, CHECKPOINT_FORMAT)
         try:
             state, config = data["state_dict"], data["config"]
@@ -203,6 +207,10 @@ def export_policy(model, path: str | Path, env_config: FootholdEnvConfig, traini
     return path
 
 
+class RefusedCheckpoint(ValueError, pickle.UnpicklingError):
+    """A checkpoint holding pickled objects that only running code could rebuild."""
+
+
 PLANNER_CHECKPOINT = "a state_dict + config checkpoint written by scripts/train_footstep_planner.py"
 
 
@@ -222,8 +230,6 @@ def read_weights_only(path: str | Path, kind: str, expected: str, checkpoint_for
         ValueError: naming the file, what it is and what was expected, if it is a directory,
             not a torch checkpoint, one that needs code to load (refused), or another format.
     """
-    import pickle
-
     import torch
 
     path = Path(path)
@@ -235,18 +241,35 @@ def read_weights_only(path: str | Path, kind: str, expected: str, checkpoint_for
         data = torch.load(path, map_location=device, weights_only=True)
     except Exception as err:  # torch's readers raise many kinds for a file that is not theirs
         # torch's own message advises weights_only=False, the wrong advice for such a file
-        found = [line for line in str(err).splitlines() if "GLOBAL" in line]
-        if isinstance(err, pickle.UnpicklingError) and found:
-            raise ValueError(f"{path} is refused: it holds pickled objects other than tensors "
-                             f"and plain data ({found[0].strip()}), and loading it could run "
-                             f"code; expected {expected}") from None
-        raise ValueError(f"{path} is not a torch checkpoint ({type(err).__name__} while reading "
-                         f"it); expected {expected}") from None
+        refused = isinstance(err, pickle.UnpicklingError) and str(err).startswith(_TORCH_REFUSAL)
+        global_name, reason = _refusal_reason(str(err)) if refused else (None, type(err).__name__)
+        if global_name is not None:
+            raise RefusedCheckpoint(
+                f"{path} is refused by the weights-only reader: it holds a pickled object of "
+                f"{global_name}, not only tensors and plain data, and loading it could run code; "
+                f"expected {expected}") from None
+        raise ValueError(f"{path} is not a torch checkpoint of tensors and plain data that the "
+                         f"weights-only reader accepts ({reason}); expected {expected}") from None
     found = data.get("format") if isinstance(data, dict) else type(data).__name__
     if found != checkpoint_format:
         raise ValueError(f"{path} is not a {kind} checkpoint: its format is {found!r}, expected "
                          f"{checkpoint_format!r} ({expected})")
     return data
+
+
+_TORCH_REFUSAL = "Weights only load failed"
+
+
+def _refusal_reason(message: str) -> tuple[str | None, str]:
+    """(the refused global, or None; what else was refused) from torch's weights-only message,
+    without its advice to load unsafely."""
+    import re
+
+    found = re.search(r"GLOBAL ([\w.]+)", message)
+    if found:
+        return found[1], f"global {found[1]}"
+    operand = re.search(r"Unsupported operand \d+", message)
+    return None, operand[0] if operand else "content it does not accept"
 
 
 def mean_reward(planner_act: Callable[[np.ndarray], np.ndarray], episodes: int = 500,
@@ -261,5 +284,5 @@ def mean_reward(planner_act: Callable[[np.ndarray], np.ndarray], episodes: int =
 
 
 __all__ = ["DEFAULT_WEIGHTS", "PLANNER_NAMES", "PlannerName", "RLFootstepPlanner", "TrainingConfig",
-           "default_planner", "export_policy", "mean_reward", "planner_by_name",
-           "read_weights_only", "train"]
+           "RefusedCheckpoint", "default_planner", "export_policy", "mean_reward",
+           "planner_by_name", "read_weights_only", "train"]

@@ -2,6 +2,7 @@
 loading (torch's own message does) and run no code."""
 
 import os
+import pickle
 from pathlib import Path
 
 import pytest
@@ -61,7 +62,10 @@ COMMON = [  # (id, file content or a path kind, error, substring)
     ("text-file", b"not a checkpoint at all\n", ValueError, "is not a torch checkpoint"),
     ("empty-file", b"", ValueError, "is not a torch checkpoint"),
     ("zip-not-torch", b"PK\x03\x04" + b"\0" * 60, ValueError, "is not a torch checkpoint"),
-    ("pickled-code", {"format": "x", "payload": Hostile()}, ValueError, "is refused"),
+    ("pickled-code", {"format": "x", "payload": Hostile()}, ValueError,
+     "is refused by the weights-only reader"),
+    ("raw-pickled-code", pickle.dumps({"format": "x", "payload": Hostile()}), ValueError,
+     "is not a torch checkpoint"),
     ("a-tensor", torch.zeros(3), ValueError, "its format is 'Tensor'"),
     ("no-format", {"state_dict": {}}, ValueError, "its format is None"),
 ]
