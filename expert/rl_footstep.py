@@ -10,7 +10,6 @@ weights (``expert/weights/footstep_planner.pt``) are a state_dict plus config, l
 from __future__ import annotations
 
 import dataclasses
-import pickle
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal, get_args
@@ -27,6 +26,7 @@ from expert.footstep_env import (
     patch_points,
 )
 from expert.numpy_mlp import NumpyMLP
+from expert.weights_file import RefusedCheckpoint, read_weights_only
 from gaitor_env.io import atomic_path
 
 if TYPE_CHECKING:
@@ -34,6 +34,7 @@ if TYPE_CHECKING:
 
 DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "footstep_planner.pt"
 CHECKPOINT_FORMAT = "gaitor.footstep_planner/1"
+PLANNER_CHECKPOINT = "a state_dict + config checkpoint written by scripts/train_footstep_planner.py"
 
 
 class RLFootstepPlanner:
@@ -203,71 +204,6 @@ def export_policy(model, path: str | Path, env_config: FootholdEnvConfig, traini
     with atomic_path(path) as tmp:
         torch.save(data, tmp)
     return path
-
-
-class RefusedCheckpoint(ValueError, pickle.UnpicklingError):
-    """A checkpoint holding pickled objects that only running code could rebuild."""
-
-
-PLANNER_CHECKPOINT = "a state_dict + config checkpoint written by scripts/train_footstep_planner.py"
-
-
-def read_weights_only(path: str | Path, kind: str, expected: str, checkpoint_format: str,
-                      device: str = "cpu") -> dict:
-    """The dict of a weights-only torch checkpoint of format ``checkpoint_format`` (no code runs).
-
-    Args:
-        path: the file.
-        kind: what the file should be, for the messages ("footstep-planner").
-        expected: what a right file is and where it comes from, for the messages.
-        checkpoint_format: the value its ``"format"`` key must have.
-        device: torch's ``map_location``.
-
-    Raises:
-        FileNotFoundError: if there is no such file.
-        ValueError: naming the file, what it is and what was expected, if it is a directory,
-            not a torch checkpoint, one that needs code to load (refused), or another format.
-    """
-    import torch
-
-    path = Path(path)
-    if path.is_dir():
-        raise ValueError(f"{path} is a directory, not a {kind} checkpoint; expected {expected}")
-    if not path.is_file():
-        raise FileNotFoundError(f"no {kind} checkpoint at {path}; expected {expected}")
-    try:
-        data = torch.load(path, map_location=device, weights_only=True)
-    except Exception as err:  # torch's readers raise many kinds for a file that is not theirs
-        # torch's own message advises weights_only=False, the wrong advice for such a file
-        refused = isinstance(err, pickle.UnpicklingError) and str(err).startswith(_TORCH_REFUSAL)
-        global_name, reason = _refusal_reason(str(err)) if refused else (None, type(err).__name__)
-        if global_name is not None:
-            raise RefusedCheckpoint(
-                f"{path} is refused by the weights-only reader: it holds a pickled object of "
-                f"{global_name}, not only tensors and plain data, and loading it could run code; "
-                f"expected {expected}") from None
-        raise ValueError(f"{path} is not a torch checkpoint of tensors and plain data that the "
-                         f"weights-only reader accepts ({reason}); expected {expected}") from None
-    found = data.get("format") if isinstance(data, dict) else type(data).__name__
-    if found != checkpoint_format:
-        raise ValueError(f"{path} is not a {kind} checkpoint: its format is {found!r}, expected "
-                         f"{checkpoint_format!r} ({expected})")
-    return data
-
-
-_TORCH_REFUSAL = "Weights only load failed"
-
-
-def _refusal_reason(message: str) -> tuple[str | None, str]:
-    """(the refused global, or None; what else was refused) from torch's weights-only message,
-    without its advice to load unsafely."""
-    import re
-
-    found = re.search(r"GLOBAL ([\w.]+)", message)
-    if found:
-        return found[1], f"global {found[1]}"
-    operand = re.search(r"Unsupported operand \d+", message)
-    return None, operand[0] if operand else "content it does not accept"
 
 
 def mean_reward(planner_act: Callable[[np.ndarray], np.ndarray], episodes: int = 500,

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
-from expert.rl_footstep import read_weights_only
+from expert.weights_file import read_weights_only
 from gaitor.data import Normalizer, WindowConfig
 from gaitor.model import GaitorConfig, GaitorVAE, LatentPlanner
 from gaitor_env.io import atomic_path

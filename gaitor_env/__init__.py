@@ -29,7 +29,7 @@ def make_pallet_env(**kwargs) -> GaitorPalletEnv:
 if ENV_ID not in gym.registry:
     gym.register(
         id=ENV_ID,
-        entry_point=make_pallet_env,
+        entry_point="gaitor_env:make_pallet_env",
         max_episode_steps=int(round(DEFAULT_EPISODE_SECONDS / CONTROL_DT_S)),
     )
 

@@ -21,6 +21,7 @@ Q_RANGE_RAD = np.pi
 QD_RANGE_RADPS = 20.0
 TAU_RANGE_NM = 80.0
 ACTION_DIM = 3 * NUM_JOINTS
+ACTION_TOLERANCE = 1e-6  # slack on the [-1, 1] bound of every action entry (rounding)
 ACTION_LAYOUT = ("a_q(12): q_des = nominal + pi*a [rad]; a_qd(12): qd_des = 20*a [rad/s]; "
                  "a_tau(12): tau_ff = 80*a [N·m]; JOINT_NAMES order, each in [-1, 1]")
 
@@ -40,7 +41,7 @@ def checked_action(action, scratch: np.ndarray | None = None) -> np.ndarray:
     action = np.asarray(action, dtype=float)
     if action.shape == (ACTION_DIM,):
         size = np.abs(action, out=scratch)
-        if size[size.argmax()] <= 1.0 + 1e-6:  # the usual case (NaN fails, reported below)
+        if size[size.argmax()] <= 1.0 + ACTION_TOLERANCE:  # the usual case (NaN fails below)
             return action
     if action.shape != (ACTION_DIM,):
         raise ValueError(f"action must have shape ({ACTION_DIM},) = {ACTION_LAYOUT}; got "
@@ -48,8 +49,8 @@ def checked_action(action, scratch: np.ndarray | None = None) -> np.ndarray:
     if not np.isfinite(action).all():
         bad = np.flatnonzero(~np.isfinite(action)).tolist()
         raise ValueError(f"action has non-finite entries at indices {bad} ({ACTION_LAYOUT})")
-    if np.abs(action).max() > 1.0 + 1e-6:
-        bad = np.flatnonzero(np.abs(action) > 1.0 + 1e-6).tolist()
+    if np.abs(action).max() > 1.0 + ACTION_TOLERANCE:
+        bad = np.flatnonzero(np.abs(action) > 1.0 + ACTION_TOLERANCE).tolist()
         raise ValueError(f"action entries {bad} lie outside [-1, 1] ({ACTION_LAYOUT}); build "
                          "actions with gaitor_env.action.encode_action")
     return action

@@ -15,13 +15,13 @@ from pathlib import Path
 import numpy as np
 from gymnasium import spaces
 
-from gaitor_env.action import ACTION_DIM
+from gaitor_env.action import ACTION_DIM, ACTION_TOLERANCE
 from gaitor_env.constants import CONTROL_DT_S
 from gaitor_env.dataset.schema import INFO_FIELDS, STEP_KEYS, Field, gait_name, serialize_space
 from gaitor_env.dataset.storage import DatasetReader
 from gaitor_env.errors import DatasetError
 
-BOUND_TOL = 1e-6  # slack on every bound: that of the env's own action check (checked_action)
+BOUND_TOL = ACTION_TOLERANCE  # slack on every bound: the env's own action check's
 QUAT_NORM_TOL = 1e-3  # |norm(base_quat) - 1| accepted; MuJoCo's quaternions stay within 1e-12
 QUAT_KEY = "base_quat"
 META_KEYS = ("dataset_id", "minari_version", "observation_space", "action_space",
