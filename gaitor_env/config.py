@@ -9,7 +9,7 @@ from typing import Any, TypeVar
 
 from gaitor_env import constants as C
 from gaitor_env.height_map import HeightMapConfig
-from gaitor_env.terrain import RandomCourseConfig
+from gaitor_env.terrain import MAX_PALLETS, RandomCourseConfig
 
 Config = TypeVar("Config")
 
@@ -30,6 +30,14 @@ ENV_CONFIG_COUNTS = {"height_map_period_ticks": (1, 1000),
                      "render_width": (1, MAX_RENDER_SIZE_PX),
                      "render_height": (1, MAX_RENDER_SIZE_PX)}
 REWARD_TERMS = ("tracking_lin", "tracking_yaw", "alive", "effort", "slip")
+# Accepted [low, high] of RandomCourseConfig's fields: a (low, high) pair within the range for
+# the tuple fields, one number within it for the others.
+RANDOM_COURSE_RANGES = {
+    "height_m": (0.0, 1.0), "length_m": (0.05, 100.0), "width_m": (0.05, 100.0),
+    "lateral_offset_m": (0.0, 100.0), "max_yaw_rad": (0.0, math.pi),
+    "first_edge_m": (0.0, 100.0), "touch_probability": (0.0, 1.0), "gap_m": (0.0, 100.0),
+    "goal_margin_m": (0.0, 100.0), "max_course_length_m": (0.1, 1e4), "friction": (1e-3, 10.0),
+}
 
 
 def check_number(value: Any, field: str, low: float, high: float) -> float:
@@ -42,6 +50,27 @@ def check_number(value: Any, field: str, low: float, high: float) -> float:
             or not low <= value <= high:
         raise ValueError(f"{field} must be a finite number in [{low:g}, {high:g}], got {value!r}")
     return float(value)
+
+
+def check_random_course(config: RandomCourseConfig) -> None:
+    """Raise a ValueError naming the field of ``config`` that is not finite, out of
+    :data:`RANDOM_COURSE_RANGES`, or a (low, high) pair with low > high."""
+    count = config.num_pallets
+    if not (isinstance(count, tuple) and len(count) == 2
+            and all(isinstance(n, int) and not isinstance(n, bool) for n in count)
+            and 1 <= count[0] <= count[1] <= MAX_PALLETS):
+        raise ValueError("RandomCourseConfig.num_pallets must be whole numbers (low, high) with "
+                         f"1 <= low <= high <= {MAX_PALLETS}, got {count!r}")
+    for name, (low, high) in RANDOM_COURSE_RANGES.items():
+        value, field = getattr(config, name), f"RandomCourseConfig.{name}"
+        if not isinstance(value, tuple):
+            check_number(value, field, low, high)
+            continue
+        if len(value) != 2:
+            raise ValueError(f"{field} must be a (low, high) pair, got {value!r}")
+        first, second = (check_number(v, field, low, high) for v in value)
+        if first > second:
+            raise ValueError(f"{field} must be a (low, high) pair with low <= high, got {value!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -97,6 +126,7 @@ class EnvConfig:
             if not isinstance(getattr(self, name), kind):
                 raise TypeError(f"EnvConfig.{name} must be a {kind.__name__}, got "
                                 f"{getattr(self, name)!r}")
+        check_random_course(self.random_course)
         if self.torque_limit_nm is not None:
             check_number(self.torque_limit_nm, "EnvConfig.torque_limit_nm", *TORQUE_LIMIT_RANGE)
         for name, (low, high) in ENV_CONFIG_COUNTS.items():

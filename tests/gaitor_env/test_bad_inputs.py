@@ -21,7 +21,13 @@ from gaitor_env.config import EnvConfig
 from gaitor_env.constants import ENV_ID
 from gaitor_env.height_map import HeightMapConfig
 from gaitor_env.pallet_env import GaitorPalletEnv
-from gaitor_env.terrain import MAX_COURSE_FILE_BYTES, MAX_PALLETS, Pallet, TerrainSpec
+from gaitor_env.terrain import (
+    MAX_COURSE_FILE_BYTES,
+    MAX_PALLETS,
+    Pallet,
+    RandomCourseConfig,
+    TerrainSpec,
+)
 
 NAN, INF = math.nan, math.inf
 PALLET = {"center": [2.0, 0.0], "size": [0.5, 0.5], "height": 0.05}
@@ -300,3 +306,35 @@ def test_a_render_larger_than_the_default_buffer_works():
         assert env.render().shape == (720, 1280, 3)
     finally:
         env.close()
+
+
+RANDOM_COURSE_CASES = {
+    "count-zero": ({"num_pallets": (0, 2)}, "RandomCourseConfig.num_pallets"),
+    "count-reversed": ({"num_pallets": (4, 1)}, "RandomCourseConfig.num_pallets"),
+    "count-float": ({"num_pallets": (1.0, 3)}, "RandomCourseConfig.num_pallets"),
+    "count-huge": ({"num_pallets": (1, 100_000)}, "RandomCourseConfig.num_pallets"),
+    "height-nan": ({"height_m": (NAN, 0.1)}, "RandomCourseConfig.height_m"),
+    "height-reversed": ({"height_m": (0.1, 0.02)}, "RandomCourseConfig.height_m"),
+    "length-zero": ({"length_m": (0.0, 1.0)}, "RandomCourseConfig.length_m"),
+    "width-one-number": ({"width_m": (1.2,)}, "RandomCourseConfig.width_m"),
+    "yaw-inf": ({"max_yaw_rad": INF}, "RandomCourseConfig.max_yaw_rad"),
+    "touch-probability": ({"touch_probability": 1.5}, "RandomCourseConfig.touch_probability"),
+    "friction-zero": ({"friction": 0.0}, "RandomCourseConfig.friction"),
+    "friction-nan": ({"friction": NAN}, "RandomCourseConfig.friction"),
+}
+
+
+@pytest.mark.parametrize("fields, match", RANDOM_COURSE_CASES.values(),
+                         ids=RANDOM_COURSE_CASES.keys())
+def test_bad_random_course_configs_are_refused_with_the_field_named(fields, match):
+    course = RandomCourseConfig(**fields)  # a plain value; the env checks what it is given
+    with pytest.raises(ValueError, match=match):
+        EnvConfig(random_course=course)
+    with pytest.raises(ValueError, match=match):
+        gym.make(C.ENV_ID, random_course=course)
+
+
+def test_the_default_random_course_config_passes_and_samples():
+    config = EnvConfig(random_course=RandomCourseConfig(num_pallets=(2, 2), friction=0.6))
+    course = config.random_course.sample(np.random.default_rng(0))
+    assert len(course.pallets) == 2 and course.friction == 0.6
