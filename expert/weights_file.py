@@ -1,7 +1,7 @@
 """Reading a weights-only torch checkpoint with errors that say what the file is.
 
 ``torch.load(..., weights_only=True)`` runs no code; its own messages for a file it refuses
-advise loading with ``weights_only=False``, the wrong advice for a file that may be hostile.
+advise turning the weights-only guard off, the wrong advice for a file that may be hostile.
 :func:`read_weights_only` says instead what the file is and what was expected. Both the
 footstep planner's and Gaitor's loaders read through it.
 """
@@ -42,7 +42,7 @@ def read_weights_only(path: str | Path, kind: str, expected: str, checkpoint_for
     try:
         data = torch.load(path, map_location=device, weights_only=True)
     except Exception as err:  # torch's readers raise many kinds for a file that is not theirs
-        # torch's own message advises weights_only=False, the wrong advice for such a file
+        # torch's own message advises turning the guard off, the wrong advice for such a file
         refused = isinstance(err, pickle.UnpicklingError) and str(err).startswith(_TORCH_REFUSAL)
         global_name, reason = _refusal_reason(str(err)) if refused else (None, type(err).__name__)
         if global_name is not None:

@@ -102,13 +102,16 @@ def bad_file(tmp_path: Path, content) -> Path:
     return write(tmp_path, content)
 
 
-def check(load, path: Path, error, message) -> None:
+def check(load, path: Path, error, message) -> str:
+    """The message of the ``error`` that loading ``path`` raises, checked for what it must
+    and must not say."""
     with pytest.raises(error) as info:
         load(path)
     text = str(info.value)
     assert message in text and str(path) in text
     assert "weights_only" not in text and "trusted source" not in text
     assert info.value.__cause__ is None  # torch's advice is not chained in either
+    return text
 
 
 @pytest.mark.parametrize("case", COMMON + PLANNER_ONLY, ids=lambda c: c[0])
@@ -123,8 +126,10 @@ def test_planner_loader(tmp_path, case):
 @pytest.mark.parametrize("case", COMMON + GAITOR_ONLY, ids=lambda c: c[0])
 def test_gaitor_loader(tmp_path, case):
     _, content, error, message = case
-    check(load_checkpoint, bad_file(tmp_path, content), error, message)
-    check(GaitorPolicy.load, bad_file(tmp_path, content), error, message)
+    path = bad_file(tmp_path, content)
+    # the policy's loader says what the checkpoint reader says
+    assert check(GaitorPolicy.load, path, error, message) == check(load_checkpoint, path, error,
+                                                                   message)
 
 
 @pytest.mark.parametrize("load", [GaitorPolicy.load, RLFootstepPlanner.load],

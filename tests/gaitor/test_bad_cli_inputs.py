@@ -4,6 +4,7 @@ episode runs here, and a refused generation writes nothing)."""
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import json
 from pathlib import Path
@@ -150,7 +151,8 @@ def test_generate_refuses_a_bad_config_before_writing(tmp_path):
 @pytest.mark.parametrize("config", [GenerationConfig(), GenerationConfig(
     minutes=0.5, gait_mix=("pace",), pace_seconds=3.0, push_interval_s=(2.0, 4.0))])
 def test_good_generation_configs_pass(config):
-    check_generation_config(config)
+    check_generation_config(config)  # raises on a bad one
+    assert GenerationConfig(**dataclasses.asdict(config)) == config  # and changes nothing
 
 
 def _failed_start(out: Path, seed: int, rejected: str = "") -> None:
@@ -163,8 +165,10 @@ def _failed_start(out: Path, seed: int, rejected: str = "") -> None:
 @pytest.mark.parametrize("resume", [False, True])
 def test_a_failed_start_does_not_block_the_corrected_rerun(tmp_path, resume):
     _failed_start(tmp_path, seed=5)
+    left = sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*"))
     config = GenerationConfig(seed=0).to_dict()
-    check_output_folder(tmp_path, config, GenerationConfig().to_dict(), resume)
+    check_output_folder(tmp_path, config, GenerationConfig().to_dict(), resume)  # no refusal
+    assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*")) == left
 
 
 def test_a_started_run_is_still_protected(tmp_path):
