@@ -21,8 +21,9 @@ import pickle
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
+
+from stopwatch import Stopwatch  # benchmarks/, the script's folder
 
 HERE = Path(__file__).resolve().parent
 # part -> (owner path from the controller, attribute): wrapped by a stopwatch when present
@@ -65,20 +66,6 @@ def record(path: str, seed: int, ticks: int) -> None:
         pickle.dump(out, f)
 
 
-class CallTimes:
-    """Wraps ``fn``; ``each`` holds the wall time [s] of each call."""
-
-    def __init__(self, fn):
-        self.fn, self.each = fn, []
-
-    def __call__(self, *args, **kwargs):
-        start = time.perf_counter()
-        try:
-            return self.fn(*args, **kwargs)
-        finally:
-            self.each.append(time.perf_counter() - start)
-
-
 def replay(observations: list, lean: bool, replan_ticks: int | None) -> dict[str, list[float]]:
     """{part: [s] of each call} of a fresh expert replaying the observations (``lean``: only
     the parts left out of "planning" are timed; ``replan_ticks``: the expert's, else the
@@ -99,12 +86,12 @@ def replay(observations: list, lean: bool, replan_ticks: int | None) -> dict[str
             continue
         obj = expert if owner is None else getattr(expert, owner, None)
         if obj is not None and hasattr(obj, attr):
-            watches[name] = CallTimes(getattr(obj, attr))
+            watches[name] = Stopwatch(getattr(obj, attr))
             setattr(obj, attr, watches[name])
     measured_cls = controller_module.Measured
     original = measured_cls.from_observation
-    measured_cls.from_observation = watches["Measured.from_observation"] = CallTimes(original)
-    act = watches["act"] = CallTimes(expert.act)
+    measured_cls.from_observation = watches["Measured.from_observation"] = Stopwatch(original)
+    act = watches["act"] = Stopwatch(expert.act)
     try:
         for tick, obs in enumerate(observations):
             if tick == 0:

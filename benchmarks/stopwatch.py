@@ -6,11 +6,11 @@ import numpy as np
 
 
 class Stopwatch:
-    """Wraps ``fn``; ``per_call_us()`` is the mean time per call in microseconds and
-    ``calls_us()`` the time of each call."""
+    """Wraps ``fn``; ``per_call_us()`` is the mean time per call in microseconds, ``each`` the
+    time [s] of each call and ``calls_us()`` the same in microseconds."""
 
     def __init__(self, fn):
-        self.fn, self.seconds, self.calls, self._each = fn, 0.0, 0, []
+        self.fn, self.seconds, self.calls, self.each = fn, 0.0, 0, []
 
     def __call__(self, *args, **kwargs):
         start = time.perf_counter()
@@ -20,10 +20,10 @@ class Stopwatch:
             elapsed = time.perf_counter() - start
             self.seconds += elapsed
             self.calls += 1
-            self._each.append(elapsed)
+            self.each.append(elapsed)
 
     def per_call_us(self) -> float:
         return 1e6 * self.seconds / max(self.calls, 1)
 
     def calls_us(self) -> np.ndarray:
-        return 1e6 * np.asarray(self._each)
+        return 1e6 * np.asarray(self.each)
