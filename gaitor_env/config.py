@@ -17,7 +17,7 @@ Config = TypeVar("Config")
 ENV_CONFIG_RANGES = {
     "physics_dt_s": (1e-5, 0.01), "control_dt_s": (1e-5, 0.1),
     "kp_nm_per_rad": (0.0, 1e4), "kd_nms_per_rad": (0.0, 1e3),
-    "added_base_mass_kg": (0.0, 200.0), "episode_seconds": (1e-3, 3600.0),
+    "added_base_mass_kg": (-10.0, 200.0), "episode_seconds": (1e-3, 3600.0),
     "min_base_height_m": (0.0, 1.0), "max_tilt_rad": (0.0, math.pi),
     "joint_noise_rad": (0.0, 0.5), "yaw_noise_rad": (0.0, math.pi),
     "settle_seconds": (0.0, 60.0), "start_settle_seconds": (0.0, 60.0),
@@ -88,7 +88,7 @@ class EnvConfig:
     kp_nm_per_rad: float = 300.0  # drive PD stiffness
     kd_nms_per_rad: float = 8.0  # drive PD damping
     torque_limit_nm: float | None = None  # None: the URDF's effort limit (80 N·m)
-    added_base_mass_kg: float = 0.0  # payload on the base (robustness studies)
+    added_base_mass_kg: float = 0.0  # payload on the base (> 0), or a lighter base (< 0) [kg]
     episode_seconds: float = C.DEFAULT_EPISODE_SECONDS  # the registration's TimeLimit
     min_base_height_m: float = 0.28  # fall: base this close to the terrain below it
     max_tilt_rad: float = 0.8  # fall: |roll| or |pitch| beyond this

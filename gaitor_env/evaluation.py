@@ -23,6 +23,7 @@ import numpy as np
 from gaitor_env import metrics
 from gaitor_env.constants import CONTROL_DT_S, ENV_ID
 from gaitor_env.policy import TickRecord, last_tick
+from gaitor_env.pushes import LateralPushes, PushPlayer
 from gaitor_env.rotations import quat_to_matrix
 from gaitor_env.terrain import TerrainSpec
 
@@ -87,9 +88,11 @@ def episode_budget_s(terrain: TerrainSpec, command: np.ndarray) -> float:
 
 
 def run_episode(env: gym.Env, policy, seed: int, *, terrain=None, command=None,
-                max_seconds: float | None = None) -> tuple[EpisodeResult, EpisodeLog]:
+                max_seconds: float | None = None,
+                pushes: LateralPushes | None = None) -> tuple[EpisodeResult, EpisodeLog]:
     """Run ``policy`` for one episode of ``env`` (unwrapped GaitorPallet-v0, or a wrapper of it
-    without a time limit) from ``seed``."""
+    without a time limit) from ``seed``, pushed on the base by ``pushes``' plan for ``seed``
+    if given."""
     options = {k: v for k, v in (("terrain", terrain), ("command", command)) if v is not None}
     obs, _ = env.reset(seed=seed, options=options or None)
     course = env.unwrapped.terrain
@@ -97,7 +100,9 @@ def run_episode(env: gym.Env, policy, seed: int, *, terrain=None, command=None,
     budget = max_seconds if max_seconds is not None else episode_budget_s(course, cmd0)
     log, clipped, info, start = EpisodeLog(), 0, {}, True
     terminated, policy_s = False, 0.0
-    for _ in range(int(round(budget / CONTROL_DT_S))):
+    player = PushPlayer(pushes.plan(seed, budget, course.start[2]) if pushes else [])
+    for k in range(int(round(budget / CONTROL_DT_S))):
+        player.tick(env, k)
         tic = time.perf_counter()
         action, _ = policy.predict(obs, episode_start=np.array([start]))
         policy_s += time.perf_counter() - tic
@@ -145,19 +150,20 @@ def _result(seed, course, cmd0, log, info, terminated, clipped, policy,
 
 
 def _worker(args) -> list[EpisodeResult]:
-    make_policy, seeds, env_kwargs, terrain, command, max_seconds = args
+    make_policy, seeds, env_kwargs, terrain, command, max_seconds, pushes = args
     env = gym.make(ENV_ID, **env_kwargs).unwrapped
     policy = make_policy()
     return [run_episode(env, policy, s, terrain=terrain, command=command,
-                        max_seconds=max_seconds)[0] for s in seeds]
+                        max_seconds=max_seconds, pushes=pushes)[0] for s in seeds]
 
 
 def evaluate(make_policy: Callable[[], Any], seeds, *, env_kwargs: dict | None = None,
              terrain=None, command=None, max_seconds: float | None = None,
-             workers: int = 1) -> list[EpisodeResult]:
-    """Evaluate a fresh policy from ``make_policy`` (picklable) over ``seeds``, in parallel."""
+             pushes: LateralPushes | None = None, workers: int = 1) -> list[EpisodeResult]:
+    """Evaluate a fresh policy from ``make_policy`` (picklable) over ``seeds``, in parallel
+    (see :func:`run_episode` for the arguments)."""
     results = map_seeds(lambda part: (make_policy, part, env_kwargs or {}, terrain, command,
-                                      max_seconds), _worker, seeds, workers)
+                                      max_seconds, pushes), _worker, seeds, workers)
     return sorted(results, key=lambda r: r.seed)
 
 

@@ -21,6 +21,7 @@ from gaitor_env.terrain import TerrainSpec
 FLOOR_GEOM = "floor"
 HOLD_GAINS = (300.0, 8.0)  # (kp [N·m/rad], kd [N·m·s/rad]) that settle the start pose
 PALLET_RGBA = (0.72, 0.55, 0.33, 1.0)
+MIN_BASE_MASS_KG = 10.0  # the lightest base a negative added_base_mass_kg may leave
 
 
 def pallet_geom_name(index: int) -> str:
@@ -49,14 +50,23 @@ class Scene:
                                 kp_nm_per_rad=config.kp_nm_per_rad,
                                 kd_nms_per_rad=config.kd_nms_per_rad,
                                 torque_limit_nm=config.torque_limit_nm)
-        if config.added_base_mass_kg:
-            if config.added_base_mass_kg < 0:
-                raise ValueError(f"added_base_mass_kg must be >= 0, got "
-                                 f"{config.added_base_mass_kg}")
+        added = config.added_base_mass_kg
+        if added > 0:  # a point payload at the base's origin
             payload = spec.body(C.BASE_LINK).add_body(name="payload")
-            payload.mass = config.added_base_mass_kg
+            payload.mass = added
             payload.inertia = [1e-3, 1e-3, 1e-3]
             payload.explicitinertial = True
+        elif added < 0:  # a lighter base: every fused part's mass and inertia scaled alike
+            parts = _fused_parts(spec.body(C.BASE_LINK))
+            mass = sum(part.mass for part in parts)
+            if mass + added < MIN_BASE_MASS_KG:
+                raise ValueError(f"added_base_mass_kg {added:g} leaves the base "
+                                 f"{mass + added:.1f} kg; at least {MIN_BASE_MASS_KG:g} kg")
+            scale = (mass + added) / mass
+            for part in parts:
+                part.mass *= scale
+                part.inertia = scale * part.inertia
+                part.fullinertia = scale * part.fullinertia
         spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
         spec.worldbody.add_light(pos=[0, 0, 6], dir=[0.2, 0.1, -1],
                                  type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
@@ -324,3 +334,13 @@ class Scene:
         cam.trackbodyid = self.layout.base_body
         cam.distance, cam.azimuth, cam.elevation = 3.0, 135.0, -20.0
         return cam
+
+
+def _fused_parts(body: mujoco.MjsBody) -> list[mujoco.MjsBody]:
+    """``body`` and its descendants through joint-less links: the parts the compiler fuses
+    into one rigid body."""
+    parts = [body]
+    for child in body.bodies:
+        if not child.joints:
+            parts += _fused_parts(child)
+    return parts
