@@ -78,14 +78,15 @@ class Condition:
 
 def robustness_conditions(gaits: Iterable[GaitName] = ("trot", "crawl")) -> list[Condition]:
     """The sweep's cells for ``gaits``: each gait at the speeds of :data:`SWEEP_SPEEDS_MPS`;
-    then at its evaluation speed under each friction, payload and push (friction 1 is the
-    nominal cell, listed once, with the frictions)."""
+    then at its evaluation speed under each friction, payload and push (friction 1 there is
+    the nominal cell, left out where it is one of the speed cells already)."""
     cells = []
     for gait in gaits:
         cells += [Condition("speed", gait, v) for v in SWEEP_SPEEDS_MPS[gait]]
     for gait in gaits:
         speed = GAIT_TABLE[gait].evaluation_speed_mps
-        cells += [Condition("friction", gait, speed, friction=mu) for mu in SWEEP_FRICTIONS]
+        cells += [Condition("friction", gait, speed, friction=mu) for mu in SWEEP_FRICTIONS
+                  if mu != 1.0 or speed not in SWEEP_SPEEDS_MPS[gait]]  # not twice
         cells += [Condition("payload", gait, speed, added_mass_kg=m) for m in SWEEP_PAYLOADS_KG]
         cells += [Condition("push", gait, speed, push_n=f) for f in SWEEP_PUSHES_N]
     return cells
