@@ -4,12 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
-import sys
 from typing import Any, Literal
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 from gymnasium import spaces
 
@@ -18,6 +15,7 @@ from gaitor_env.action import ACTION_DIM, checked_action
 from gaitor_env.commands import COMMAND_HIGH, COMMAND_LOW, CommandSchedule, random_command
 from gaitor_env.config import EnvConfig
 from gaitor_env.height_map import HeightMapSensor
+from gaitor_env.rendering import display_available, make_renderer
 from gaitor_env.rotations import quat_from_yaw, quat_mul, quat_to_matrix, roll_pitch_yaw
 from gaitor_env.scene import Scene
 from gaitor_env.state import RobotState
@@ -27,13 +25,6 @@ MAX_PUSH_FORCE_N = 1e4  # per component; the robot weighs about 500 N
 MAX_PUSH_SECONDS = 60.0
 RenderMode = Literal["rgb_array", "human"]
 """``"rgb_array"``: offscreen frames from :meth:`GaitorPalletEnv.render`; ``"human"``: a viewer."""
-
-
-def _display_available() -> bool:
-    """Whether MuJoCo's interactive viewer can open a window here."""
-    if sys.platform.startswith("linux"):
-        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-    return True
 
 
 class GaitorPalletEnv(gym.Env):
@@ -93,14 +84,21 @@ class GaitorPalletEnv(gym.Env):
     **Start**: the nominal stance, settled on flat ground at the course's start pose, with
     small joint and yaw noise from ``np_random``.
 
-    **Rendering**: ``"rgb_array"`` uses MuJoCo's offscreen renderer (headless machines: set
-    ``MUJOCO_GL=egl`` or ``MUJOCO_GL=osmesa``); ``"human"`` opens MuJoCo's passive viewer and
-    is offered only where a display exists.
+    **Rendering**: ``"rgb_array"`` uses MuJoCo's offscreen renderer on the backend
+    ``MUJOCO_GL`` names; where it is unset and there is no display, EGL, then OSMesa
+    (:mod:`gaitor_env.rendering`; :attr:`render_backend` says which), or a
+    :class:`~gaitor_env.rendering.RenderingUnavailable` that names ``MUJOCO_GL``. ``"human"``
+    opens MuJoCo's passive viewer and is offered only where a display exists.
+
+    **Copies**: ``pickle`` and ``copy.deepcopy`` work at any point of an episode; the copy
+    rebuilds the model from the config and course, takes the whole MjData and every state the
+    env keeps between steps (RNGs, command, push, latest scan), and then steps exactly as the
+    original does. Renderers and viewers are not copied (the copy opens its own).
 
     Version history: v0, first release.
     """
 
-    metadata = {"render_modes": ["rgb_array"] + (["human"] if _display_available() else []),
+    metadata = {"render_modes": ["rgb_array"] + (["human"] if display_available() else []),
                 "render_fps": 50}
 
     def __init__(self, terrain: TerrainSpec | dict | str | None = None,
@@ -117,7 +115,7 @@ class GaitorPalletEnv(gym.Env):
                 raise TypeError(f"unknown GaitorPalletEnv option(s) {sorted(unknown)}; "
                                 f"EnvConfig fields are {sorted(fields)}")
             config = dataclasses.replace(config, **config_overrides)
-        if render_mode == "human" and not _display_available():
+        if render_mode == "human" and not display_available():
             raise ValueError("render_mode='human' needs a display (DISPLAY is not set); use "
                              "render_mode='rgb_array' with MUJOCO_GL=egl or osmesa instead")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -140,9 +138,17 @@ class GaitorPalletEnv(gym.Env):
         self._push_ticks, self._push_force = 0, np.zeros(3)  # an external push in progress
         self._renderer = None
         self._viewer = None
+        self.render_backend: str | None = None  # the OpenGL backend of the renderer, once made
         self._reward_names = {k: f"reward_{k}" for k, _ in config.reward_weights}
         self._ones_per_leg = np.ones(C.NUM_LEGS)
         self._action_size = np.empty(ACTION_DIM)  # scratch: |action|
+
+    def __getstate__(self) -> dict:
+        """Everything but the renderer and the viewer, which hold GL contexts and windows (the
+        scene pickles itself: :meth:`Scene.__getstate__`)."""
+        state = self.__dict__.copy()
+        state.update(_renderer=None, _viewer=None, render_backend=None)
+        return state
 
     # --- spaces ---------------------------------------------------------------------------
 
@@ -344,7 +350,7 @@ class GaitorPalletEnv(gym.Env):
     def render(self) -> np.ndarray | None:
         if self.render_mode == "rgb_array":
             if self._renderer is None:
-                self._renderer = self._make_renderer()
+                self._renderer, self.render_backend = self._make_renderer()
             self._renderer.update_scene(self.scene.data, camera=self.scene.tracking_camera())
             return self._renderer.render()
         if self.render_mode == "human":
@@ -355,14 +361,15 @@ class GaitorPalletEnv(gym.Env):
             self._viewer.sync()
         return None
 
-    def _make_renderer(self) -> mujoco.Renderer:
-        """An offscreen renderer of the configured size; the model's offscreen buffer is
-        enlarged to fit it (it only sizes the framebuffer, nothing the physics reads)."""
+    def _make_renderer(self) -> tuple[object, str]:
+        """An offscreen renderer of the configured size and its backend; the model's offscreen
+        buffer is enlarged to fit it (it only sizes the framebuffer, nothing the physics
+        reads)."""
         width, height = self.config.render_width, self.config.render_height
         buffer = self.scene.model.vis.global_
         buffer.offwidth, buffer.offheight = max(buffer.offwidth, width), \
             max(buffer.offheight, height)
-        return mujoco.Renderer(self.scene.model, height, width)
+        return make_renderer(self.scene.model, height, width)
 
     def _close_renderer(self) -> None:
         if self._renderer is not None:

@@ -44,6 +44,29 @@ class Scene:
         self._rot_flat, self._rot_T = self._rot.reshape(9), self._rot.T
         self.set_terrain(terrain)
 
+    # --- pickling ------------------------------------------------------------------------
+
+    def __getstate__(self) -> dict:
+        """What rebuilds this scene: the config and course (the MjSpec is not picklable and is
+        rebuilt from them), the whole MjData (state, warm starts, warning counters and the
+        quantities derived at the last physics step, which the next tick reads) and the
+        Python-side state kept between ticks."""
+        state = {"config": self.config, "terrain": self.terrain, "data": self.data,
+                 "gains": (self._kp, self._kd), "warnings": self._warnings,
+                 "prev_feet": self._prev_feet}
+        if hasattr(self, "stance_torque"):
+            state["stance_torque"] = self.stance_torque
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        """Recompile the model of ``state``'s config and course and copy its MjData in."""
+        self.__init__(state["config"], state["terrain"])
+        self._set_gains(*state["gains"])
+        mujoco.mj_copyData(self.data, self.model, state["data"])
+        self._warnings, self._prev_feet = state["warnings"], state["prev_feet"]
+        if "stance_torque" in state:
+            self.stance_torque = state["stance_torque"]
+
     def _robot(self, config) -> mujoco.MjSpec:
         spec = build_robot_spec(physics_dt_s=config.physics_dt_s,
                                 kp_nm_per_rad=config.kp_nm_per_rad,
