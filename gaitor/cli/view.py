@@ -9,10 +9,10 @@ the env through :class:`~gaitor_env.dm_env_adapter.GaitorDmEnv`, the controller 
 viewer's policy), else MuJoCo's passive viewer (``--viewer`` chooses). Courses are drawn from
 ``--seed`` as the evaluation draws them (``--terrain FILE.json`` for a fixed one, ``--terrain
 flat`` for flat ground); the command is the gait's evaluation command, at ``--speed`` if
-given. In dm_control's viewer an episode's end stops the run until Backspace restarts it (the
-next course of the seed sequence); the passive viewer starts the next episode itself, in a new
-window where the course changes. Without a display the script says what to do instead and
-exits with code 1.
+given. In dm_control's viewer an episode's end stops the run until Backspace restarts it (on
+a random course, the next one the env draws); the passive viewer starts the next episode
+itself, in a new window where the course changes. Without a display the script says what to
+do instead and exits with code 1.
 """
 
 from __future__ import annotations
