@@ -74,7 +74,8 @@ class GaitorPolicy(Policy):
         self.window = bundle.window
         self.foot_radius = urdf_facts().foot_radius_m
         self.robot = RobotModel()
-        self.runtime = GaitorRuntime(bundle, config.encoder_stages)
+        self.runtime = GaitorRuntime(bundle, config.encoder_stages, config.runtime,
+                                     config.onnx_dir)
         stats = self.runtime.stats
         self.history = StateHistory(self.window, stats["encoder"])
         self.terrain = TerrainHistory(self.window.terrain_history, config.terrain_filter,

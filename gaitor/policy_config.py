@@ -14,6 +14,8 @@ from gaitor_env.config import with_overrides
 
 FootholdSource = Literal["decoded", "nominal"]
 FOOTHOLD_SOURCES: tuple[str, ...] = typing.get_args(FootholdSource)
+Runtime = Literal["numpy", "onnx"]  # what runs the networks (gaitor.runtime.GaitorRuntime)
+RUNTIMES: tuple[str, ...] = typing.get_args(Runtime)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -22,7 +24,8 @@ class GaitorPolicyConfig:
 
     Raises:
         ValueError: for a ``stance_threshold`` outside [0, 1], an unknown ``footholds``
-            source, a negative or non-finite guard setting, or a count below 1.
+            source, a negative or non-finite guard setting, a count below 1, an unknown
+            ``runtime``, or an ``onnx_dir`` without ``runtime="onnx"``.
     """
 
     stance_threshold: float = 0.5  # contact probability above which a foot carries load
@@ -46,6 +49,10 @@ class GaitorPolicyConfig:
     # below the highest sensed terrain within its radius (0 turns this off).
     landing_speed_mps: float = 1.0
     landing_depth_m: float = 0.02
+    # What runs the learned part: "numpy" or "onnx" (onnxruntime, one thread; the onnx extra),
+    # on the ONNX files of scripts/export_onnx.py in onnx_dir, or ("") exported at load.
+    runtime: Runtime = "numpy"
+    onnx_dir: str = ""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.stance_threshold <= 1.0:  # also refuses nan
@@ -62,6 +69,11 @@ class GaitorPolicyConfig:
         if not (self.riser_clearance_m >= 0 and self.riser_lookahead_m > 0):
             raise ValueError(f"riser_clearance_m must be >= 0 and riser_lookahead_m > 0, got "
                              f"{self.riser_clearance_m} and {self.riser_lookahead_m}")
+        if self.runtime not in RUNTIMES:
+            raise ValueError(f"runtime must be one of {RUNTIMES}, got {self.runtime!r}")
+        if self.onnx_dir and self.runtime != "onnx":
+            raise ValueError(f"onnx_dir ({self.onnx_dir!r}) is read only with runtime='onnx', "
+                             f"got runtime={self.runtime!r}")
         if not (self.landing_speed_mps >= 0 and self.landing_depth_m >= 0):
             raise ValueError(f"landing_speed_mps and landing_depth_m must be >= 0, got "
                              f"{self.landing_speed_mps} and {self.landing_depth_m}")
@@ -92,4 +104,4 @@ def _check_finite(value: Any, where: str) -> None:
         raise ValueError(f"{where} must be a finite number, got {value}")
 
 
-__all__ = ["FOOTHOLD_SOURCES", "FootholdSource", "GaitorPolicyConfig"]
+__all__ = ["FOOTHOLD_SOURCES", "RUNTIMES", "FootholdSource", "GaitorPolicyConfig", "Runtime"]

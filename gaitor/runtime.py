@@ -7,18 +7,21 @@ The robot encoder's evaluation is spread over ``encoder_stages`` ticks
 (:class:`gaitor.numpy_mlp.StagedMLP`), the next one starting on the history of the tick after
 the last one ends; z_g is refreshed once per encoder evaluation, half-way through it, and the
 planner's radius for it tabulated round the circle (docs/experiments.md#encoder-stages).
+The networks run on numpy (the default) or on onnxruntime (:mod:`gaitor.onnx_runtime`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 
 import numpy as np
 
 from gaitor.checkpoint import GaitorBundle
 from gaitor.history import StateHistory, TerrainHistory, standardize
 from gaitor.numpy_mlp import StagedMLP, from_torch
+from gaitor.policy_config import RUNTIMES, Runtime
 from gaitor.state import STATE_SLICES
 from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
 
@@ -32,6 +35,35 @@ def decoded_outputs(state_dim: int) -> np.ndarray:
     feet = np.arange(state_dim)[STATE_SLICES["ee"]]
     return np.concatenate([np.arange(state_dim)]
                           + [k * state_dim + feet for k in range(DECODED_STEPS)])
+
+
+@dataclasses.dataclass(frozen=True)
+class RuntimeNetworks:
+    """The networks of a :class:`GaitorRuntime`, each called with a float32 array of its
+    inputs side by side in the last axis (normalised as in training) and giving its outputs."""
+
+    encoder: StagedMLP  # history (N * 62,) -> posterior mean of z_r (10,), over its stages
+    terrain_encoder: Callable[[np.ndarray], np.ndarray]  # X_g (1, N_t * 2) -> z_g (1, 10)
+    decoder: Callable[[np.ndarray], np.ndarray]  # (z_r, z_g, context) -> decoded_outputs
+    foot_decoder: Callable[[np.ndarray], np.ndarray]  # the same -> feet of tick 1 (12,)
+    predictor: Callable[[np.ndarray], np.ndarray]  # (z_r, context) -> logits (M * 4,)
+    planner: Callable[[np.ndarray], np.ndarray]  # (..., (sin, cos, z_g)) -> logits (..., C)
+
+
+def numpy_networks(bundle: GaitorBundle, encoder_stages: int) -> RuntimeNetworks:
+    """The networks of ``bundle`` on numpy (:mod:`gaitor.numpy_mlp`), float32, the robot
+    encoder spread over ``encoder_stages`` ticks, the decoder evaluating only the outputs the
+    policy reads."""
+    vae, c = bundle.vae, bundle.vae.config
+    decoder = from_torch(vae.decoder)
+    # Only the posterior mean is used at deployment.
+    return RuntimeNetworks(
+        encoder=StagedMLP(from_torch(vae.encoder, slice(0, c.latent_dim)), encoder_stages),
+        terrain_encoder=from_torch(vae.terrain_encoder),
+        decoder=decoder.select(decoded_outputs(c.state_dim)),
+        foot_decoder=decoder.select(STATE_SLICES["ee"]),  # the feet of tick 1
+        predictor=from_torch(vae.performance_predictor),
+        planner=from_torch(bundle.planner.net))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,21 +84,34 @@ class GaitorRuntime:
 
     Args:
         bundle: the trained Gaitor.
-        encoder_stages: ticks one evaluation of the robot encoder is spread over.
+        encoder_stages: ticks one evaluation of the robot encoder is spread over (on
+            onnxruntime the encoder runs whole at the last of them).
+        runtime: what runs the networks: "numpy" (:func:`numpy_networks`) or "onnx"
+            (:func:`gaitor.onnx_runtime.onnx_networks`, which needs the ``onnx`` extra).
+        onnx_dir: with "onnx", the folder of ``scripts/export_onnx.py``'s files of this
+            checkpoint; "" exports them from ``bundle`` at construction.
+
+    Raises:
+        ValueError: for an unknown ``runtime``, or ONNX files of other weights.
     """
 
-    def __init__(self, bundle: GaitorBundle, encoder_stages: int):
-        vae, c = bundle.vae, bundle.vae.config
+    def __init__(self, bundle: GaitorBundle, encoder_stages: int, runtime: Runtime = "numpy",
+                 onnx_dir: str = ""):
+        c = bundle.vae.config
         self.model_config = c
         self.dims = bundle.latent_dims  # (d0, d1) of z0, z1 in z_r
-        # Only the posterior mean is used at deployment.
-        self.encoder = StagedMLP(from_torch(vae.encoder, slice(0, c.latent_dim)), encoder_stages)
-        self.terrain_encoder = from_torch(vae.terrain_encoder)
-        decoder = from_torch(vae.decoder)
-        self.decoder = decoder.select(decoded_outputs(c.state_dim))
-        self.foot_decoder = decoder.select(STATE_SLICES["ee"])  # the feet of tick 1
-        self.predictor = from_torch(vae.performance_predictor)
-        self.planner = from_torch(bundle.planner.net)
+        if runtime == "numpy":
+            nets = numpy_networks(bundle, encoder_stages)
+        elif runtime == "onnx":
+            from gaitor.onnx_runtime import onnx_networks
+
+            nets = onnx_networks(bundle, encoder_stages, onnx_dir)
+        else:
+            raise ValueError(f"runtime must be one of {RUNTIMES}, got {runtime!r}")
+        self.networks = nets
+        self.encoder, self.terrain_encoder = nets.encoder, nets.terrain_encoder
+        self.decoder, self.foot_decoder = nets.decoder, nets.foot_decoder
+        self.predictor, self.planner = nets.predictor, nets.planner
         self.bins = bundle.planner.bins.numpy().astype(np.float32)  # (C,) radius bin values
         phases = 2 * np.pi * np.arange(RADIUS_TABLE) / RADIUS_TABLE
         self._table_input = np.zeros((RADIUS_TABLE, 2 + c.terrain_latent_dim),
@@ -178,4 +223,5 @@ class GaitorRuntime:
         return self.foot_decoder(x).reshape(NUM_LEGS, NUM_LEGS, 3)[legs, legs, :2] * std + mean
 
 
-__all__ = ["DECODED_STEPS", "RADIUS_TABLE", "DecodedMotion", "GaitorRuntime", "decoded_outputs"]
+__all__ = ["DECODED_STEPS", "RADIUS_TABLE", "DecodedMotion", "GaitorRuntime", "RuntimeNetworks",
+           "decoded_outputs", "numpy_networks"]

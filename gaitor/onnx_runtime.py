@@ -1,0 +1,173 @@
+"""Gaitor's networks on onnxruntime, behind the calls :class:`gaitor.runtime.GaitorRuntime`
+makes of its numpy networks (``GaitorPolicyConfig(runtime="onnx")``).
+
+Each ONNX model of :mod:`gaitor.onnx_export` runs in its own ``InferenceSession`` on the CPU
+with one intra-op and one inter-op thread. :class:`OnnxNetwork` takes the numpy network's flat
+input (the named inputs side by side) and gives its (selected) outputs; :class:`OnnxStaged`
+stands in for the staged robot encoder (the whole evaluation at its last stage).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from gaitor.checkpoint import GaitorBundle
+from gaitor.onnx_export import onnx_models, read_models, require
+from gaitor.runtime import RuntimeNetworks, decoded_outputs
+from gaitor.state import STATE_SLICES
+
+if TYPE_CHECKING:  # an optional package, imported where it is used
+    import onnxruntime
+
+
+def session(model: bytes) -> onnxruntime.InferenceSession:
+    """An onnxruntime ``InferenceSession`` of the serialised ``model``: CPU, one intra-op and
+    one inter-op thread, sequential execution, all graph optimisations.
+
+    Raises:
+        ImportError: if onnxruntime is missing (it names the pip extra).
+    """
+    ort = require("onnxruntime")
+    options = ort.SessionOptions()
+    options.intra_op_num_threads = 1
+    options.inter_op_num_threads = 1
+    options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+    options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+    return ort.InferenceSession(model, sess_options=options,
+                                providers=["CPUExecutionProvider"])
+
+
+class OnnxNetwork:
+    """A session called like a :class:`~expert.numpy_mlp.NumpyMLP`: ``(..., inputs)`` float32,
+    the session's inputs side by side in the order of its graph, to ``(..., outputs)``.
+
+    Args:
+        session: the model's session.
+        output: the name of the output given.
+        outputs: indices of the output (flattened after the batch axis) to keep (None: all).
+    """
+
+    def __init__(self, session: onnxruntime.InferenceSession, output: str,
+                 outputs: np.ndarray | slice | None = None):
+        self.session = session
+        self._names = [output]
+        self._inputs = [(i.name, tuple(i.shape[1:])) for i in session.get_inputs()]
+        self._sizes = [int(np.prod(tail)) for _, tail in self._inputs]
+        self._outputs = outputs
+        self.inputs = sum(self._sizes)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """The output (..., outputs) float32 for ``x`` (..., inputs)."""
+        x = np.asarray(x, dtype=np.float32)
+        if x.shape[-1] != self.inputs:
+            raise ValueError(f"expected inputs of size {self.inputs} in the last axis, got an "
+                             f"array of shape {x.shape}")
+        rows = x.reshape(-1, self.inputs)
+        feeds, start = {}, 0
+        for (name, tail), size in zip(self._inputs, self._sizes, strict=True):
+            feeds[name] = np.ascontiguousarray(rows[:, start:start + size]).reshape(-1, *tail)
+            start += size
+        out = self.session.run(self._names, feeds)[0].reshape(len(rows), -1)
+        if self._outputs is not None:
+            out = out[:, self._outputs]
+        return out.reshape(*x.shape[:-1], out.shape[-1])
+
+
+class OnnxPlanner(OnnxNetwork):
+    """The planner's session called with the numpy planner's input (..., 2 + z_g):
+    (sin phi, cos phi, z_g), of which phi = atan2(sin, cos) [rad] is the model's ``phase``;
+    gives the logits (..., C)."""
+
+    def __init__(self, session: onnxruntime.InferenceSession):
+        super().__init__(session, "logits")
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=np.float32)
+        if x.shape[-1] != self.inputs + 1:
+            raise ValueError(f"expected (sin, cos, z_g) of size {self.inputs + 1} in the last "
+                             f"axis, got an array of shape {x.shape}")
+        rows = x.reshape(-1, x.shape[-1])
+        feeds = {"phase": np.arctan2(rows[:, 0], rows[:, 1]).astype(np.float32),
+                 "z_g": np.ascontiguousarray(rows[:, 2:])}
+        return self.session.run(self._names, feeds)[0].reshape(*x.shape[:-1], -1)
+
+
+class OnnxStaged:
+    """The robot encoder's session with :class:`gaitor.numpy_mlp.StagedMLP`'s calls: ``start``
+    freezes the input, the ``stages``-th ``step`` evaluates it whole and returns the output
+    (the earlier ones return None), so the output arrives at the tick the staged numpy
+    encoder's does.
+
+    Raises:
+        ValueError: if ``stages`` is not a positive int.
+    """
+
+    def __init__(self, network: OnnxNetwork, stages: int):
+        if not isinstance(stages, int) or stages < 1:
+            raise ValueError(f"stages must be a positive int, got {stages!r}")
+        self.network, self.stages = network, stages
+        self._x: np.ndarray | None = None
+        self._stage = 0
+
+    @property
+    def busy(self) -> bool:
+        """Whether an evaluation was started and has steps left."""
+        return self._x is not None
+
+    def reset(self) -> None:
+        """Drop an evaluation in progress."""
+        self._x, self._stage = None, 0
+
+    def start(self, x: np.ndarray) -> None:
+        """Freeze the input ``x`` (any shape with the network's input size)."""
+        self._x, self._stage = np.asarray(x, dtype=np.float32).reshape(-1), 0
+
+    def step(self) -> np.ndarray | None:
+        """The output (outputs,) at the last stage, else None.
+
+        Raises:
+            RuntimeError: if no evaluation was started.
+        """
+        if self._x is None:
+            raise RuntimeError("OnnxStaged.step() before start()")
+        self._stage += 1
+        if self._stage < self.stages:
+            return None
+        x, self._x = self._x, None
+        return self.network(x)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """The whole evaluation at once: (outputs,) for the input ``x``."""
+        self.start(x)
+        self._stage = self.stages - 1
+        return self.step()
+
+
+def onnx_sessions(bundle: GaitorBundle, onnx_dir: str | Path = "") -> dict:
+    """A session per network: of the files in ``onnx_dir`` (:func:`gaitor.onnx_export.
+    read_models`), or, for ``""``, of the models exported from ``bundle`` in memory."""
+    models = read_models(onnx_dir, bundle) if str(onnx_dir) else onnx_models(bundle)
+    return {name: session(model) for name, model in models.items()}
+
+
+def onnx_networks(bundle: GaitorBundle, encoder_stages: int,
+                  onnx_dir: str | Path = "") -> RuntimeNetworks:
+    """The runtime's networks on onnxruntime (the ONNX files in ``onnx_dir``, or exported from
+    ``bundle`` at once for ``""``), with the numpy networks' inputs and outputs."""
+    s = onnx_sessions(bundle, onnx_dir)
+    c = bundle.vae.config
+    feet_of_the_next_state = np.arange(c.state_dim)[STATE_SLICES["ee"]]
+    return RuntimeNetworks(
+        encoder=OnnxStaged(OnnxNetwork(s["robot_encoder"], "z_r_mean"), encoder_stages),
+        terrain_encoder=OnnxNetwork(s["terrain_encoder"], "z_g"),
+        decoder=OnnxNetwork(s["decoder"], "states", decoded_outputs(c.state_dim)),
+        foot_decoder=OnnxNetwork(s["decoder"], "states", feet_of_the_next_state),
+        predictor=OnnxNetwork(s["performance_predictor"], "contact_logits"),
+        planner=OnnxPlanner(s["planner"]))
+
+
+__all__ = ["OnnxNetwork", "OnnxPlanner", "OnnxStaged", "onnx_networks", "onnx_sessions",
+           "session"]
