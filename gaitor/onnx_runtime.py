@@ -4,7 +4,8 @@ makes of its numpy networks (``GaitorPolicyConfig(runtime="onnx")``).
 Each ONNX model of :mod:`gaitor.onnx_export` runs in its own ``InferenceSession`` on the CPU
 with one intra-op and one inter-op thread. :class:`OnnxNetwork` takes the numpy network's flat
 input (the named inputs side by side) and gives its (selected) outputs; :class:`OnnxStaged`
-stands in for the staged robot encoder (the whole evaluation at its last stage).
+stands in for the staged robot encoder (the whole evaluation at its last stage), and
+:func:`selected_outputs` trims the decoder to the outputs the policy reads.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from gaitor.checkpoint import GaitorBundle
-from gaitor.onnx_export import onnx_models, read_models, require
+from gaitor.onnx_export import NETWORKS, onnx_models, read_models, require
 from gaitor.runtime import RuntimeNetworks, decoded_outputs
 from gaitor.state import STATE_SLICES
 
@@ -42,21 +43,15 @@ def session(model: bytes) -> onnxruntime.InferenceSession:
 
 class OnnxNetwork:
     """A session called like a :class:`~expert.numpy_mlp.NumpyMLP`: ``(..., inputs)`` float32,
-    the session's inputs side by side in the order of its graph, to ``(..., outputs)``.
-
-    Args:
-        session: the model's session.
-        output: the name of the output given.
-        outputs: indices of the output (flattened after the batch axis) to keep (None: all).
+    the session's inputs side by side in the order of its graph, to ``(..., outputs)``, the
+    output ``output`` flattened after the batch axis.
     """
 
-    def __init__(self, session: onnxruntime.InferenceSession, output: str,
-                 outputs: np.ndarray | slice | None = None):
+    def __init__(self, session: onnxruntime.InferenceSession, output: str):
         self.session = session
         self._names = [output]
         self._inputs = [(i.name, tuple(i.shape[1:])) for i in session.get_inputs()]
         self._sizes = [int(np.prod(tail)) for _, tail in self._inputs]
-        self._outputs = outputs
         self.inputs = sum(self._sizes)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
@@ -70,10 +65,8 @@ class OnnxNetwork:
         for (name, tail), size in zip(self._inputs, self._sizes, strict=True):
             feeds[name] = np.ascontiguousarray(rows[:, start:start + size]).reshape(-1, *tail)
             start += size
-        out = self.session.run(self._names, feeds)[0].reshape(len(rows), -1)
-        if self._outputs is not None:
-            out = out[:, self._outputs]
-        return out.reshape(*x.shape[:-1], out.shape[-1])
+        out = self.session.run(self._names, feeds)[0]
+        return out.reshape(*x.shape[:-1], -1)
 
 
 class OnnxPlanner(OnnxNetwork):
@@ -146,6 +139,46 @@ class OnnxStaged:
         return self.step()
 
 
+def selected_outputs(model: bytes, output: str, outputs: np.ndarray) -> bytes:
+    """``model`` with only the entries ``outputs`` (indices into the flattened ``output``
+    after the batch axis) of its output ``output``, which becomes (batch, len(outputs)): the
+    last ``Gemm`` keeps only their rows, as the numpy runtime's ``NumpyMLP.select`` does
+    (the decoder's rest of the horizon is not evaluated).
+
+    Raises:
+        ValueError: if ``output`` is not a ``Reshape`` of a ``Gemm`` with ``transB=1`` and
+            constant weights (the graph ``torch.onnx.export`` writes for a ``view`` of a
+            ``Linear``).
+    """
+    onnx = require("onnx")
+    from onnx import numpy_helper
+
+    m = onnx.load_from_string(model)
+    nodes = {out: node for node in m.graph.node for out in node.output}
+    reshape = nodes.get(output)
+    gemm = nodes.get(reshape.input[0]) if reshape is not None else None
+    weights = {i.name: i for i in m.graph.initializer}
+    if (reshape is None or reshape.op_type != "Reshape" or gemm is None
+            or gemm.op_type != "Gemm" or not set(gemm.input[1:]) <= set(weights)
+            or {a.name: a.i for a in gemm.attribute}.get("transB") != 1):
+        raise ValueError(f"{output!r} is not the Reshape of a Linear's Gemm (transB=1) in "
+                         f"{m.graph.name!r}: expected a model of gaitor.onnx_export")
+    for name in gemm.input[1:]:  # weight (out, in) and bias (out,): keep the rows
+        kept = numpy_helper.to_array(weights[name])[outputs]
+        weights[name].CopyFrom(numpy_helper.from_array(np.ascontiguousarray(kept), name))
+    gemm.output[0] = output
+    m.graph.node.remove(reshape)
+    shape = nodes.get(reshape.input[1])  # the reshape's shape, a Constant of its own
+    if shape is not None and not any(reshape.input[1] in n.input for n in m.graph.node):
+        m.graph.node.remove(shape)
+    value = next(v for v in m.graph.output if v.name == output)
+    dims = value.type.tensor_type.shape.dim
+    while len(dims) > 2:
+        dims.pop()
+    dims[1].dim_value = len(outputs)
+    return m.SerializeToString()
+
+
 def onnx_sessions(bundle: GaitorBundle, onnx_dir: str | Path = "") -> dict:
     """A session per network: of the files in ``onnx_dir`` (:func:`gaitor.onnx_export.
     read_models`), or, for ``""``, of the models exported from ``bundle`` in memory."""
@@ -156,15 +189,21 @@ def onnx_sessions(bundle: GaitorBundle, onnx_dir: str | Path = "") -> dict:
 def onnx_networks(bundle: GaitorBundle, encoder_stages: int,
                   onnx_dir: str | Path = "") -> RuntimeNetworks:
     """The runtime's networks on onnxruntime (the ONNX files in ``onnx_dir``, or exported from
-    ``bundle`` at once for ``""``), with the numpy networks' inputs and outputs."""
-    s = onnx_sessions(bundle, onnx_dir)
+    ``bundle`` at once for ``""``), with the numpy networks' inputs and outputs; the decoder
+    in two sessions, each with the outputs of its numpy counterpart only
+    (:func:`selected_outputs`)."""
+    models = read_models(onnx_dir, bundle) if str(onnx_dir) else onnx_models(bundle)
+    s = {name: session(models[name]) for name in NETWORKS if name != "decoder"}
     c = bundle.vae.config
-    feet_of_the_next_state = np.arange(c.state_dim)[STATE_SLICES["ee"]]
+    decoder = models["decoder"]
+    decoders = {name: session(selected_outputs(decoder, "states", outputs)) for name, outputs in
+                (("decoded", decoded_outputs(c.state_dim)),
+                 ("feet", np.arange(c.state_dim)[STATE_SLICES["ee"]]))}  # of the next state
     return RuntimeNetworks(
         encoder=OnnxStaged(OnnxNetwork(s["robot_encoder"], "z_r_mean"), encoder_stages),
         terrain_encoder=OnnxNetwork(s["terrain_encoder"], "z_g"),
-        decoder=OnnxNetwork(s["decoder"], "states", decoded_outputs(c.state_dim)),
-        foot_decoder=OnnxNetwork(s["decoder"], "states", feet_of_the_next_state),
+        decoder=OnnxNetwork(decoders["decoded"], "states"),
+        foot_decoder=OnnxNetwork(decoders["feet"], "states"),
         predictor=OnnxNetwork(s["performance_predictor"], "contact_logits"),
         planner=OnnxPlanner(s["planner"]))
 
