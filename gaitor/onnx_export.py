@@ -38,7 +38,7 @@ from torch import nn
 from gaitor.checkpoint import GaitorBundle
 from gaitor_env.io import atomic_path, atomic_write_text
 
-ONNX_OPSET = 17  # ONNX 1.12's operator set: run by every onnxruntime since 1.12
+ONNX_OPSET = 17  # ONNX 1.12's operator set, run by the onnx extra's onnxruntime >= 1.18
 MANIFEST = "gaitor_onnx.json"
 ONNX_FORMAT = "gaitor.onnx/1"
 NETWORKS = ("robot_encoder", "terrain_encoder", "decoder", "performance_predictor", "planner")
