@@ -62,7 +62,7 @@ def record_inputs(bundle: GaitorBundle, ticks: int, seed: int,
     return {name: np.asarray(x, dtype=np.float32) for name, x in rows.items()}
 
 
-def _numpy_planner(bundle: GaitorBundle):  # noqa: ANN202
+def _numpy_planner(bundle: GaitorBundle):
     """(logits, radius) of the planner on numpy for one (sin, cos, z_g) input."""
     net, bins = from_torch(bundle.planner.net), bundle.planner.bins.numpy().astype(np.float32)
 

@@ -69,14 +69,14 @@ class GaitorPolicyConfig:
         if not (self.riser_clearance_m >= 0 and self.riser_lookahead_m > 0):
             raise ValueError(f"riser_clearance_m must be >= 0 and riser_lookahead_m > 0, got "
                              f"{self.riser_clearance_m} and {self.riser_lookahead_m}")
+        if not (self.landing_speed_mps >= 0 and self.landing_depth_m >= 0):
+            raise ValueError(f"landing_speed_mps and landing_depth_m must be >= 0, got "
+                             f"{self.landing_speed_mps} and {self.landing_depth_m}")
         if self.runtime not in RUNTIMES:
             raise ValueError(f"runtime must be one of {RUNTIMES}, got {self.runtime!r}")
         if self.onnx_dir and self.runtime != "onnx":
             raise ValueError(f"onnx_dir ({self.onnx_dir!r}) is read only with runtime='onnx', "
                              f"got runtime={self.runtime!r}")
-        if not (self.landing_speed_mps >= 0 and self.landing_depth_m >= 0):
-            raise ValueError(f"landing_speed_mps and landing_depth_m must be >= 0, got "
-                             f"{self.landing_speed_mps} and {self.landing_depth_m}")
 
     def with_overrides(self, overrides: dict[str, Any]) -> GaitorPolicyConfig:
         """A copy with ``overrides`` (plain values, e.g. parsed JSON) in place of the fields

@@ -42,7 +42,9 @@ class RuntimeNetworks:
     """The networks of a :class:`GaitorRuntime`, each called with a float32 array of its
     inputs side by side in the last axis (normalised as in training) and giving its outputs."""
 
-    encoder: StagedMLP  # history (N * 62,) -> posterior mean of z_r (10,), over its stages
+    # history (N * 62,) -> posterior mean of z_r (10,) over its stages (or a stand-in with
+    # the same calls, gaitor.onnx_runtime.OnnxStaged)
+    encoder: StagedMLP
     terrain_encoder: Callable[[np.ndarray], np.ndarray]  # X_g (1, N_t * 2) -> z_g (1, 10)
     decoder: Callable[[np.ndarray], np.ndarray]  # (z_r, z_g, context) -> decoded_outputs
     foot_decoder: Callable[[np.ndarray], np.ndarray]  # the same -> feet of tick 1 (12,)

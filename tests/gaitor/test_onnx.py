@@ -62,7 +62,8 @@ def inputs(bundle):
 
 def test_onnxruntime_matches_numpy_on_recorded_inputs(bundle, sessions, inputs):
     """Each network's outputs on onnxruntime are the numpy runtime's within 1e-5 on inputs of
-    a closed-loop run; the raw logits (magnitude ~25) within 1e-6 of their largest."""
+    a closed-loop run; the raw logits (magnitude ~25) within 2e-6 of their largest (float32
+    sums in another order; docs/deployment.md#measured)."""
     assert {k: v.shape[0] for k, v in inputs.items()} == dict.fromkeys(NETWORKS, 200)
     assert np.ptp(inputs["decoder"], axis=0).max() > 1.0  # the inputs do vary
     diff = max_differences(bundle, inputs, sessions)
@@ -73,7 +74,7 @@ def test_onnxruntime_matches_numpy_on_recorded_inputs(bundle, sessions, inputs):
     planner = from_torch(bundle.planner.net)
     for name, net in (("performance_predictor", predictor), ("planner", planner)):
         scale = np.abs(net(inputs[name])).max()
-        assert scale > 1.0 and diff[name] <= 1e-6 * scale, (name, diff[name], scale)
+        assert scale > 1.0 and diff[name] <= 2e-6 * scale, (name, diff[name], scale)
 
 
 def test_export_writes_the_models_and_their_manifest(bundle, exported):
@@ -163,14 +164,14 @@ def _actions(policy, ticks):
 
 
 def test_gaitor_on_onnxruntime_acts_as_on_numpy(bundle, exported):
-    """From the exported files, the actions of 100 ticks on the demo course are numpy's within
-    float32 rounding carried through the loop (the numpy default is untouched)."""
+    """From the exported files, the actions (about 1 in magnitude) of 100 ticks on the demo
+    course are numpy's within float32 rounding carried through the loop."""
     onnx_policy = GaitorPolicy(bundle, GaitorPolicyConfig(runtime="onnx",
                                                           onnx_dir=str(exported[0])))
     assert isinstance(onnx_policy.runtime.decoder, OnnxNetwork)
     numpy_actions = _actions(GaitorPolicy(bundle), 100)
     diff = np.abs(_actions(onnx_policy, 100) - numpy_actions)
-    assert np.isfinite(diff).all() and diff.max() < 1e-3 * np.abs(numpy_actions).max()
+    assert np.isfinite(diff).all() and diff.max() < 1e-4
 
 
 def test_a_missing_package_names_the_extra(monkeypatch):
