@@ -3,13 +3,14 @@ makes of its numpy networks (``GaitorPolicyConfig(runtime="onnx")``).
 
 Each ONNX model of :mod:`gaitor.onnx_export` runs in its own ``InferenceSession`` on the CPU
 with one intra-op and one inter-op thread. :class:`OnnxNetwork` takes the numpy network's flat
-input (the named inputs side by side) and gives its (selected) outputs; :class:`OnnxStaged`
+input (the named inputs side by side) and gives its outputs; :class:`OnnxStaged`
 stands in for the staged robot encoder (the whole evaluation at its last stage), and
 :func:`selected_outputs` trims the decoder to the outputs the policy reads.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -41,18 +42,67 @@ def session(model: bytes) -> onnxruntime.InferenceSession:
                                 providers=["CPUExecutionProvider"])
 
 
+@dataclasses.dataclass
+class _Bound:
+    """Buffers bound to a session for one number of rows: its inputs, views of one block, and
+    its output (onnxruntime reads and writes them in place)."""
+
+    block: np.ndarray  # (rows * inputs,) float32, the inputs one after the other
+    inputs: list[np.ndarray]  # per input (rows, *its shape), views of block
+    output: np.ndarray  # (rows, *the output's shape) float32
+    binding: object  # the session's IOBinding of them
+
+
 class OnnxNetwork:
     """A session called like a :class:`~expert.numpy_mlp.NumpyMLP`: ``(..., inputs)`` float32,
     the session's inputs side by side in the order of its graph, to ``(..., outputs)``, the
-    output ``output`` flattened after the batch axis.
+    output ``output`` flattened after the batch axis (a new array).
+
+    The inputs are copied into buffers bound to the session once per number of rows (an
+    ``IOBinding``: no arrays are made per call).
+
+    Raises:
+        ValueError: if a size after the batch axis of an input or of ``output`` is not fixed.
     """
 
     def __init__(self, session: onnxruntime.InferenceSession, output: str):
-        self.session = session
-        self._names = [output]
-        self._inputs = [(i.name, tuple(i.shape[1:])) for i in session.get_inputs()]
+        self.session, self.output = session, output
+        shapes = {v.name: tuple(v.shape[1:]) for v in (*session.get_inputs(),
+                                                       *session.get_outputs())}
+        if not all(isinstance(d, int) for shape in shapes.values() for d in shape):
+            raise ValueError(f"expected fixed sizes after the batch axis, got {shapes}")
+        self._inputs = [(i.name, shapes[i.name]) for i in session.get_inputs()]
         self._sizes = [int(np.prod(tail)) for _, tail in self._inputs]
-        self.inputs = sum(self._sizes)
+        self._output_shape = shapes[output]
+        self._block = sum(self._sizes)
+        self.inputs = self._block  # the size of the call's input's last axis
+        self._bound: dict[int, _Bound] = {}
+
+    def _bind(self, rows: int) -> _Bound:
+        """The buffers of ``rows`` rows, bound at their first use."""
+        if rows not in self._bound:
+            ort = require("onnxruntime")
+            block = np.zeros(rows * self._block, dtype=np.float32)
+            binding = self.session.io_binding()
+            inputs, start = [], 0
+            for (name, tail), size in zip(self._inputs, self._sizes, strict=True):
+                inputs.append(block[rows * start:rows * (start + size)].reshape(rows, *tail))
+                binding.bind_ortvalue_input(name, ort.OrtValue.ortvalue_from_numpy(inputs[-1]))
+                start += size
+            output = np.zeros((rows, *self._output_shape), dtype=np.float32)
+            binding.bind_ortvalue_output(self.output, ort.OrtValue.ortvalue_from_numpy(output))
+            self._bound[rows] = _Bound(block, inputs, output, binding)
+        return self._bound[rows]
+
+    def _fill(self, bound: _Bound, rows: np.ndarray) -> None:
+        """Copy the flat inputs ``rows`` (rows, inputs) into the bound buffers."""
+        if len(rows) == 1:  # the block's layout is the row's
+            bound.block[:] = rows[0]
+            return
+        start = 0
+        for buffer, size in zip(bound.inputs, self._sizes, strict=True):
+            buffer.reshape(len(rows), size)[:] = rows[:, start:start + size]
+            start += size
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """The output (..., outputs) float32 for ``x`` (..., inputs)."""
@@ -61,12 +111,10 @@ class OnnxNetwork:
             raise ValueError(f"expected inputs of size {self.inputs} in the last axis, got an "
                              f"array of shape {x.shape}")
         rows = x.reshape(-1, self.inputs)
-        feeds, start = {}, 0
-        for (name, tail), size in zip(self._inputs, self._sizes, strict=True):
-            feeds[name] = np.ascontiguousarray(rows[:, start:start + size]).reshape(-1, *tail)
-            start += size
-        out = self.session.run(self._names, feeds)[0]
-        return out.reshape(*x.shape[:-1], -1)
+        bound = self._bind(len(rows))
+        self._fill(bound, rows)
+        self.session.run_with_iobinding(bound.binding)
+        return bound.output.reshape(*x.shape[:-1], -1).copy()
 
 
 class OnnxPlanner(OnnxNetwork):
@@ -76,16 +124,12 @@ class OnnxPlanner(OnnxNetwork):
 
     def __init__(self, session: onnxruntime.InferenceSession):
         super().__init__(session, "logits")
+        self.inputs += 1  # sin, cos for the phase
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        x = np.asarray(x, dtype=np.float32)
-        if x.shape[-1] != self.inputs + 1:
-            raise ValueError(f"expected (sin, cos, z_g) of size {self.inputs + 1} in the last "
-                             f"axis, got an array of shape {x.shape}")
-        rows = x.reshape(-1, x.shape[-1])
-        feeds = {"phase": np.arctan2(rows[:, 0], rows[:, 1]).astype(np.float32),
-                 "z_g": np.ascontiguousarray(rows[:, 2:])}
-        return self.session.run(self._names, feeds)[0].reshape(*x.shape[:-1], -1)
+    def _fill(self, bound: _Bound, rows: np.ndarray) -> None:
+        phase, z_g = bound.inputs
+        np.arctan2(rows[:, 0], rows[:, 1], out=phase)
+        z_g[:] = rows[:, 2:]
 
 
 class OnnxStaged:

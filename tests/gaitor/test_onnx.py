@@ -29,7 +29,13 @@ from gaitor.onnx_export import (  # noqa: E402
     read_models,
     require,
 )
-from gaitor.onnx_runtime import OnnxNetwork, OnnxStaged, selected_outputs, session  # noqa: E402
+from gaitor.onnx_runtime import (  # noqa: E402
+    OnnxNetwork,
+    OnnxPlanner,
+    OnnxStaged,
+    selected_outputs,
+    session,
+)
 from gaitor.policy import DEFAULT_WEIGHTS, GaitorPolicy, GaitorPolicyConfig  # noqa: E402
 from gaitor.runtime import GaitorRuntime, decoded_outputs  # noqa: E402
 from gaitor_env.gaits import GAIT_TABLE  # noqa: E402
@@ -126,6 +132,21 @@ def test_selected_outputs_are_the_whole_decoder_s(bundle, inputs):
     np.testing.assert_allclose(part(x), whole(x)[:, keep], rtol=0, atol=1e-6)
     with pytest.raises(ValueError, match="is not the Reshape of a Linear's Gemm"):
         selected_outputs(onnx_models(bundle)["planner"], "logits", keep)
+
+
+def test_the_bound_buffers_give_new_outputs_for_any_rows(sessions, inputs):
+    """Outputs are new arrays (a later call leaves them be); one row or several, the same
+    numbers; the planner's (sin, cos, z_g) rows as one at a time."""
+    for net, x in ((OnnxNetwork(sessions["decoder"], "states"), inputs["decoder"][:5]),
+                   (OnnxPlanner(sessions["planner"]), inputs["planner"][:64])):
+        first = net(x[0])
+        kept = first.copy()
+        rows = np.stack([net(row) for row in x])
+        np.testing.assert_array_equal(first, kept)
+        np.testing.assert_allclose(net(x), rows, rtol=0, atol=1e-5)
+        assert net(x).shape == rows.shape and not np.shares_memory(net(x), net(x))
+        with pytest.raises(ValueError, match=f"expected inputs of size {x.shape[1]}"):
+            net(x[:, 1:])
 
 
 def test_the_staged_stand_in_gives_the_output_at_the_numpy_encoder_s_tick(bundle, sessions,
