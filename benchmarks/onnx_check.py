@@ -61,8 +61,10 @@ def main() -> None:
     a, b = runs["numpy"][1], runs["onnx"][1]
     n = min(len(a), len(b))
     diff = np.abs(a[:n] - b[:n]).max(axis=1)
+    apart = np.flatnonzero(diff > 1e-3)
     print(f"actions onnx vs numpy over {n} common ticks: equal {bool((diff == 0).all())}   "
-          f"max |difference| {diff.max():.3e}   first 400 ticks {diff[:400].max():.3e}")
+          f"max |difference| {diff.max():.3e}   first 400 ticks {diff[:400].max():.3e}   "
+          f"first tick over 1e-3: {apart[0] if len(apart) else 'none'}")
 
 
 if __name__ == "__main__":
