@@ -28,6 +28,7 @@ from expert.kinematics import RobotModel
 from expert.legs import LegStates
 from expert.measured import Measured
 from expert.rl_footstep import PlannerName, planner_by_name
+from expert.slip import SlipConfig, SlipDetector
 from expert.swing import SwingConfig
 from expert.velocity_correction import VelocityCorrection
 from expert.wbc import WBCConfig, WholeBodyController
@@ -59,6 +60,7 @@ class ExpertConfig:
     velocity_integral_leak_s: float = 10.0
     max_velocity_correction_mps: float = 0.2
     max_qp_failures: int = 40  # infeasible QPs in a row (0.1 s) before the controller gives up
+    slip: SlipConfig = SlipConfig()  # slipping stance feet -> a smaller friction pyramid
     wbc: WBCConfig = WBCConfig()
     base: BaseMotionConfig = BaseMotionConfig()
     swing: SwingConfig = SwingConfig()
@@ -114,6 +116,7 @@ class ExpertController(Policy):
         self._motion = WBCReferenceBuilder(self.robot, c.base, c.start_delay_s, c.unload_s,
                                            c.wbc, self.foot_radius)
         self._guard = GuardedWBC(self.wbc, c.max_qp_failures)
+        self.slip = SlipDetector(c.slip)
 
     @property
     def planner(self) -> FootstepPlanner:
@@ -136,11 +139,14 @@ class ExpertController(Policy):
         command = self._velocity.corrected(command, measured.robot.base_lin_vel,
                                            active=self._timer.stepping)
         timing = self._timer.advance(command[4], self._legs.waits_for_late_foot)
+        self.slip.update(measured.feet, measured.contact & self._legs.stance)
         lifted = self._legs.update(timing, measured.contact, measured.feet)
         if self._footholds.tick(lifted):
             state = self._motion.footstep_state(measured, timing)
             self._footholds.replan(state, command, self._maps.get(obs), self._legs)
-        motion = self._motion.update(measured, command, timing, self._legs)
+        motion = self._motion.update(
+            measured, command, timing, self._legs,
+            self.slip.friction_coefficient(timing.gait.friction_coefficient))
         q_des, qd_des, tau, failed = self._guard.command(measured.dyn, motion.reference,
                                                          measured.robot.joint_pos)
         self.last_tick = self._record(timing, motion, (q_des, qd_des, tau, failed))
@@ -154,6 +160,7 @@ class ExpertController(Policy):
         self._footholds.reset()
         self._motion.reset(measured.robot, measured.yaw, measured.feet)
         self._velocity.reset()
+        self.slip.reset()
         self._started = True
 
     def _record(self, timing: GaitTiming, motion: PlannedMotion,

@@ -68,9 +68,10 @@ class WBCReferenceBuilder:
                              self.sway[1], self.sway[0])
 
     def update(self, measured: Measured, command: np.ndarray, timing: GaitTiming,
-               legs: LegStates) -> PlannedMotion:
+               legs: LegStates, friction_coefficient: float | None = None) -> PlannedMotion:
         """Plan this tick's motion for the (5,) ``command``, the gait ``timing`` and the
-        legs' swing/stance state."""
+        legs' swing/stance state; the WBC's friction pyramid uses ``friction_coefficient``
+        (None: the gait's)."""
         feet_ref, feet_vel, feet_acc = legs.reference(measured.feet)
         stance = legs.stance
         base = self._base(measured, command, timing, legs.footholds, stance)
@@ -83,7 +84,9 @@ class WBCReferenceBuilder:
                            foot_acc=feet_acc, joint_pos=self.joint_pos,
                            max_normal_force=self._caps(stance, timing),
                            com_xy_stiff=gait.name == "crawl",
-                           friction_coefficient=gait.friction_coefficient)
+                           friction_coefficient=(gait.friction_coefficient
+                                                 if friction_coefficient is None
+                                                 else friction_coefficient))
         return PlannedMotion(reference=ref, foothold_pitch=base.foothold_pitch)
 
     def _caps(self, stance: np.ndarray, timing: GaitTiming) -> np.ndarray | None:
