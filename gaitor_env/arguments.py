@@ -10,8 +10,13 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 from collections.abc import Callable
 from pathlib import Path
+
+from gaitor_env.parallel import LOCAL_RAY, require_ray
+
+_RAY_ADDRESS = re.compile(r"(ray://)?[A-Za-z0-9_.\-]+:[0-9]{1,5}|auto|" + LOCAL_RAY)
 
 
 def _float(text: str) -> float:
@@ -93,6 +98,38 @@ def check_workers(parser: argparse.ArgumentParser, workers: int, force: bool) ->
                      "--force-workers to start more")
 
 
+def ray_address(text: str) -> str:
+    """``--ray ADDRESS``: a running Ray cluster's ``host:port`` (``ray start --head`` prints
+    it), ``ray://host:port`` (Ray Client), ``auto`` (the cluster this machine is part of) or
+    ``local`` (a Ray instance started for the run)."""
+    if not _RAY_ADDRESS.fullmatch(text):
+        raise argparse.ArgumentTypeError(
+            f"must be a Ray cluster address such as 10.0.0.1:6379, ray://head:10001, auto or "
+            f"{LOCAL_RAY}, got {text!r}")
+    return text
+
+
+def add_ray_option(parser: argparse.ArgumentParser) -> None:
+    """``--ray [ADDRESS]``: run on Ray (``args.ray``: the address, :data:`LOCAL_RAY` without
+    one, None without the option: the local pool)."""
+    parser.add_argument("--ray", nargs="?", const=LOCAL_RAY, default=None, type=ray_address,
+                        metavar="ADDRESS",
+                        help="run the episodes as Ray tasks: without ADDRESS on a Ray instance "
+                             "started here with --workers CPUs, with ADDRESS (host:port of "
+                             "`ray start --head`, or auto) on that cluster; docs/cluster.md")
+
+
+def check_ray(parser: argparse.ArgumentParser, address: str | None) -> None:
+    """Refuse (exit 2) ``--ray`` where Ray is not installed, naming the command that
+    installs it."""
+    if address is None:
+        return
+    try:
+        require_ray()
+    except ImportError as err:
+        parser.error(f"argument --ray: {err}")
+
+
 def output_path(text: str) -> Path:
     """A file to write: not a directory, an existing file writable, and its folder either
     a writable directory or creatable (its nearest existing ancestor a writable directory)."""
@@ -131,5 +168,6 @@ def _check_creatable(folder: Path, text: str) -> None:
                                          "is not writable")
 
 
-__all__ = ["check_workers", "finite_float", "float_in", "max_workers", "non_negative_int",
-           "output_dir", "output_path", "positive_float", "positive_int", "worker_count"]
+__all__ = ["add_ray_option", "check_ray", "check_workers", "finite_float", "float_in",
+           "max_workers", "non_negative_int", "output_dir", "output_path", "positive_float",
+           "positive_int", "ray_address", "worker_count"]

@@ -11,10 +11,8 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import math
-import multiprocessing
-import os
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
@@ -22,6 +20,11 @@ import numpy as np
 
 from gaitor_env import metrics
 from gaitor_env.constants import CONTROL_DT_S, ENV_ID
+from gaitor_env.parallel import (
+    Executor,
+    open_executor,
+    single_threaded_children,  # noqa: F401 (its old home)
+)
 from gaitor_env.policy import TickRecord, last_tick
 from gaitor_env.rotations import quat_to_matrix
 from gaitor_env.terrain import TerrainSpec
@@ -154,41 +157,27 @@ def _worker(args) -> list[EpisodeResult]:
 
 def evaluate(make_policy: Callable[[], Any], seeds, *, env_kwargs: dict | None = None,
              terrain=None, command=None, max_seconds: float | None = None,
-             workers: int = 1) -> list[EpisodeResult]:
-    """Evaluate a fresh policy from ``make_policy`` (picklable) over ``seeds``, in parallel."""
+             workers: int = 1, executor: Executor | None = None) -> list[EpisodeResult]:
+    """Evaluate a fresh policy from ``make_policy`` (picklable) over ``seeds``, in parallel:
+    on ``executor`` (e.g. Ray, see :mod:`gaitor_env.parallel`), else ``workers`` local
+    processes. The results, in seed order, are the same on every executor."""
     results = map_seeds(lambda part: (make_policy, part, env_kwargs or {}, terrain, command,
-                                      max_seconds), _worker, seeds, workers)
+                                      max_seconds), _worker, seeds, workers, executor)
     return sorted(results, key=lambda r: r.seed)
 
 
 def map_seeds(make_job: Callable[[list], Any], worker: Callable[[Any], list], seeds,
-              workers: int) -> list:
-    """Split ``seeds`` over ``workers`` processes (spawned, one BLAS thread each): each runs
-    ``worker(make_job(its seeds))``, which returns a list; the lists are concatenated."""
+              workers: int, executor: Executor | None = None) -> list:
+    """Deal ``seeds`` into parts (:meth:`Executor.split`: one per worker process, round
+    robin; on Ray one per seed) and run ``worker(make_job(part))``, which returns a list, for
+    each part on ``executor``, else on ``workers`` spawned processes (one BLAS thread each);
+    the lists are concatenated in the parts' order."""
     seeds = list(seeds)
-    workers = max(1, min(workers, len(seeds)))
-    jobs = [make_job(seeds[i::workers]) for i in range(workers)]
-    if workers == 1:
-        return list(worker(jobs[0]))
-    with single_threaded_children(), multiprocessing.get_context("spawn").Pool(workers) as pool:
-        return [r for part in pool.map(worker, jobs) for r in part]
-
-
-@contextlib.contextmanager
-def single_threaded_children() -> Iterator[None]:
-    """Worker processes started inside get one BLAS/OpenMP thread each: with as many workers
-    as cores, more threads only fight over them (a single-row matrix product slows 4x)."""
-    names = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-    saved = {n: os.environ.get(n) for n in names}
-    os.environ.update({n: "1" for n in names})
-    try:
-        yield
-    finally:
-        for n, v in saved.items():
-            if v is None:
-                os.environ.pop(n, None)
-            else:
-                os.environ[n] = v
+    with contextlib.ExitStack() as stack:
+        if executor is None:
+            executor = stack.enter_context(open_executor(max(1, min(workers, len(seeds)))))
+        jobs = [make_job(part) for part in executor.split(seeds)]
+        return [r for part in executor.map(worker, jobs) for r in part]
 
 
 def summarize(results: list[EpisodeResult]) -> dict:

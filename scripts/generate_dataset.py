@@ -1,7 +1,7 @@
 """Generate the expert dataset: trot and crawl over pallet courses, pace on flat ground.
 
     python scripts/generate_dataset.py --minutes 30 --out outputs/datasets/gaitor/pallets-v0 \\
-        --workers 2 --seed 0 [--resume]
+        --workers 2 --seed 0 [--resume] [--ray [ADDRESS]]
 
 The output folder follows Minari's layout: with MINARI_DATASETS_PATH=outputs/datasets,
 ``minari.load_dataset("gaitor/pallets-v0")`` reads it; ``gaitor_env.dataset.DatasetReader(out)``
@@ -15,6 +15,8 @@ import sys
 from expert.dataset import GenerationConfig, generate
 from expert.dataset.startup import check_generation_config
 from gaitor_env.arguments import (
+    add_ray_option,
+    check_ray,
     check_workers,
     max_workers,
     non_negative_int,
@@ -24,6 +26,7 @@ from gaitor_env.arguments import (
 )
 from gaitor_env.config import with_overrides
 from gaitor_env.errors import DatasetError
+from gaitor_env.parallel import optional_ray
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -38,6 +41,7 @@ def main(argv: list[str] | None = None) -> None:
                         "--force-workers")
     p.add_argument("--force-workers", action="store_true",
                    help="allow more --workers than cores (each holds about 450 MB)")
+    add_ray_option(p)
     p.add_argument("--seed", type=non_negative_int, default=defaults.seed)
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
     p.add_argument("--no-progress", action="store_true")
@@ -47,6 +51,7 @@ def main(argv: list[str] | None = None) -> None:
                    help='JSON overrides of GenerationConfig fields, e.g. \'{"pace_seconds": 10}\'')
     args = p.parse_args(argv)
     check_workers(p, args.workers, args.force_workers)
+    check_ray(p, args.ray)
     try:
         overrides = json.loads(args.config) if args.config else {}
         config = with_overrides(GenerationConfig(minutes=args.minutes, seed=args.seed),
@@ -55,10 +60,12 @@ def main(argv: list[str] | None = None) -> None:
     except (json.JSONDecodeError, TypeError, ValueError) as err:
         p.error(f"--config: {err}")
     try:
-        summary = generate(config, args.out, workers=args.workers, resume=args.resume,
-                           progress=not args.no_progress,
-                           on_episode=_print_line if args.episode_lines else None)
-    except DatasetError as err:
+        with optional_ray(args.ray, args.workers) as executor:
+            summary = generate(config, args.out, workers=args.workers, resume=args.resume,
+                               progress=not args.no_progress,
+                               on_episode=_print_line if args.episode_lines else None,
+                               executor=executor)
+    except (DatasetError, ConnectionError) as err:
         sys.exit(f"error: {err}")
     print(json.dumps(summary, indent=2))
 

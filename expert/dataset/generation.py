@@ -9,10 +9,11 @@ process logs rejected tasks; ``resume`` skips every task already on disk.
 
 from __future__ import annotations
 
+import collections
+import contextlib
 import dataclasses
 import importlib.metadata
 import json
-import multiprocessing
 import os
 import time
 from collections.abc import Callable
@@ -37,9 +38,9 @@ from gaitor_env.dataset.storage import (
     finished_episode_files,
     parse_episode_file_name,
 )
-from gaitor_env.evaluation import single_threaded_children
 from gaitor_env.gaits import GAIT_LABELS, GAIT_TABLE, GaitName, speed_ranges
 from gaitor_env.io import TMP_SUFFIX, atomic_write_text
+from gaitor_env.parallel import Executor, open_executor
 from gaitor_env.terrain import TerrainSpec
 
 
@@ -239,8 +240,11 @@ def _prepare(out: Path, config: GenerationConfig, resume: bool) -> tuple[set, li
 
 def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
              resume: bool = False, progress: bool = True,
-             on_episode: Callable[[dict], None] | None = None) -> dict:
-    """Generate (or continue) a dataset in ``out``; returns the run's summary.
+             on_episode: Callable[[dict], None] | None = None,
+             executor: Executor | None = None) -> dict:
+    """Generate (or continue) a dataset in ``out`` on ``executor`` (e.g. Ray, see
+    :mod:`gaitor_env.parallel`), else on ``workers`` local processes; returns the run's
+    summary. The same config, folder contents and executor slots give the same episodes.
 
     ``on_episode`` is called with each finished episode's summary (kept or rejected), once
     its file or its line in the rejected log is on disk: the run's progress signal.
@@ -258,7 +262,7 @@ def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
     with _Progress(config.minutes, progress) as bar:
         bar.advance(sum(kept_s.values()))
         simulated, new_rejected = _run_tasks(config, out / EPISODES_DIR, done, kept_s, workers,
-                                             bar, on_episode)
+                                             bar, on_episode, executor)
     wall = time.time() - started
     _assemble(out, config)
     return {
@@ -312,25 +316,29 @@ def _task_stream(config: GenerationConfig, done: set):
 
 
 def _run_tasks(config: GenerationConfig, episodes_dir: Path, done: set, kept_s: dict,
-               workers: int, bar: _Progress,
-               on_episode: Callable[[dict], None] | None = None) -> tuple[float, int]:
-    """Run tasks until ``config.minutes`` are kept, adding to ``kept_s`` and logging the
-    rejected ones; returns the simulated seconds and the count of rejected episodes."""
+               workers: int, bar: _Progress, on_episode: Callable[[dict], None] | None = None,
+               executor: Executor | None = None) -> tuple[float, int]:
+    """Run tasks on ``executor`` (else ``workers`` local processes) until ``config.minutes``
+    are kept, adding to ``kept_s`` and logging the rejected ones; returns the simulated
+    seconds and the count of rejected episodes.
+
+    Results are taken in task order, and a task is started once those before it, but for
+    a window of one more than the executor's slots, are in: which tasks run (and so the
+    dataset) follows from the config, what is on disk and the slots alone, not from which
+    worker finishes first."""
     target_s = 60.0 * config.minutes
     simulated, rejected = 0.0, 0
-    log = open(episodes_dir / REJECTED_LOG, "a")
-    pool = None
-    if workers > 1:
-        with single_threaded_children():
-            pool = multiprocessing.get_context("spawn").Pool(workers, initializer=_worker_init)
-    try:
-        stream, in_flight = _task_stream(config, done), []
+    with contextlib.ExitStack() as stack:
+        log = stack.enter_context(open(episodes_dir / REJECTED_LOG, "a"))
+        if executor is None:
+            executor = stack.enter_context(open_executor(workers))
+        window = executor.slots + 1 if executor.slots > 1 else 1
+        folder = str(episodes_dir.absolute())  # a worker's cwd need not be ours (Ray)
+        stream, in_flight = _task_stream(config, done), collections.deque()
         while sum(kept_s.values()) < target_s or in_flight:
-            while sum(kept_s.values()) < target_s and len(in_flight) < max(workers, 1):
-                task = next(stream)
-                in_flight.append(pool.apply_async(run_task, (task, str(episodes_dir))) if pool
-                                 else _Done(run_task(task, str(episodes_dir))))
-            result = _wait_first(in_flight)
+            while sum(kept_s.values()) < target_s and len(in_flight) < window:
+                in_flight.append(executor.submit(run_task, next(stream), folder))
+            result = in_flight.popleft().get()
             simulated += result["seconds"]
             if result["kept"]:
                 kept_s[result["gait"]] = kept_s.get(result["gait"], 0.0) + result["seconds"]
@@ -340,10 +348,6 @@ def _run_tasks(config: GenerationConfig, episodes_dir: Path, done: set, kept_s: 
                 _log_rejected(log, result)
             if on_episode is not None:
                 on_episode(result)
-    finally:
-        log.close()
-        if pool is not None:
-            pool.terminate()
     return simulated, rejected
 
 
@@ -363,27 +367,6 @@ def _assemble(out: Path, config: GenerationConfig) -> None:
     extra = {"format": FORMAT, "generation": config.to_dict(), "versions": _versions()}
     assemble(out, observation_space=env.observation_space, action_space=env.action_space,
              env_spec_json=env.spec.to_json(), extra=extra)
-
-
-class _Done:
-    """A finished result in the shape of multiprocessing's AsyncResult."""
-
-    def __init__(self, value):
-        self.value = value
-
-    def ready(self) -> bool:
-        return True
-
-    def get(self):
-        return self.value
-
-
-def _wait_first(in_flight: list):
-    while True:
-        for i, job in enumerate(in_flight):
-            if job.ready():
-                return in_flight.pop(i).get()
-        time.sleep(0.02)
 
 
 def _episode_seconds(path: Path) -> float:

@@ -7,6 +7,7 @@
     python scripts/evaluate.py --controller gaitor --experiment transition --episodes 10
     python scripts/evaluate.py --controller gaitor --seeds 1,2,4  # chosen courses
     python scripts/evaluate.py --controller gaitor --policy-config '{"stance_threshold": 0.6}'
+    python scripts/evaluate.py --controller expert --episodes 500 --ray 10.0.0.1:6379  # cluster
 
 Courses are drawn from the seeds (``--terrain FILE.json`` for a fixed one, ``--terrain flat``
 for flat ground); the command defaults to the gait's evaluation speed
@@ -20,6 +21,7 @@ import argparse
 import functools
 import json
 import math
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Literal, get_args
@@ -27,6 +29,8 @@ from typing import Literal, get_args
 from expert.controller import ExpertController
 from expert.rl_footstep import PLANNER_NAMES, RLFootstepPlanner
 from gaitor_env.arguments import (
+    add_ray_option,
+    check_ray,
     check_workers,
     float_in,
     max_workers,
@@ -41,6 +45,7 @@ from gaitor_env.commands import CommandSchedule
 from gaitor_env.evaluation import FLAT_EPISODE_S, evaluate, format_table, side_by_side, summarize
 from gaitor_env.gaits import GAIT_NAMES, GAIT_TABLE
 from gaitor_env.io import atomic_write_text
+from gaitor_env.parallel import optional_ray
 from gaitor_env.policy import Policy
 from gaitor_env.terrain import RandomCourseConfig, TerrainSpec
 
@@ -88,6 +93,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         "--force-workers")
     p.add_argument("--force-workers", action="store_true",
                    help="allow more --workers than cores (each holds about 450 MB)")
+    add_ray_option(p)
     p.add_argument("--json", type=output_path, default=None, help="write the report here")
     p.add_argument("--markdown", type=output_path, default=None,
                    help="write a Markdown table here")
@@ -95,6 +101,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="transition experiment: where the figures go")
     args = p.parse_args(argv)
     check_workers(p, args.workers, args.force_workers)
+    check_ray(p, args.ray)
+    if args.ray is not None and args.experiment != "courses":
+        p.error("--ray runs the courses experiment; the transition experiment runs on the "
+                "local pool (leave --ray out)")
     try:
         args.course = course_override(args)
     except (OSError, TypeError, ValueError) as err:
@@ -220,20 +230,23 @@ def courses(args: argparse.Namespace) -> None:
     if args.friction is not None and terrain is None:
         env_kwargs["random_course"] = RandomCourseConfig(friction=args.friction)
     report = {}
-    for name in args.controller:
-        make_policy, label = policy_factory(name, args)
-        results = evaluate(make_policy, seeds_of(args),
-                           env_kwargs=env_kwargs, terrain=terrain, command=command,
-                           max_seconds=args.max_seconds, workers=args.workers)
-        summary = summarize(results)
-        summary["config"] = {"controller": label, "gait": args.gait, "command": command,
-                             "terrain": args.terrain or "random", "friction": args.friction,
-                             "added_mass_kg": args.added_mass, "seeds": seeds_of(args)}
-        if name == "gaitor":
-            summary["config"].update(checkpoint=args.checkpoint or "shipped",
-                                     policy_config=args.policy_config or {})
-        print(format_table(summary, f"{label} / {args.gait} / {len(results)} episodes"))
-        report[label] = summary
+    with optional_ray(args.ray, args.workers) as executor:
+        for name in args.controller:
+            make_policy, label = policy_factory(name, args)
+            results = evaluate(make_policy, seeds_of(args),
+                               env_kwargs=env_kwargs, terrain=terrain, command=command,
+                               max_seconds=args.max_seconds, workers=args.workers,
+                               executor=executor)
+            summary = summarize(results)
+            summary["config"] = {"controller": label, "gait": args.gait, "command": command,
+                                 "terrain": args.terrain or "random",
+                                 "friction": args.friction, "added_mass_kg": args.added_mass,
+                                 "seeds": seeds_of(args)}
+            if name == "gaitor":
+                summary["config"].update(checkpoint=args.checkpoint or "shipped",
+                                         policy_config=args.policy_config or {})
+            print(format_table(summary, f"{label} / {args.gait} / {len(results)} episodes"))
+            report[label] = summary
     if len(report) > 1:
         print(side_by_side(report))
         write(args.markdown, side_by_side(report) + "\n")
@@ -281,7 +294,10 @@ def transition(args: argparse.Namespace) -> None:
 def main(argv: list[str] | None = None) -> None:
     """Run the experiment the command line asks for."""
     args = parse_args(argv)
-    (transition if args.experiment == "transition" else courses)(args)
+    try:
+        (transition if args.experiment == "transition" else courses)(args)
+    except ConnectionError as err:  # --ray ADDRESS where no cluster answers
+        sys.exit(f"error: {err}")
 
 
 if __name__ == "__main__":
