@@ -19,6 +19,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import socket
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from types import ModuleType
@@ -133,6 +134,7 @@ class RayExecutor(Executor):
             if address == LOCAL_RAY:
                 options.update(num_cpus=workers, include_dashboard=False)
             try:
+                _check_reachable(address)
                 ray.init(address=address, **options)
             except ConnectionError as err:
                 raise ConnectionError(f"no Ray cluster answers at {address!r} ({err}); start "
@@ -153,6 +155,18 @@ class RayExecutor(Executor):
     def close(self) -> None:
         if self._owned and self._ray.is_initialized():
             self._ray.shutdown()
+
+
+def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """Raise ConnectionError at once where a ``host:port`` address takes no connection (Ray
+    itself retries for minutes)."""
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit():
+        return  # "auto", "local": Ray resolves them
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as err:
+        raise ConnectionError(str(err)) from None
 
 
 def open_executor(workers: int = 1, ray_address: str | None = None) -> Executor:

@@ -9,6 +9,8 @@ import json
 import os
 import re
 import shutil
+import socket
+import subprocess
 import sys
 from pathlib import Path
 
@@ -105,11 +107,22 @@ def test_evaluation_on_ray_gives_the_pool_s_report_byte_for_byte(ray_executor, t
     assert report["episodes"][0]["seconds"] == 0.4
 
 
-def _generate(out: Path, executor=None, resume: bool = False) -> dict:
+MINUTES = 2 / 60
+
+
+def _generate_on_pool(out: Path) -> dict:
     from expert.dataset import GenerationConfig, generate
 
-    config = GenerationConfig(minutes=2 / 60, seed=4, **TINY)
-    return generate(config, out, workers=2, resume=resume, progress=False, executor=executor)
+    return generate(GenerationConfig(minutes=MINUTES, seed=4, **TINY), out, workers=2,
+                    progress=False)
+
+
+def _generate_on_ray(out: Path, capsys, *options: str) -> dict:
+    """scripts/generate_dataset.py --ray in this process (on the module's Ray instance)."""
+    _script("generate_dataset.py").main([
+        "--minutes", repr(MINUTES), "--seed", "4", "--workers", "2", "--out", str(out),
+        "--no-progress", "--config", json.dumps(TINY), "--ray", *options])
+    return json.loads(capsys.readouterr().out)
 
 
 def _assert_same_datasets(a: Path, b: Path) -> None:
@@ -130,9 +143,10 @@ def _assert_same(x, y) -> None:
         np.testing.assert_array_equal(x, y)
 
 
-def test_generation_on_ray_and_its_resume_give_the_pool_s_episodes(ray_executor, tmp_path):
-    pool = _generate(tmp_path / "pool")
-    ray = _generate(tmp_path / "ray", ray_executor)
+def test_generation_on_ray_and_its_resume_give_the_pool_s_episodes(ray_executor, tmp_path,
+                                                                    capsys):
+    pool = _generate_on_pool(tmp_path / "pool")
+    ray = _generate_on_ray(tmp_path / "ray", capsys)
     # 1-s episodes: 2 to reach the target and the 2 already started in the window of 3
     assert pool["episodes_kept"] == ray["episodes_kept"] == 4
     _assert_same_datasets(tmp_path / "pool", tmp_path / "ray")
@@ -142,7 +156,7 @@ def test_generation_on_ray_and_its_resume_give_the_pool_s_episodes(ray_executor,
     shutil.rmtree(killed / "data")
     for path in finished_episode_files(killed)[1:]:
         path.unlink()
-    resumed = _generate(killed, ray_executor, resume=True)
+    resumed = _generate_on_ray(killed, capsys, "--resume")
     assert resumed["episodes_kept"] == 4 and resumed["simulated_s_this_run"] == 3.0
     _assert_same_datasets(tmp_path / "pool", killed)
 
@@ -170,6 +184,20 @@ def test_ray_option_without_ray_names_the_extra_and_writes_nothing(monkeypatch, 
         assert ("argument --ray: --ray needs Ray, which is not installed"
                 in capsys.readouterr().err)
     assert not out.exists() and not report.exists()
+
+
+def test_an_address_where_no_cluster_answers_is_refused_at_once():
+    pytest.importorskip("ray")
+    with socket.socket() as free:  # a port nothing listens on
+        free.bind(("127.0.0.1", 0))
+        port = free.getsockname()[1]
+    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "evaluate.py"), "--ray",
+                           f"127.0.0.1:{port}", "--episodes", "1"],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 1
+    assert done.stderr.strip().endswith("start one with `ray start --head` and pass the "
+                                         "address it prints")
+    assert f"no Ray cluster answers at '127.0.0.1:{port}'" in done.stderr
 
 
 def test_ray_addresses_are_checked():
