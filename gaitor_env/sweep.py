@@ -17,6 +17,7 @@ from typing import Any
 
 from gaitor_env.evaluation import summarize
 from gaitor_env.gaits import GAIT_TABLE, GaitName, gait_spec
+from gaitor_env.parallel import Executor
 from gaitor_env.pushes import LateralPushes
 from gaitor_env.terrain import RandomCourseConfig
 
@@ -93,17 +94,19 @@ def robustness_conditions(gaits: Iterable[GaitName] = ("trot", "crawl")) -> list
 
 
 def run_sweep(make_policy: Callable[[GaitName], Callable[[], Any]], conditions: list[Condition],
-              seeds: list[int], *, workers: int = 1,
+              seeds: list[int], *, workers: int = 1, executor: Executor | None = None,
               on_row: Callable[[dict], None] | None = None) -> list[dict]:
     """Evaluate the controller of ``make_policy(gait)`` (a picklable factory) on ``seeds``
-    under each condition; one row per condition (see :func:`sweep_row`), also passed to
-    ``on_row`` as it is done."""
+    under each condition, on ``executor`` or ``workers`` local processes (see
+    :func:`~gaitor_env.evaluation.evaluate`); one row per condition (see :func:`sweep_row`),
+    also passed to ``on_row`` as it is done."""
     from gaitor_env.evaluation import evaluate
 
     rows = []
     for condition in conditions:
         results = evaluate(make_policy(condition.gait), seeds, env_kwargs=condition.env_kwargs,
-                           command=condition.command, pushes=condition.pushes, workers=workers)
+                           command=condition.command, pushes=condition.pushes, workers=workers,
+                           executor=executor)
         rows.append(sweep_row(condition, summarize(results)))
         if on_row is not None:
             on_row(rows[-1])

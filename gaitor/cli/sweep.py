@@ -4,6 +4,7 @@ commanded speed, ground friction, payload and push of :mod:`gaitor_env.sweep`; o
     python scripts/sweep.py --controller expert gaitor --episodes 30 \\
         --json outputs/sweep.json --markdown outputs/sweep.md
     python scripts/sweep.py --gaits trot --groups friction --seed 1000   # validation seeds
+    python scripts/sweep.py --controller expert gaitor --ray 10.0.0.1:6379  # on a cluster
 
 Seeds 0.. are the sweep's reported courses; tune on others (e.g. ``--seed 1000``). The JSON is
 rewritten after every cell, so a stopped sweep keeps the cells it finished.
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import sys
 import time
 from collections.abc import Callable
 from typing import get_args
@@ -25,6 +27,8 @@ from gaitor.cli.evaluate import (
     write,
 )
 from gaitor_env.arguments import (
+    add_ray_option,
+    check_ray,
     check_workers,
     max_workers,
     non_negative_int,
@@ -34,6 +38,7 @@ from gaitor_env.arguments import (
 )
 from gaitor_env.gaits import PALLET_GAITS
 from gaitor_env.io import atomic_write_text
+from gaitor_env.parallel import Executor, optional_ray
 from gaitor_env.policy import Policy
 from gaitor_env.sweep import robustness_conditions, run_sweep, sweep_markdown
 
@@ -61,8 +66,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--json", type=output_path, default=None,
                    help="write the table's data here (after every cell)")
     p.add_argument("--markdown", type=output_path, default=None, help="write the table here")
+    add_ray_option(p)
     args = p.parse_args(argv)
     check_workers(p, args.workers, args.force_workers)
+    check_ray(p, args.ray)
     return args
 
 
@@ -78,6 +85,21 @@ def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
     conditions = [c for c in robustness_conditions(args.gaits) if c.group in args.groups]
     seeds = list(range(args.seed, args.seed + args.episodes))
+    try:
+        with optional_ray(args.ray, args.workers) as executor:
+            tables, report = _run(args, conditions, seeds, executor)
+    except ConnectionError as err:  # --ray ADDRESS where no cluster answers
+        sys.exit(f"error: {err}")
+    write(args.json, report_json(report))
+    table = sweep_markdown(tables)
+    print(table)
+    write(args.markdown, table + "\n")
+    return report
+
+
+def _run(args: argparse.Namespace, conditions: list, seeds: list[int],
+         executor: Executor | None) -> tuple[dict, dict]:
+    """Every controller over every condition; (label -> rows, the report)."""
     tables, report = {}, {"seeds": seeds, "controllers": {}}
     for name in args.controller:
         label = controller_for_gait(name, args, args.gaits[0])[1]
@@ -93,13 +115,9 @@ def main(argv: list[str] | None = None) -> dict:
                 atomic_write_text(args.json, report_json(report))
 
         run_sweep(functools.partial(_factory, name, args), conditions, seeds,
-                  workers=args.workers, on_row=done)
+                  workers=args.workers, executor=executor, on_row=done)
         report.setdefault("timings", {})[label] = {"wall_s": time.perf_counter() - started}
-    write(args.json, report_json(report))
-    table = sweep_markdown(tables)
-    print(table)
-    write(args.markdown, table + "\n")
-    return report
+    return tables, report
 
 
 def _factory(name: ControllerName, args: argparse.Namespace, gait: str) -> Callable[[], Policy]:
