@@ -4,7 +4,8 @@ The controller is not told the ground's friction. It watches its stance feet ins
 that has been down a while (past its landing) and keeps moving over the ground faster than
 :attr:`SlipConfig.speed_mps` for :attr:`SlipConfig.ticks` ticks in a row is slipping. From a
 slip on, the whole-body QP's friction pyramid uses :attr:`SlipConfig.slippery_friction`
-instead of the gait's coefficient, until :attr:`SlipConfig.recover_s` pass without a slip.
+instead of the gait's coefficient, until :attr:`SlipConfig.recover_s` pass without a slip
+(docs/experiments.md#slip-friction).
 """
 
 from __future__ import annotations
