@@ -10,11 +10,17 @@ import numpy as np
 
 from expert.terrain_signal import TerrainFilter, control_pitch
 from gaitor_env.action import ACTION_DIM
-from gaitor_env.dataset.schema import INFO_FIELDS
+from gaitor_env.dataset.schema import FORMAT, INFO_FIELDS, stored_dtype
 from gaitor_env.io import atomic_path
 
-CHUNK_ROWS = 400  # one second of data per chunk
-_COMPRESSION = {"compression": "gzip", "compression_opts": 4, "shuffle": True, "fletcher32": True}
+# Chunks: an array whose rows are small (at most WIDE_ROW entries) is chunked per entry (one
+# column's time series, COLUMN_CHUNK_ROWS rows); a wide one (the height map) in whole rows,
+# WIDE_CHUNK_ROWS at a time. Time series compress best column by column, the height map's
+# repeats (it changes at 50 Hz) within a chunk of rows.
+WIDE_ROW = 64
+COLUMN_CHUNK_ROWS = 8000  # 20 s at 400 Hz
+WIDE_CHUNK_ROWS = 400  # 1 s
+_COMPRESSION = {"compression": "gzip", "compression_opts": 9, "shuffle": True, "fletcher32": True}
 
 
 class EpisodeRecorder:
@@ -25,8 +31,9 @@ class EpisodeRecorder:
     """
 
     def __init__(self, observation_space, max_steps: int):
-        self._obs = {k: np.empty((max_steps + 1,) + s.shape, dtype=s.dtype)
-                     for k, s in observation_space.items()}
+        self._obs = {k: np.empty((max_steps + 1,) + s.shape,
+                                 dtype=stored_dtype("observations", k) or s.dtype)
+                     for k, s in observation_space.items()}  # the stored dtypes
         self._actions = np.empty((max_steps, ACTION_DIM), dtype=np.float32)
         self._rewards = np.empty(max_steps, dtype=np.float64)
         self._terms = np.empty(max_steps, dtype=bool)
@@ -89,25 +96,37 @@ class EpisodeRecorder:
         }
 
 
-def _write_group(group: h5py.Group, data: dict) -> None:
+def _chunks(shape: tuple[int, ...]) -> tuple[int, ...]:
+    rows, row = max(shape[0], 1), shape[1:]
+    if int(np.prod(row)) > WIDE_ROW:
+        return (min(WIDE_CHUNK_ROWS, rows),) + row
+    return (min(COLUMN_CHUNK_ROWS, rows),) + (1,) * len(row)
+
+
+def _write_group(group: h5py.Group, data: dict, name: str | None = None) -> None:
     for key, value in data.items():
         if isinstance(value, dict):
-            _write_group(group.create_group(key), value)
+            _write_group(group.create_group(key), value, key)
             continue
         value = np.asarray(value)
-        chunks = (min(CHUNK_ROWS, max(len(value), 1)),) + value.shape[1:]
-        group.create_dataset(key, data=value, chunks=chunks, **_COMPRESSION)
+        dtype = stored_dtype(name, key)
+        if dtype is not None and value.dtype.kind == "f" and dtype.kind == "f":
+            value = value.astype(dtype, copy=False)  # a float in the schema's float dtype
+        group.create_dataset(key, data=value, chunks=_chunks(value.shape), **_COMPRESSION)
 
 
 def write_episode_file(path: str | Path, arrays: dict, attrs: dict) -> Path:
     """Write one episode to ``path`` atomically (temporary file, fsync, rename).
 
-    Attribute values that are dicts or lists are stored as JSON strings.
+    Floats are stored in the schema's dtypes (:func:`~gaitor_env.dataset.schema.stored_dtype`:
+    float64 values of a float32 field are rounded to nearest); other arrays as they come.
+    Attribute values that are dicts or lists are stored as JSON strings; ``format`` is set to
+    the schema's :data:`~gaitor_env.dataset.schema.FORMAT`.
     """
     path = Path(path)
     with atomic_path(path, fsync=True) as tmp, h5py.File(tmp, "w") as f:
         group = f.create_group("episode")
         _write_group(group, arrays)
-        for key, value in attrs.items():
+        for key, value in {**attrs, "format": FORMAT}.items():
             group.attrs[key] = json.dumps(value) if isinstance(value, (dict, list)) else value
     return path

@@ -10,7 +10,6 @@ process logs rejected tasks; ``resume`` skips every task already on disk.
 from __future__ import annotations
 
 import dataclasses
-import importlib.metadata
 import json
 import multiprocessing
 import os
@@ -29,13 +28,15 @@ from expert.dataset.startup import (
 )
 from expert.rl_footstep import PlannerName
 from gaitor_env.constants import CONTROL_DT_S, ENV_ID
+from gaitor_env.dataset.replay import PushSchedule, env_config_dict, package_versions
 from gaitor_env.dataset.schema import FORMAT
 from gaitor_env.dataset.storage import (
+    DATA_DIR,
     EPISODES_DIR,
     assemble,
     episode_file_name,
-    finished_episode_files,
-    parse_episode_file_name,
+    kept_episodes,
+    size_on_disk,
 )
 from gaitor_env.evaluation import single_threaded_children
 from gaitor_env.gaits import GAIT_LABELS, GAIT_TABLE, GaitName, speed_ranges
@@ -170,12 +171,12 @@ def run_task(task: EpisodeTask, episodes_dir: str) -> dict:
     recorder.start(obs)
     expert.reset()
     reason, info = "", {}
-    pushes = list(task.pushes)
+    pushes = PushSchedule(task.pushes)
     for tick in range(ticks):
-        if pushes and tick * CONTROL_DT_S >= pushes[0]["t"]:
-            push = pushes.pop(0)
-            env.push(push["force"], push["seconds"])
+        pushes.apply(env, tick)
         action, _ = expert.predict(obs)
+        # In the action space's dtype: the env steps the action the episode stores.
+        action = action.astype(env.action_space.dtype)
         next_obs, reward, terminated, truncated, info = env.step(action)
         recorder.record(obs, expert.last_tick, action, next_obs, reward, terminated, truncated,
                         info)
@@ -195,24 +196,14 @@ def run_task(task: EpisodeTask, episodes_dir: str) -> dict:
         attrs = {"seed": task.seed, "task": task.index, "gait": task.gait,
                  "total_steps": recorder.steps, "seconds": seconds, "terrain": task.terrain,
                  "commands": task.commands, "pushes": task.pushes, "planner": task.planner,
-                 "qp_failures": expert.last_tick.qp_failures}
+                 "qp_failures": expert.last_tick.qp_failures,
+                 "env_config": env_config_dict(env.config), "versions": package_versions()}
         write_episode_file(Path(episodes_dir) / episode_file_name(task.index, task.seed),
                            recorder.arrays(), attrs)
     return summary
 
 
 # --- the whole run ------------------------------------------------------------------------
-
-
-def _versions() -> dict:
-    out = {}
-    for name in ("gaitor", "mujoco", "pin", "numpy", "gymnasium", "h5py", "torch",
-                 "stable_baselines3", "example-robot-data", "proxsuite"):
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = None
-    return out
 
 
 def _prepare(out: Path, config: GenerationConfig, resume: bool) -> tuple[set, list]:
@@ -222,10 +213,11 @@ def _prepare(out: Path, config: GenerationConfig, resume: bool) -> tuple[set, li
     # Fields added after a saved run was made count as their defaults.
     check_output_folder(out, config.to_dict(), GenerationConfig().to_dict(), resume)
     episodes.mkdir(parents=True, exist_ok=True)
-    for stale in episodes.glob(f"*{TMP_SUFFIX}"):  # episodes in flight when the last run was killed
+    # episodes in flight, or an assembly, when the last run was killed
+    for stale in [*episodes.glob(f"*{TMP_SUFFIX}"), *(out / DATA_DIR).glob(f"*{TMP_SUFFIX}")]:
         stale.unlink()
     atomic_write_text(config_file, json.dumps(config.to_dict(), indent=2))
-    done = {parse_episode_file_name(p.name)[0] for p in finished_episode_files(out)}
+    done = set(kept_episodes(out))
     rejected = []
     log = episodes / REJECTED_LOG
     if log.exists():
@@ -253,7 +245,7 @@ def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
     check_generation_config(config)
     out = Path(out)
     done, rejected = _prepare(out, config, resume)
-    kept_s = _kept_seconds(out, config)  # [s] per gait, of the episodes already kept
+    kept_s = _kept_seconds(out)  # [s] per gait, of the episodes already kept
     started = time.time()
     with _Progress(config.minutes, progress) as bar:
         bar.advance(sum(kept_s.values()))
@@ -262,21 +254,20 @@ def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
     wall = time.time() - started
     _assemble(out, config)
     return {
-        "dataset": str(out), "episodes_kept": len(finished_episode_files(out)),
+        "dataset": str(out), "episodes_kept": len(kept_episodes(out)),
         "episodes_rejected": len(rejected) + new_rejected,
         "minutes_per_gait": {g: round(s / 60, 3) for g, s in sorted(kept_s.items())},
         "minutes": round(sum(kept_s.values()) / 60, 3), "wall_s": round(wall, 1),
         "simulated_s_this_run": round(simulated, 1),
         "real_time_factor": round(simulated / wall, 2) if wall > 0 else None,
+        "size_on_disk_mb": round(size_on_disk(out) / 1e6, 1),
     }
 
 
-def _kept_seconds(out: Path, config: GenerationConfig) -> dict[str, float]:
+def _kept_seconds(out: Path) -> dict[str, float]:
     kept_s: dict[str, float] = {}
-    for path in finished_episode_files(out):
-        index, _ = parse_episode_file_name(path.name)
-        gait = make_task(config, index).gait
-        kept_s[gait] = kept_s.get(gait, 0.0) + _episode_seconds(path)
+    for episode in kept_episodes(out).values():
+        kept_s[episode["gait"]] = kept_s.get(episode["gait"], 0.0) + episode["seconds"]
     return kept_s
 
 
@@ -360,7 +351,7 @@ def _assemble(out: Path, config: GenerationConfig) -> None:
     import gymnasium as gym
 
     env = gym.make(ENV_ID)
-    extra = {"format": FORMAT, "generation": config.to_dict(), "versions": _versions()}
+    extra = {"format": FORMAT, "generation": config.to_dict(), "versions": package_versions()}
     assemble(out, observation_space=env.observation_space, action_space=env.action_space,
              env_spec_json=env.spec.to_json(), extra=extra)
 
@@ -385,9 +376,3 @@ def _wait_first(in_flight: list):
                 return in_flight.pop(i).get()
         time.sleep(0.02)
 
-
-def _episode_seconds(path: Path) -> float:
-    import h5py
-
-    with h5py.File(path, "r") as f:
-        return float(f["episode"].attrs["seconds"])

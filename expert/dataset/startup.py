@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any, get_args
 
 from expert.rl_footstep import PlannerName
-from gaitor_env.dataset.storage import EPISODES_DIR, finished_episode_files
+from gaitor_env.dataset.storage import DATA_DIR, EPISODES_DIR, MAIN_FILE, finished_episode_files
 from gaitor_env.errors import DatasetError
 from gaitor_env.gaits import GAIT_TABLE
 
@@ -90,9 +90,11 @@ def _check_gaits(config) -> None:
 
 
 def _started(out: Path) -> bool:
-    """Whether ``out`` holds a run that got as far as an episode (kept or rejected)."""
+    """Whether ``out`` holds a run that got as far as an episode (kept, assembled or
+    rejected)."""
     log = out / EPISODES_DIR / REJECTED_LOG
-    return bool(finished_episode_files(out)) or (log.is_file() and log.stat().st_size > 0)
+    return (bool(finished_episode_files(out)) or (out / DATA_DIR / MAIN_FILE).is_file()
+            or (log.is_file() and log.stat().st_size > 0))
 
 
 def check_output_folder(out: Path, config_dict: dict, defaults: dict, resume: bool) -> None:

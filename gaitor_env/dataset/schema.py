@@ -24,11 +24,30 @@ import numpy as np
 from gymnasium import spaces
 
 from gaitor_env.constants import NUM_JOINTS
+from gaitor_env.errors import DatasetError
 from gaitor_env.gaits import GAIT_TABLE, GaitName
 
 DATASET_ID = "gaitor/pallets-v0"
 MINARI_FORMAT_VERSION = "0.5.4"  # the Minari dataset format this layout follows
-FORMAT = "gaitor.dataset/1"
+FORMAT = "gaitor.dataset/2"
+# What each format is; the reader reads them all, the generator writes FORMAT.
+FORMATS = {
+    "gaitor.dataset/1": "every float stored as float64; episodes keep no env config",
+    "gaitor.dataset/2": "floats in STORED_DTYPES' dtypes; episodes hold what rebuilds their env",
+}
+
+# The stored dtype of each observation key (the env computes in float64). Poses in the world
+# (their differences are Gaitor's step targets), the clock and the command keep float64;
+# the rest, measured quantities whose float64 digits are noise, are stored as float32.
+OBSERVATION_DTYPES = {
+    "base_pos": "float64", "base_quat": "float64", "base_lin_vel": "float32",
+    "base_ang_vel": "float32", "joint_pos": "float32", "joint_vel": "float32",
+    "joint_torque": "float32", "foot_pos_base": "float32", "foot_force": "float32",
+    "foot_contact": "int8", "height_map": "float32", "height_map_pose": "float64",
+    "command": "float64", "time": "float64",
+}
+STEP_DTYPES = {"actions": "float32", "rewards": "float64", "terminations": "bool",
+               "truncations": "bool"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,27 +61,53 @@ class Field:
 
 INFO_FIELDS: tuple[Field, ...] = (
     Field("time", (), "float64", "[s] time since reset", (0.0, np.inf)),
-    Field("gait_label", (), "float64", "gait label of the expert: trot 1, crawl 0, pace -1",
+    Field("gait_label", (), "float32", "gait label of the expert: trot 1, crawl 0, pace -1",
           (-1.0, 1.0)),
-    Field("gait_phase", (), "float64", "gait phase phi in [0, 1)", (0.0, 1.0)),
+    Field("gait_phase", (), "float32", "gait phase phi in [0, 1)", (0.0, 1.0)),
     Field("contact_schedule", (4,), "int8", "scheduled stance per leg", (0, 1)),
     Field("stance", (4,), "int8", "legs the whole-body controller loaded", (0, 1)),
-    Field("footholds", (4, 3), "float64", "[m] next touchdown of each foot centre, world"),
-    Field("foothold_terrain", (4,), "float64", "[m] sensed terrain height at the footholds"),
-    Field("control_pitch", (2,), "float64",
+    Field("footholds", (4, 3), "float32", "[m] next touchdown of each foot centre, world"),
+    Field("foothold_terrain", (4,), "float32", "[m] sensed terrain height at the footholds"),
+    Field("control_pitch", (2,), "float32",
           "[m] paper's control pitch: (h_LF - h_RH, h_RF - h_LH) at the footholds"),
-    Field("terrain_signal", (2,), "float64",
+    Field("terrain_signal", (2,), "float32",
           "[m] X_g: the control pitch through the second-order filter"),
-    Field("planned_joint_pos", (12,), "float64", "[rad] joints of the expert's motion plan"),
-    Field("commanded_joint_pos", (12,), "float64", "[rad] the WBC's joint command"),
-    Field("commanded_joint_vel", (12,), "float64", "[rad/s] the WBC's joint velocity command"),
-    Field("torque_feedforward", (12,), "float64", "[N·m] the WBC's feed-forward torques"),
+    Field("planned_joint_pos", (12,), "float32", "[rad] joints of the expert's motion plan"),
+    Field("commanded_joint_pos", (12,), "float32", "[rad] the WBC's joint command"),
+    Field("commanded_joint_vel", (12,), "float32", "[rad/s] the WBC's joint velocity command"),
+    Field("torque_feedforward", (12,), "float32", "[N·m] the WBC's feed-forward torques"),
     Field("torque_clipped", (), "int16", "joints at the drive limit in the step",
           (0, NUM_JOINTS)),
     Field("qp_failed", (), "int8", "the full whole-body QP was infeasible this tick", (0, 1)),
 )
 INFO_BY_NAME = {f.name: f for f in INFO_FIELDS}
 STEP_KEYS = ("actions", "rewards", "terminations", "truncations")
+STORED_DTYPES = {"observations": OBSERVATION_DTYPES,
+                 "infos": {f.name: f.dtype for f in INFO_FIELDS}, **STEP_DTYPES}
+"""The dtype of every array of a FORMAT episode: ``STORED_DTYPES[key]``, or
+``STORED_DTYPES[group][key]`` for the observations and infos."""
+
+
+def stored_dtype(group: str | None, key: str) -> np.dtype | None:
+    """The dtype ``key`` (of ``group``: "observations", "infos" or None) is stored in, or None
+    for an array the schema does not name."""
+    table = STORED_DTYPES if group is None else STORED_DTYPES.get(group, {})
+    dtype = table.get(key)
+    return None if dtype is None or isinstance(dtype, dict) else np.dtype(dtype)
+
+
+def dataset_format(meta: dict, where) -> str:
+    """The format a dataset's metadata names, if this version reads it.
+
+    Raises:
+        DatasetError: naming the format found and the ones read, otherwise.
+    """
+    found = meta.get("gaitor", {}).get("format") if isinstance(meta.get("gaitor"), dict) else None
+    if found not in FORMATS:
+        raise DatasetError(f"{where}: dataset format {found!r} is not one this version of gaitor "
+                           f"reads ({sorted(FORMATS)}); a dataset of a newer version needs that "
+                           "version, one of another tool is not a Gaitor dataset")
+    return found
 
 
 def serialize_space(space: spaces.Space) -> dict:

@@ -2,15 +2,17 @@
 :mod:`gaitor_env.dataset.schema`).
 
 Generation writes each finished episode to ``<dir>/episodes/`` as its own file, atomically;
-:func:`assemble` then builds ``<dir>/data/main_data.hdf5`` and ``metadata.json`` from them, again
-through temporary files and renames. A run killed at any moment therefore never leaves a
-half-written file under a final name, and the episode files are the source of truth for
-``--resume``.
+:func:`assemble` then builds ``<dir>/data/main_data.hdf5`` and ``metadata.json`` from them (and
+from the episodes already assembled), again through temporary files and renames, and removes the
+episode files once the main file holds them. A run killed at any moment therefore never leaves
+a half-written file under a final name, and the main file and the episode files together are
+the source of truth for ``--resume`` (:func:`kept_episodes`).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import re
 from collections.abc import Iterator
 from pathlib import Path
@@ -18,7 +20,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from gaitor_env.dataset.schema import STEP_KEYS, minari_metadata
+from gaitor_env.dataset.schema import FORMAT, STEP_KEYS, dataset_format, minari_metadata
 from gaitor_env.errors import DatasetError
 from gaitor_env.io import atomic_path, atomic_write_text
 
@@ -26,6 +28,7 @@ EPISODES_DIR = "episodes"
 DATA_DIR = "data"
 MAIN_FILE = "main_data.hdf5"
 METADATA_FILE = "metadata.json"
+FORMATS_BEFORE_STAMP = "gaitor.dataset/1"  # episodes without a "format" attribute
 
 
 def episode_file_name(index: int, seed: int) -> str:
@@ -48,26 +51,111 @@ def finished_episode_files(root: str | Path) -> list[Path]:
 
 def assemble(root: str | Path, *, observation_space, action_space, env_spec_json: str,
              extra: dict) -> Path:
-    """Build ``data/main_data.hdf5`` and ``data/metadata.json`` from the episode files."""
+    """Build ``data/main_data.hdf5`` and ``data/metadata.json`` from the episodes already
+    assembled there and the episode files, then delete the episode files: one copy remains.
+
+    Episodes are ordered by task index (a task in both keeps one copy). The main file is
+    written to a temporary file, flushed and renamed, then the metadata; only then are the
+    episode files removed, so a run killed at any point holds every kept episode in the main
+    file, in its own file, or in both. A folder assembled already, with no new episode file,
+    is left as it is.
+
+    Raises:
+        DatasetError: if an episode (file or assembled) is of another format than
+            :data:`~gaitor_env.dataset.schema.FORMAT`, or the main file cannot be read.
+    """
     root = Path(root)
     data = root / DATA_DIR
     data.mkdir(parents=True, exist_ok=True)
+    shards, main = finished_episode_files(root), data / MAIN_FILE
+    if not shards and main.is_file() and (data / METADATA_FILE).is_file():
+        return data
+    sources = {index: (main, name) for index, name in _assembled_tasks(main).items()}
+    for path in shards:
+        sources.setdefault(parse_episode_file_name(path.name)[0], (path, "episode"))
     total_steps, seeds = 0, []
-    with atomic_path(data / MAIN_FILE, fsync=True) as tmp, \
+    with atomic_path(main, fsync=True) as tmp, \
             h5py.File(tmp, "w", track_order=True) as dst:
-        for i, path in enumerate(finished_episode_files(root)):
+        for i, index in enumerate(sorted(sources)):
+            path, name = sources[index]
             with h5py.File(path, "r") as src:
-                src.copy(src["episode"], dst, name=f"episode_{i}")
+                _check_episode_format(src[name], f"{path}:{name}")
+                src.copy(src[name], dst, name=f"episode_{i}")
             group = dst[f"episode_{i}"]
-            group.attrs["id"] = i
+            group.attrs["id"], group.attrs["task"] = i, index
             total_steps += int(group.attrs["total_steps"])
             seeds.append(int(group.attrs["seed"]))
-        total_episodes = len(dst.keys())
+    _fsync_dir(data)
     meta = minari_metadata(observation_space=observation_space, action_space=action_space,
-                           env_spec_json=env_spec_json, total_episodes=total_episodes,
-                           total_steps=total_steps, extra={**extra, "episode_seeds": seeds})
+                           env_spec_json=env_spec_json, total_episodes=len(sources),
+                           total_steps=total_steps,
+                           extra={**extra, "format": FORMAT, "episode_seeds": seeds})
     atomic_write_text(data / METADATA_FILE, json.dumps(meta), fsync=True)
+    _fsync_dir(data)
+    for path in shards:  # every one is in the main file, on disk
+        path.unlink()
+    if shards:
+        _fsync_dir(root / EPISODES_DIR)
     return data
+
+
+def _fsync_dir(folder: Path) -> None:
+    """Make the renames and removals in ``folder`` durable (POSIX; a no-op where folders
+    cannot be opened)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def _check_episode_format(group: h5py.Group, where: str) -> None:
+    found = _decode_attr(group.attrs.get("format", FORMATS_BEFORE_STAMP))
+    if found != FORMAT:
+        raise DatasetError(f"{where} is an episode of format {found!r}; this version writes "
+                           f"{FORMAT!r} and does not mix the two in one dataset: finish that run "
+                           "with the version that started it, or start a new --out")
+
+
+def _assembled_tasks(main: Path) -> dict[int, str]:
+    """Task index -> episode group of an assembled main file ({} where there is none)."""
+    if not main.is_file():
+        return {}
+    try:
+        with h5py.File(main, "r") as f:
+            return {int(f[name].attrs["task"]): name for name in f}
+    except (OSError, KeyError, ValueError) as err:
+        raise DatasetError(f"{main} cannot be read to add episodes to it (truncated or "
+                           f"corrupt?): {err}") from err
+
+
+def kept_episodes(root: str | Path) -> dict[int, dict]:
+    """Task index -> ``{"seed", "gait", "seconds"}`` of every kept episode of a run: those
+    assembled in the main file and those in their own files."""
+    root = Path(root)
+    out = {}
+    main = root / DATA_DIR / MAIN_FILE
+    for path, names in [(main, _assembled_tasks(main))] + [
+            (p, {parse_episode_file_name(p.name)[0]: "episode"})
+            for p in finished_episode_files(root)]:
+        if not names:
+            continue
+        with h5py.File(path, "r") as f:
+            for index, name in names.items():
+                attrs = f[name].attrs
+                out.setdefault(index, {"seed": int(attrs["seed"]), "gait": _decode_attr(
+                    attrs["gait"]), "seconds": float(attrs["seconds"])})
+    return out
+
+
+def size_on_disk(root: str | Path) -> int:
+    """[bytes] the files under ``root``, together."""
+    return sum(p.stat().st_size for p in Path(root).rglob("*") if p.is_file())
 
 
 def _data_dir(path: str | Path) -> Path:
@@ -116,6 +204,7 @@ class DatasetReader:
     def __init__(self, path: str | Path):
         self.data_dir = _data_dir(path)
         self.metadata = _read_metadata(self.data_dir / METADATA_FILE)
+        self.format = dataset_format(self.metadata, self.data_dir / METADATA_FILE)
         self.main_file = self.data_dir / MAIN_FILE
         try:
             with h5py.File(self.main_file, "r") as f:
@@ -171,4 +260,4 @@ def _decode_attr(value):
 
 
 __all__ = ["DatasetReader", "assemble", "episode_file_name", "finished_episode_files",
-           "parse_episode_file_name"]
+           "kept_episodes", "parse_episode_file_name", "size_on_disk"]

@@ -3,7 +3,9 @@
 What passes here is what the env accepts: actions in the action space, observations in the
 observation space (flags 0 or 1, unit quaternions), the info fields in the bounds that
 :data:`~gaitor_env.dataset.schema.INFO_FIELDS` states, finite numbers throughout, at least one
-episode, and metadata whose spaces and counts match the data.
+episode, and metadata whose spaces and counts match the data. A dataset of the current format
+stores every array in the schema's dtype; one of an older format that the reader reads
+(:data:`~gaitor_env.dataset.schema.FORMATS`) is checked the same way except for dtypes.
 """
 
 from __future__ import annotations
@@ -17,7 +19,15 @@ from gymnasium import spaces
 
 from gaitor_env.action import ACTION_DIM, ACTION_TOLERANCE
 from gaitor_env.constants import CONTROL_DT_S
-from gaitor_env.dataset.schema import INFO_FIELDS, STEP_KEYS, Field, gait_name, serialize_space
+from gaitor_env.dataset.schema import (
+    FORMAT,
+    INFO_FIELDS,
+    STEP_KEYS,
+    Field,
+    gait_name,
+    serialize_space,
+    stored_dtype,
+)
 from gaitor_env.dataset.storage import DatasetReader
 from gaitor_env.errors import DatasetError
 
@@ -63,6 +73,8 @@ def validate(path: str | Path, observation_space: spaces.Dict,
     for i in range(len(reader)):
         ep = reader.episode(i)
         t = _check_episode(i, ep, observation_space, action_space)
+        if reader.format == FORMAT:
+            _check_dtypes(i, ep)
         steps += t
         gait = gait_name(float(ep["infos"]["gait_label"][0]))
         minutes[gait] = minutes.get(gait, 0.0) + t * CONTROL_DT_S / 60
@@ -117,6 +129,18 @@ def _check_episode(i: int, ep: dict, observation_space, action_space) -> int:
     for field in INFO_FIELDS:
         _check_info(f"{where} infos/{field.name}", ep["infos"].get(field.name), t, field)
     return t
+
+
+def _check_dtypes(i: int, ep: dict) -> None:
+    """Every array in the dtype the current format stores it in."""
+    arrays = [(None, k, ep[k]) for k in STEP_KEYS] + [
+        (group, k, v) for group in ("observations", "infos") for k, v in ep[group].items()]
+    for group, key, value in arrays:
+        dtype = stored_dtype(group, key)
+        if dtype is not None and value.dtype != dtype:
+            name = key if group is None else f"{group}/{key}"
+            raise DatasetError(f"episode {i} {name} is stored as {value.dtype}; format {FORMAT} "
+                               f"stores it as {dtype}")
 
 
 def _check_observation(where: str, value, t: int, space: spaces.Space) -> None:
