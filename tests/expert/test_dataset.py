@@ -19,6 +19,7 @@ from gaitor_env.dataset import DatasetReader, validate
 from gaitor_env.dataset.storage import (
     episode_file_name,
     finished_episode_files,
+    kept_episodes,
     parse_episode_file_name,
 )
 from gaitor_env.errors import DatasetError
@@ -128,7 +129,9 @@ def test_killed_generator_resumes_without_loss_or_duplicates(tmp_path):
     done = run_generator(out, 0.15, resume=True)
     stdout, stderr = done.communicate(timeout=300)
     assert done.returncode == 0, stderr.decode()
-    after = {p.name for p in finished_episode_files(out)}
+    # Assembled: the main file holds every kept episode, the episode files are gone.
+    assert not finished_episode_files(out)
+    after = {episode_file_name(i, e["seed"]) for i, e in kept_episodes(out).items()}
     assert before <= after
     seeds = [parse_episode_file_name(n)[1] for n in after]
     assert len(seeds) == len(set(seeds)) == 3
