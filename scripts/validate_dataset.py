@@ -17,9 +17,11 @@ import gymnasium as gym
 
 import gaitor_env  # registers the env
 from gaitor_env.arguments import non_negative_int
-from gaitor_env.dataset import validate
+from gaitor_env.dataset import DatasetReader, validate
 from gaitor_env.dataset.replay import replay_dataset
 from gaitor_env.errors import DatasetError
+
+OLD_FORMATS = ("gaitor.dataset/1",)  # datasets whose stored actions are not what the env got
 
 
 def main() -> None:
@@ -42,11 +44,15 @@ def main() -> None:
     print(json.dumps(out, indent=2))
     bad = [r for r in replays if not r["bit_exact"]]
     if bad:
+        old = DatasetReader(args.path).format in OLD_FORMATS
         sys.exit("replay mismatch: " + "; ".join(
             f"episode {r['episode']} first differs at step {r['first_diff_step']} "
             f"({r['first_diff_key']}), max abs difference {r['max_abs_diff']:.3g}"
             + (f", packages changed since recording: {r['versions_changed']}"
-               if r["versions_changed"] else "") for r in bad))
+               if r["versions_changed"] else "") for r in bad)
+            + (" (a dataset of format 1: its generator stepped the env with float64 actions "
+               "and stored them rounded to float32, so its episodes do not replay bit for bit)"
+               if old else ""))
 
 
 if __name__ == "__main__":

@@ -4,7 +4,9 @@
 Task ``i`` has seed ``config.seed + i``; its gait follows ``config.gait_mix`` cyclically and
 everything else (course, command schedule) is drawn from its seed, so a task means the same
 episode in every run. Workers write each kept episode to its own file atomically; the main
-process logs rejected tasks; ``resume`` skips every task already on disk.
+process logs rejected tasks; ``resume`` skips every task already on disk (in its own file or
+assembled). The env is stepped with the action as the episode stores it, so every episode
+replays bit for bit (:mod:`gaitor_env.dataset.replay`).
 """
 
 from __future__ import annotations
@@ -232,7 +234,8 @@ def _prepare(out: Path, config: GenerationConfig, resume: bool) -> tuple[set, li
 def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
              resume: bool = False, progress: bool = True,
              on_episode: Callable[[dict], None] | None = None) -> dict:
-    """Generate (or continue) a dataset in ``out``; returns the run's summary.
+    """Generate (or continue) a dataset in ``out``; returns the run's summary (its
+    ``size_on_disk_mb``: the folder's files [10^6 bytes] once assembled).
 
     ``on_episode`` is called with each finished episode's summary (kept or rejected), once
     its file or its line in the rejected log is on disk: the run's progress signal.
@@ -375,4 +378,3 @@ def _wait_first(in_flight: list):
             if job.ready():
                 return in_flight.pop(i).get()
         time.sleep(0.02)
-

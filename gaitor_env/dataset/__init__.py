@@ -1,4 +1,5 @@
-"""The dataset format: its schema (Minari's HDF5 layout), assembling, reading, validation.
+"""The dataset format: its schema (Minari's HDF5 layout), assembling, reading, validation, and
+replaying a stored episode in the env rebuilt from it (:mod:`gaitor_env.dataset.replay`).
 
 The expert writes datasets (:mod:`expert.dataset`); Gaitor and the scripts read them here.
 """

@@ -8,11 +8,13 @@ Layout (Minari's HDF5 standard, so ``minari.load_dataset`` reads it)::
         episode_<i>/actions               (T, 36)    the env action
         episode_<i>/rewards, terminations, truncations   (T,)
         episode_<i>/infos/<field>         (T+1, ...) the fields of INFO_FIELDS
-        episode_<i>.attrs                 id, seed, total_steps, gait, course, commands ...
+        episode_<i>.attrs                 id, seed, total_steps, gait, course, commands,
+                                          pushes, env_config, versions, format ...
 
 Observations and infos have one row per observation: row k describes the state of
 observation k; the expert fields of row k are the decision it took on observation k (which
 produced action k); the last row repeats the decision of row T-1 (no action follows it).
+Every array is stored in the dtype of :data:`STORED_DTYPES`.
 """
 
 from __future__ import annotations
