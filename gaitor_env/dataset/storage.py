@@ -136,7 +136,12 @@ def _assembled_tasks(main: Path) -> dict[int, str]:
 
 def kept_episodes(root: str | Path) -> dict[int, dict]:
     """Task index -> ``{"seed", "gait", "seconds"}`` of every kept episode of a run: those
-    assembled in the main file and those in their own files."""
+    assembled in the main file and those in their own files.
+
+    Raises:
+        DatasetError: if one is of another format than the one this version writes (a run of
+            another version, which this one must not continue), or cannot be read.
+    """
     root = Path(root)
     out = {}
     main = root / DATA_DIR / MAIN_FILE
@@ -147,6 +152,7 @@ def kept_episodes(root: str | Path) -> dict[int, dict]:
             continue
         with h5py.File(path, "r") as f:
             for index, name in names.items():
+                _check_episode_format(f[name], f"{path}:{name}")
                 attrs = f[name].attrs
                 out.setdefault(index, {"seed": int(attrs["seed"]), "gait": _decode_attr(
                     attrs["gait"]), "seconds": float(attrs["seconds"])})

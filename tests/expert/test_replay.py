@@ -181,6 +181,18 @@ def test_an_episode_file_of_format_1_is_not_mixed_in(tmp_path, tiny_dataset):
     assert shard.is_file() and not (root / "data" / "main_data.hdf5").exists()
 
 
+def test_a_run_of_format_1_is_not_continued(tiny_dataset, tmp_path):
+    path = copy_dataset(tiny_dataset[0], tmp_path / "ds")
+    with h5py.File(path / "data" / "main_data.hdf5", "r+") as f:  # a killed run of format 1
+        del f["episode_1"]
+        del f["episode_0"].attrs["format"]
+    config = with_overrides(GenerationConfig(), json.loads((path / "generation.json").read_text()))
+    with pytest.raises(DatasetError, match="main_data.hdf5:episode_0 is an episode of format "
+                                           "'gaitor.dataset/1'"):
+        generate(config, path, resume=True, progress=False)
+    assert finished_episode_files(path) == []  # refused before it ran a task
+
+
 def test_the_env_config_round_trips_and_a_different_one_is_refused(tiny_dataset):
     changed = EnvConfig(kp_nm_per_rad=250.0, torque_limit_nm=70.0)
     for config in (EnvConfig(), changed):
