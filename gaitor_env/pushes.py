@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterable
 
 import numpy as np
 
@@ -60,15 +61,18 @@ class LateralPushes:
 
 
 class PushPlayer:
-    """Plays a push plan into an env, one call per control tick before its step."""
+    """Plays a push plan into an env, one call per control tick before its step: each push
+    starts at the first tick at or after its time, one a tick at most (the dataset's rule,
+    which its replay repeats)."""
 
-    def __init__(self, plan: list[dict]):
+    def __init__(self, plan: Iterable[dict], control_dt_s: float = CONTROL_DT_S):
         self._pending = sorted(plan, key=lambda p: p["t"])
+        self._dt = control_dt_s
         self.count = 0  # pushes started so far
 
     def tick(self, env, tick: int) -> None:
-        """Start the push due at control tick ``tick`` (if any) on ``env``."""
-        if self._pending and tick * CONTROL_DT_S >= self._pending[0]["t"] - 1e-9:
+        """Start the push due at control tick ``tick`` (if any) on ``env`` (or its wrapper)."""
+        if self._pending and tick * self._dt >= self._pending[0]["t"]:
             push = self._pending.pop(0)
             env.unwrapped.push(push["force"], push["seconds"])
             self.count += 1
