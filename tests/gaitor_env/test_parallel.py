@@ -8,7 +8,6 @@ import importlib.util
 import json
 import os
 import re
-import shutil
 import socket
 import subprocess
 import sys
@@ -20,7 +19,7 @@ import pytest
 from gaitor_env import parallel
 from gaitor_env.arguments import ray_address
 from gaitor_env.dataset import DatasetReader
-from gaitor_env.dataset.storage import finished_episode_files
+from gaitor_env.dataset.storage import finished_episode_files, kept_episodes
 
 ROOT = Path(__file__).resolve().parents[2]
 # the Ray tests share one instance: `--dist loadgroup` keeps them on one xdist worker
@@ -117,6 +116,20 @@ def _generate_on_pool(out: Path) -> dict:
                     progress=False)
 
 
+class _Stopped(Exception):
+    """The run's end, as a kill would bring it."""
+
+
+def _generate_stopped_after_one(out: Path) -> None:
+    from expert.dataset import GenerationConfig, generate
+
+    def stop(episode: dict) -> None:
+        raise _Stopped(episode["index"])
+
+    generate(GenerationConfig(minutes=MINUTES, seed=4, **TINY), out, workers=1,
+             progress=False, on_episode=stop)
+
+
 def _generate_on_ray(out: Path, capsys, *options: str) -> dict:
     """scripts/generate_dataset.py --ray in this process (on the module's Ray instance)."""
     _script("generate_dataset.py").main([
@@ -126,8 +139,7 @@ def _generate_on_ray(out: Path, capsys, *options: str) -> dict:
 
 
 def _assert_same_datasets(a: Path, b: Path) -> None:
-    assert [p.name for p in finished_episode_files(a)] == [
-        p.name for p in finished_episode_files(b)]
+    assert kept_episodes(a) == kept_episodes(b)
     left, right = DatasetReader(a), DatasetReader(b)
     assert len(left) == len(right)
     for i in range(len(left)):
@@ -150,12 +162,12 @@ def test_generation_on_ray_and_its_resume_give_the_pool_s_episodes(ray_executor,
     # 1-s episodes: 2 to reach the target and the 2 already started in the window of 3
     assert pool["episodes_kept"] == ray["episodes_kept"] == 4
     _assert_same_datasets(tmp_path / "pool", tmp_path / "ray")
-    # a run killed after its first episode: only that episode's file is on disk
+    # a run stopped after its first episode: only that episode's file is on disk
     killed = tmp_path / "killed"
-    shutil.copytree(tmp_path / "pool", killed)
-    shutil.rmtree(killed / "data")
-    for path in finished_episode_files(killed)[1:]:
-        path.unlink()
+    with pytest.raises(_Stopped):
+        _generate_stopped_after_one(killed)
+    assert len(finished_episode_files(killed)) == 1
+    assert not (killed / "data" / "main_data.hdf5").exists()
     resumed = _generate_on_ray(killed, capsys, "--resume")
     assert resumed["episodes_kept"] == 4 and resumed["simulated_s_this_run"] == 3.0
     _assert_same_datasets(tmp_path / "pool", killed)
