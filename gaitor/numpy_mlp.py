@@ -27,32 +27,19 @@ def from_torch(module, outputs: slice | np.ndarray | None = None) -> NumpyMLP:
     return mlp if outputs is None else mlp.select(outputs)
 
 
-class StagedMLP:
-    """A :class:`NumpyMLP` evaluated over ``stages`` calls.
-
-    ``start(x)`` freezes the input (flattened to float32), each ``step()`` computes one block
-    of the first layer's units (the costly layer of a wide input) and the last one also the
-    layers after it, returning the output; ``None`` before that. The output is the network's
-    on the frozen input exactly; each call costs about 1/``stages`` of a whole evaluation.
+class Staged:
+    """The protocol of an evaluation spread over ``stages`` calls: ``start(x)`` freezes the
+    input (flattened to float32), each ``step()`` (a subclass's) does one stage and the last
+    one returns the output, ``None`` before that.
 
     Raises:
-        ValueError: if ``stages`` is not an int in 1 .. the first layer's width.
+        ValueError: if ``stages`` is not a positive int.
     """
 
-    def __init__(self, mlp: NumpyMLP, stages: int):
+    def __init__(self, stages: int):
         if not isinstance(stages, int) or stages < 1:
             raise ValueError(f"stages must be a positive int, got {stages!r}")
-        w, b = mlp.layers[0]
-        if stages > w.shape[1]:
-            raise ValueError(f"stages must be at most the first layer's {w.shape[1]} units, "
-                             f"got {stages}")
         self.stages = stages
-        self._blocks = [(np.ascontiguousarray(w[:, cols]), b[cols], cols)
-                        for cols in (slice(c[0], c[-1] + 1)  # the stage's block of units
-                                     for c in np.array_split(np.arange(w.shape[1]), stages))]
-        self._rest = mlp.layers[1:]
-        self._activate = mlp.activate
-        self._hidden = np.empty(w.shape[1], dtype=np.float32)
         self._x: np.ndarray | None = None
         self._stage = 0
 
@@ -69,16 +56,51 @@ class StagedMLP:
         """Freeze the input ``x`` (any shape with the network's input size) of an evaluation."""
         self._x, self._stage = np.asarray(x, dtype=np.float32).reshape(-1), 0
 
+    def _frozen(self) -> np.ndarray:
+        """The frozen input of the evaluation in progress.
+
+        Raises:
+            RuntimeError: if no evaluation was started.
+        """
+        if self._x is None:
+            raise RuntimeError(f"{type(self).__name__}.step() before start()")
+        return self._x
+
+
+class StagedMLP(Staged):
+    """A :class:`NumpyMLP` evaluated over ``stages`` calls (the :class:`Staged` protocol).
+
+    ``start(x)`` freezes the input (flattened to float32), each ``step()`` computes one block
+    of the first layer's units (the costly layer of a wide input) and the last one also the
+    layers after it, returning the output; ``None`` before that. The output is the network's
+    on the frozen input exactly; each call costs about 1/``stages`` of a whole evaluation.
+
+    Raises:
+        ValueError: if ``stages`` is not an int in 1 .. the first layer's width.
+    """
+
+    def __init__(self, mlp: NumpyMLP, stages: int):
+        super().__init__(stages)
+        w, b = mlp.layers[0]
+        if stages > w.shape[1]:
+            raise ValueError(f"stages must be at most the first layer's {w.shape[1]} units, "
+                             f"got {stages}")
+        self._blocks = [(np.ascontiguousarray(w[:, cols]), b[cols], cols)
+                        for cols in (slice(c[0], c[-1] + 1)  # the stage's block of units
+                                     for c in np.array_split(np.arange(w.shape[1]), stages))]
+        self._rest = mlp.layers[1:]
+        self._activate = mlp.activate
+        self._hidden = np.empty(w.shape[1], dtype=np.float32)
+
     def step(self) -> np.ndarray | None:
         """One stage: the network's output (outputs,) at the last stage, else None.
 
         Raises:
             RuntimeError: if no evaluation was started.
         """
-        if self._x is None:
-            raise RuntimeError("StagedMLP.step() before start()")
+        x = self._frozen()
         w, b, cols = self._blocks[self._stage]
-        self._hidden[cols] = self._x @ w + b
+        self._hidden[cols] = x @ w + b
         self._stage += 1
         if self._stage < self.stages:
             return None
@@ -97,4 +119,4 @@ class StagedMLP:
         return out
 
 
-__all__ = ["StagedMLP", "from_torch"]
+__all__ = ["Staged", "StagedMLP", "from_torch"]

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from gaitor.checkpoint import GaitorBundle
+from gaitor.numpy_mlp import Staged
 from gaitor.onnx_export import NETWORKS, onnx_models, read_models, require
 from gaitor.runtime import RuntimeNetworks, decoded_outputs
 from gaitor.state import STATE_SLICES
@@ -132,7 +133,7 @@ class OnnxPlanner(OnnxNetwork):
         z_g[:] = rows[:, 2:]
 
 
-class OnnxStaged:
+class OnnxStaged(Staged):
     """The robot encoder's session with :class:`gaitor.numpy_mlp.StagedMLP`'s calls: ``start``
     freezes the input, the ``stages``-th ``step`` evaluates it whole and returns the output
     (the earlier ones return None), so the output arrives at the tick the staged numpy
@@ -143,24 +144,8 @@ class OnnxStaged:
     """
 
     def __init__(self, network: OnnxNetwork, stages: int):
-        if not isinstance(stages, int) or stages < 1:
-            raise ValueError(f"stages must be a positive int, got {stages!r}")
-        self.network, self.stages = network, stages
-        self._x: np.ndarray | None = None
-        self._stage = 0
-
-    @property
-    def busy(self) -> bool:
-        """Whether an evaluation was started and has steps left."""
-        return self._x is not None
-
-    def reset(self) -> None:
-        """Drop an evaluation in progress."""
-        self._x, self._stage = None, 0
-
-    def start(self, x: np.ndarray) -> None:
-        """Freeze the input ``x`` (any shape with the network's input size)."""
-        self._x, self._stage = np.asarray(x, dtype=np.float32).reshape(-1), 0
+        super().__init__(stages)
+        self.network = network
 
     def step(self) -> np.ndarray | None:
         """The output (outputs,) at the last stage, else None.
@@ -168,12 +153,11 @@ class OnnxStaged:
         Raises:
             RuntimeError: if no evaluation was started.
         """
-        if self._x is None:
-            raise RuntimeError("OnnxStaged.step() before start()")
+        x = self._frozen()
         self._stage += 1
         if self._stage < self.stages:
             return None
-        x, self._x = self._x, None
+        self._x = None
         return self.network(x)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:

@@ -62,3 +62,30 @@ def tiny_dataset(tmp_path_factory):
     summary = generate(GenerationConfig(minutes=10 / 60, seed=0, **TINY_DATASET), out,
                        workers=1, progress=False)
     return out, summary
+
+
+@pytest.fixture
+def run_validator(capsys):
+    """``run_validator(argv)``: scripts/validate_dataset.py with ``argv`` in this process;
+    (exit code, stdout, stderr)."""
+    import runpy
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "validate_dataset.py"
+
+    def run(argv) -> tuple[int, str, str]:
+        saved = sys.argv
+        sys.argv = ["validate_dataset.py", *map(str, argv)]
+        try:
+            runpy.run_path(str(script), run_name="__main__")
+            code = 0
+        except SystemExit as exit_:
+            code = exit_.code if isinstance(exit_.code, int) else 1
+            print(exit_.code, file=sys.stderr)
+        finally:
+            sys.argv = saved
+        out, err = capsys.readouterr()
+        return code, out, err
+
+    return run

@@ -4,9 +4,7 @@ schema's dtypes; the assembled dataset is the only copy; old formats are read, u
 refused."""
 
 import json
-import runpy
 import shutil
-import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -207,31 +205,16 @@ def test_the_env_config_round_trips_and_a_different_one_is_refused(tiny_dataset)
         env_config_from_dict({"kp": 1.0})
 
 
-def run_validator(argv, capsys) -> tuple[int, str, str]:
-    saved = sys.argv
-    sys.argv = ["validate_dataset.py", *argv]
-    try:
-        runpy.run_path(str(ROOT / "scripts" / "validate_dataset.py"), run_name="__main__")
-        code = 0
-    except SystemExit as exit_:
-        code = exit_.code if isinstance(exit_.code, int) else 1
-        print(exit_.code, file=sys.stderr)
-    finally:
-        sys.argv = saved
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_the_validator_replays_and_names_a_mismatch(tiny_dataset, tmp_path, capsys):
+def test_the_validator_replays_and_names_a_mismatch(tiny_dataset, tmp_path, run_validator):
     path, _ = tiny_dataset
-    code, out, _ = run_validator([str(path), "--replay", "5"], capsys)
+    code, out, _ = run_validator([path, "--replay", "5"])
     replays = json.loads(out)["replay"]
     assert code == 0 and [r["episode"] for r in replays] == [0, 1]
     assert all(r["bit_exact"] and r["max_abs_diff"] == 0.0 for r in replays)
     bad = copy_dataset(path, tmp_path / "bad")
     with h5py.File(bad / "data" / "main_data.hdf5", "r+") as f:
         f["episode_1/observations/joint_pos"][300, 2] += np.float32(1e-3)
-    code, out, err = run_validator([str(bad), "--replay", "2"], capsys)
+    code, out, err = run_validator([bad, "--replay", "2"])
     replays = json.loads(out)["replay"]
     assert code == 1 and replays[0]["bit_exact"] and not replays[1]["bit_exact"]
     assert replays[1]["first_diff_step"] == 300 and replays[1]["first_diff_key"] == "joint_pos"

@@ -5,8 +5,6 @@ episode writer and assembled as the generator does; the generator's own output m
 """
 
 import json
-import runpy
-import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -145,21 +143,6 @@ def bad_dataset(request, tmp_path):
     return root, message
 
 
-def run_validator(path, capsys) -> tuple[int, str, str]:
-    argv = sys.argv
-    sys.argv = ["validate_dataset.py", str(path)]
-    try:
-        runpy.run_path(str(ROOT / "scripts" / "validate_dataset.py"), run_name="__main__")
-        code = 0
-    except SystemExit as exit_:
-        code = exit_.code if isinstance(exit_.code, int) else 1
-        print(exit_.code, file=sys.stderr)
-    finally:
-        sys.argv = argv
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 def test_the_library_names_the_problem(bad_dataset):
     root, message = bad_dataset
     with pytest.raises(DatasetError) as info:
@@ -167,29 +150,29 @@ def test_the_library_names_the_problem(bad_dataset):
     assert message in str(info.value)
 
 
-def test_the_script_rejects_it(bad_dataset, capsys):
+def test_the_script_rejects_it(bad_dataset, run_validator):
     root, message = bad_dataset
-    code, out, err = run_validator(root, capsys)
+    code, out, err = run_validator([root])
     assert code == 1 and '"valid": true' not in out
     assert "invalid dataset" in err and message in err
 
 
-def test_no_episodes_is_invalid(tmp_path, capsys):
+def test_no_episodes_is_invalid(tmp_path, run_validator):
     (tmp_path / "empty" / "episodes").mkdir(parents=True)
     assemble(tmp_path / "empty", observation_space=SPACE, action_space=ENV.action_space,
              env_spec_json=ENV.spec.to_json(), extra={})
     with pytest.raises(DatasetError, match="holds no episodes"):
         validate(tmp_path / "empty", SPACE)
-    code, _, err = run_validator(tmp_path / "empty", capsys)
+    code, _, err = run_validator([tmp_path / "empty"])
     assert code == 1 and "main_data.hdf5 holds no episodes" in err
 
 
 @pytest.mark.parametrize("where", ["nothing", "file.txt"])
-def test_no_dataset_there(tmp_path, capsys, where):
+def test_no_dataset_there(tmp_path, run_validator, where):
     (tmp_path / "file.txt").write_text("not a dataset")
     with pytest.raises(FileNotFoundError, match="no dataset at"):
         validate(tmp_path / where, SPACE)
-    code, _, err = run_validator(tmp_path / where, capsys)
+    code, _, err = run_validator([tmp_path / where])
     assert code == 1 and "no dataset at" in err
 
 
@@ -211,10 +194,10 @@ def test_reader_names_a_missing_info_key(tmp_path):
 
 
 @pytest.mark.parametrize("episodes", [1, 3])
-def test_valid_synthetic_datasets_pass(tmp_path, capsys, episodes):
+def test_valid_synthetic_datasets_pass(tmp_path, run_validator, episodes):
     root = build(tmp_path / "good", episodes=episodes)
     assert validate(root, SPACE, ENV.action_space).episodes == episodes
-    code, out, _ = run_validator(root, capsys)
+    code, out, _ = run_validator([root])
     assert code == 0 and json.loads(out)["valid"] is True
     assert json.loads(out)["steps"] == T * episodes
 
@@ -228,9 +211,9 @@ def test_bounds_accept_their_edges(tmp_path):
     assert validate(build(tmp_path / "edges", edges), SPACE).steps == T
 
 
-def test_the_generators_own_output_passes(tiny_dataset, capsys):
+def test_the_generators_own_output_passes(tiny_dataset, run_validator):
     path, _ = tiny_dataset
-    code, out, _ = run_validator(path, capsys)
+    code, out, _ = run_validator([path])
     assert code == 0 and json.loads(out) == {
         "valid": True, "episodes": 2, "steps": 4000, "minutes": 0.167,
         "minutes_per_gait": {"pace": 0.167}}
