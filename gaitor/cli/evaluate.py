@@ -57,6 +57,8 @@ MAX_EPISODE_S = 3600.0
 """[s] the longest ``--max-seconds`` (an hour of simulated time per episode)."""
 MAX_ADDED_MASS_KG = 20.0
 """[kg] the heaviest ``--added-mass`` payload accepted."""
+MIN_ADDED_MASS_KG = -10.0
+"""[kg] the most ``--added-mass`` may take off the base (a lighter base)."""
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -86,8 +88,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         "the course time")
     p.add_argument("--friction", type=positive_float, default=None,
                    help="override the ground friction (> 0)")
-    p.add_argument("--added-mass", type=float_in(0.0, MAX_ADDED_MASS_KG, "kg"), default=0.0,
-                   help="payload on the base [kg]")
+    p.add_argument("--added-mass", type=float_in(MIN_ADDED_MASS_KG, MAX_ADDED_MASS_KG, "kg"),
+                   default=0.0, help="payload on the base [kg] (< 0: a lighter base)")
     p.add_argument("--workers", type=worker_count, default=min(2, max_workers()),
                    help=f"worker processes, at most {max_workers()} (the cores) unless "
                         "--force-workers")

@@ -36,7 +36,7 @@ EVALUATE_BAD = [  # (argv, a substring the error must contain)
     (["--max-seconds", "nan"], "--max-seconds"),
     (["--max-seconds", "inf"], "--max-seconds"),
     (["--added-mass", "nan"], "--added-mass"),
-    (["--added-mass", "-1"], "--added-mass"),
+    (["--added-mass", "-10.5"], "--added-mass"),
     (["--added-mass", "inf"], "--added-mass"),
     (["--friction", "0"], "--friction"),
     (["--friction", "nan"], "--friction"),

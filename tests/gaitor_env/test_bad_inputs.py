@@ -155,7 +155,7 @@ CONFIG_CASES = {
     "torque limit negative": ({"torque_limit_nm": -1.0}, ValueError, "torque_limit_nm"),
     "torque limit nan": ({"torque_limit_nm": NAN}, ValueError, "torque_limit_nm"),
     "payload nan": ({"added_base_mass_kg": NAN}, ValueError, "added_base_mass_kg"),
-    "payload negative": ({"added_base_mass_kg": -5.0}, ValueError, "added_base_mass_kg"),
+    "payload below -10 kg": ({"added_base_mass_kg": -10.5}, ValueError, "added_base_mass_kg"),
     "episode nan": ({"episode_seconds": NAN}, ValueError, "episode_seconds"),
     "min height nan": ({"min_base_height_m": NAN}, ValueError, "min_base_height_m"),
     "tilt nan": ({"max_tilt_rad": NAN}, ValueError, "max_tilt_rad"),
