@@ -130,6 +130,24 @@ def check_ray(parser: argparse.ArgumentParser, address: str | None) -> None:
         parser.error(f"argument --ray: {err}")
 
 
+def add_parallel_options(parser: argparse.ArgumentParser) -> None:
+    """``--workers N`` (default: 2, or the cores if fewer), ``--force-workers`` and ``--ray
+    [ADDRESS]`` (:func:`add_ray_option`): where a script's episodes run; checked by
+    :func:`check_parallel_options` once parsed."""
+    parser.add_argument("--workers", type=worker_count, default=min(2, max_workers()),
+                        help=f"worker processes, at most {max_workers()} (the cores) unless "
+                             "--force-workers")
+    parser.add_argument("--force-workers", action="store_true",
+                        help="allow more --workers than cores (each holds about 450 MB)")
+    add_ray_option(parser)
+
+
+def check_parallel_options(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Refuse (exit 2) the options of :func:`add_parallel_options` that cannot run here."""
+    check_workers(parser, args.workers, args.force_workers)
+    check_ray(parser, args.ray)
+
+
 def output_path(text: str) -> Path:
     """A file to write: not a directory, an existing file writable, and its folder either
     a writable directory or creatable (its nearest existing ancestor a writable directory)."""

@@ -15,14 +15,11 @@ import sys
 from expert.dataset import GenerationConfig, generate
 from expert.dataset.startup import check_generation_config
 from gaitor_env.arguments import (
-    add_ray_option,
-    check_ray,
-    check_workers,
-    max_workers,
+    add_parallel_options,
+    check_parallel_options,
     non_negative_int,
     output_dir,
     positive_float,
-    worker_count,
 )
 from gaitor_env.config import with_overrides
 from gaitor_env.errors import DatasetError
@@ -36,12 +33,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--minutes", type=positive_float, default=defaults.minutes,
                    help="minutes of kept data (> 0)")
     p.add_argument("--out", type=output_dir, required=True, help="dataset folder")
-    p.add_argument("--workers", type=worker_count, default=min(2, max_workers()),
-                   help=f"worker processes, at most {max_workers()} (the cores) unless "
-                        "--force-workers")
-    p.add_argument("--force-workers", action="store_true",
-                   help="allow more --workers than cores (each holds about 450 MB)")
-    add_ray_option(p)
+    add_parallel_options(p)
     p.add_argument("--seed", type=non_negative_int, default=defaults.seed)
     p.add_argument("--resume", action="store_true", help="continue a killed run in --out")
     p.add_argument("--no-progress", action="store_true")
@@ -50,8 +42,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--config", default=None,
                    help='JSON overrides of GenerationConfig fields, e.g. \'{"pace_seconds": 10}\'')
     args = p.parse_args(argv)
-    check_workers(p, args.workers, args.force_workers)
-    check_ray(p, args.ray)
+    check_parallel_options(p, args)
     try:
         overrides = json.loads(args.config) if args.config else {}
         config = with_overrides(GenerationConfig(minutes=args.minutes, seed=args.seed),

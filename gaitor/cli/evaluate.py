@@ -29,17 +29,14 @@ from typing import Literal, get_args
 from expert.controller import ExpertController
 from expert.rl_footstep import PLANNER_NAMES, RLFootstepPlanner
 from gaitor_env.arguments import (
-    add_ray_option,
-    check_ray,
-    check_workers,
+    add_parallel_options,
+    check_parallel_options,
     float_in,
-    max_workers,
     non_negative_int,
     output_dir,
     output_path,
     positive_float,
     positive_int,
-    worker_count,
 )
 from gaitor_env.commands import CommandSchedule
 from gaitor_env.evaluation import FLAT_EPISODE_S, evaluate, format_table, side_by_side, summarize
@@ -90,20 +87,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    help="override the ground friction (> 0)")
     p.add_argument("--added-mass", type=float_in(MIN_ADDED_MASS_KG, MAX_ADDED_MASS_KG, "kg"),
                    default=0.0, help="payload on the base [kg] (< 0: a lighter base)")
-    p.add_argument("--workers", type=worker_count, default=min(2, max_workers()),
-                   help=f"worker processes, at most {max_workers()} (the cores) unless "
-                        "--force-workers")
-    p.add_argument("--force-workers", action="store_true",
-                   help="allow more --workers than cores (each holds about 450 MB)")
-    add_ray_option(p)
+    add_parallel_options(p)
     p.add_argument("--json", type=output_path, default=None, help="write the report here")
     p.add_argument("--markdown", type=output_path, default=None,
                    help="write a Markdown table here")
     p.add_argument("--figures", type=output_dir, default=Path("outputs/transition"),
                    help="transition experiment: where the figures go")
     args = p.parse_args(argv)
-    check_workers(p, args.workers, args.force_workers)
-    check_ray(p, args.ray)
+    check_parallel_options(p, args)
     if args.ray is not None and args.experiment != "courses":
         p.error("--ray runs the courses experiment; the transition experiment runs on the "
                 "local pool (leave --ray out)")

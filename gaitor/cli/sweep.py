@@ -27,14 +27,11 @@ from gaitor.cli.evaluate import (
     write,
 )
 from gaitor_env.arguments import (
-    add_ray_option,
-    check_ray,
-    check_workers,
-    max_workers,
+    add_parallel_options,
+    check_parallel_options,
     non_negative_int,
     output_path,
     positive_int,
-    worker_count,
 )
 from gaitor_env.gaits import PALLET_GAITS
 from gaitor_env.io import atomic_write_text
@@ -60,16 +57,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--checkpoint", default=None, help="Gaitor weights (default: shipped)")
     p.add_argument("--policy-config", type=json_dict, default=None,
                    help="Gaitor: JSON overrides of GaitorPolicyConfig fields")
-    p.add_argument("--workers", type=worker_count, default=min(2, max_workers()))
-    p.add_argument("--force-workers", action="store_true",
-                   help="allow more --workers than cores")
+    add_parallel_options(p)
     p.add_argument("--json", type=output_path, default=None,
                    help="write the table's data here (after every cell)")
     p.add_argument("--markdown", type=output_path, default=None, help="write the table here")
-    add_ray_option(p)
     args = p.parse_args(argv)
-    check_workers(p, args.workers, args.force_workers)
-    check_ray(p, args.ray)
+    check_parallel_options(p, args)
     return args
 
 
