@@ -2,7 +2,7 @@
 
 A plan is a list of dicts ``{"t": s, "force": [fx, fy] N (world frame), "seconds": s}`` in time
 order, the form the dataset generator stores with each episode; :class:`PushPlayer` hands each
-push to the env's :meth:`~gaitor_env.pallet_env.PalletEnv.push` at its tick.
+push to the env's :meth:`~gaitor_env.pallet_env.GaitorPalletEnv.push` at its tick.
 """
 
 from __future__ import annotations

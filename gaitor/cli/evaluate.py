@@ -102,16 +102,23 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         args.course = course_override(args)
     except (OSError, TypeError, ValueError) as err:
         p.error(f"argument --terrain: {err}")
-    if args.policy_config is not None:
-        if "gaitor" not in args.controller:
-            p.error("--policy-config configures Gaitor; add gaitor to --controller")
-        from gaitor.policy_config import GaitorPolicyConfig
-
-        try:
-            GaitorPolicyConfig().with_overrides(args.policy_config)
-        except (TypeError, ValueError) as err:
-            p.error(f"--policy-config: {err}")
+    check_policy_config(p, args)
     return args
+
+
+def check_policy_config(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Refuse (exit 2) a ``--policy-config`` without Gaitor among the controllers, or one
+    that ``GaitorPolicyConfig`` does not take."""
+    if args.policy_config is None:
+        return
+    if "gaitor" not in args.controller:
+        parser.error("--policy-config configures Gaitor; add gaitor to --controller")
+    from gaitor.policy_config import GaitorPolicyConfig
+
+    try:
+        GaitorPolicyConfig().with_overrides(args.policy_config)
+    except (TypeError, ValueError) as err:
+        parser.error(f"--policy-config: {err}")
 
 
 def seed_list(text: str) -> list[int]:

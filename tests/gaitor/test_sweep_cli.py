@@ -30,7 +30,10 @@ def test_a_small_sweep_writes_its_rows_and_table(tmp_path):
 
 @pytest.mark.parametrize("argv, message", [
     (["--episodes", "0"], "--episodes"), (["--gaits", "pace"], "--gaits"),
-    (["--groups", "wind"], "--groups"), (["--workers", "0"], "--workers")])
+    (["--groups", "wind"], "--groups"), (["--workers", "0"], "--workers"),
+    (["--planner", "oracle"], "--planner"),
+    (["--policy-config", '{"stance_threshold": 0.6}'], "add gaitor to --controller"),
+    (["--controller", "gaitor", "--policy-config", '{"no_such_field": 1}'], "no_such_field")])
 def test_bad_options_stop_before_any_work(argv, message, capsys):
     with pytest.raises(SystemExit) as stop:
         parse_args(argv)
