@@ -15,7 +15,7 @@ from collections import Counter
 from collections.abc import Callable, Iterable
 from typing import Any
 
-from gaitor_env.evaluation import summarize
+from gaitor_env.evaluation import evaluate, summarize
 from gaitor_env.gaits import GAIT_TABLE, GaitName, gait_spec
 from gaitor_env.parallel import Executor
 from gaitor_env.pushes import LateralPushes
@@ -100,8 +100,6 @@ def run_sweep(make_policy: Callable[[GaitName], Callable[[], Any]], conditions: 
     under each condition, on ``executor`` or ``workers`` local processes (see
     :func:`~gaitor_env.evaluation.evaluate`); one row per condition (see :func:`sweep_row`),
     also passed to ``on_row`` as it is done."""
-    from gaitor_env.evaluation import evaluate
-
     rows = []
     for condition in conditions:
         results = evaluate(make_policy(condition.gait), seeds, env_kwargs=condition.env_kwargs,
