@@ -56,6 +56,7 @@ class EpisodeResult:
     duty_factors: list
     phase_lags: list
     policy_ms_per_tick: float  # wall time of the policy's predict
+    lateral_m: float = 0.0  # [m] final sideways displacement, start heading frame, left > 0
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -128,9 +129,8 @@ def _result(seed, course, cmd0, log, info, terminated, clipped, policy,
     success = bool(info.get("success", False)) or (flat and not fell)
     base = log.array("base_pos")
     seconds = len(base) * CONTROL_DT_S
-    yaw = course.start[2]
-    heading = np.array([math.cos(yaw), math.sin(yaw)])
-    distance = float((base[-1, :2] - base[0, :2]) @ heading) if len(base) else 0.0
+    distance, lateral = (metrics.start_frame_displacement(base[:, :2], course.start[2])
+                         if len(base) else (0.0, 0.0))
     contact = log.array("contact")
     heights, lengths = metrics.swing_statistics(log.array("foot_world"), log.array("foot_base"),
                                                 contact)
@@ -149,15 +149,22 @@ def _result(seed, course, cmd0, log, info, terminated, clipped, policy,
         edge_clearances_m=edges[edges < 0.3].tolist(),
         duty_factors=metrics.duty_factors(contact).tolist() if len(contact) else [],
         phase_lags=metrics.phase_lags(contact).tolist() if len(contact) else [],
-        policy_ms_per_tick=policy_ms)
+        policy_ms_per_tick=policy_ms, lateral_m=lateral)
 
 
 def _worker(args) -> list[EpisodeResult]:
     make_policy, seeds, env_kwargs, terrain, command, max_seconds, pushes = args
     env = gym.make(ENV_ID, **env_kwargs).unwrapped
     policy = make_policy()
-    return [run_episode(env, policy, s, terrain=terrain, command=command,
-                        max_seconds=max_seconds, pushes=pushes)[0] for s in seeds]
+    return [run_episode(env, policy, s, terrain=per_seed(terrain, s),
+                        command=per_seed(command, s), max_seconds=max_seconds,
+                        pushes=pushes)[0] for s in seeds]
+
+
+def per_seed(value: Any, seed: int) -> Any:
+    """``value(seed)`` where ``value`` is callable (a per-seed terrain or command), else
+    ``value`` itself."""
+    return value(seed) if callable(value) else value
 
 
 def evaluate(make_policy: Callable[[], Any], seeds, *, env_kwargs: dict | None = None,
@@ -165,7 +172,9 @@ def evaluate(make_policy: Callable[[], Any], seeds, *, env_kwargs: dict | None =
              pushes: LateralPushes | None = None, workers: int = 1,
              executor: Executor | None = None) -> list[EpisodeResult]:
     """Evaluate a fresh policy from ``make_policy`` (picklable) over ``seeds`` (see
-    :func:`run_episode` for the arguments), in parallel: on ``executor`` (e.g. Ray, see
+    :func:`run_episode` for the arguments; ``terrain`` and ``command`` may also be picklable
+    callables of the seed, for episodes that differ per seed), in parallel: on ``executor``
+    (e.g. Ray, see
     :mod:`gaitor_env.parallel`), else ``workers`` local processes. The results, in seed
     order, are the same on every executor."""
     results = map_seeds(lambda part: (make_policy, part, env_kwargs or {}, terrain, command,

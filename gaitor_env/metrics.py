@@ -15,6 +15,8 @@ from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
 RMSE_WINDOW_S = 5.0
 HEIGHT_BINS_CM = ((0.0, 5.0), (5.0, 10.0), (10.0, 12.5))
 MIN_SWING_S = 0.05  # shorter flights are bounces, not swings
+MIN_DRIFT_DISTANCE_M = 0.5
+"""[m] the least forward distance over which :func:`lateral_drift_per_m` is measured."""
 
 
 def tracking_rmse(planned: np.ndarray, commanded: np.ndarray, skip_s: float = 1.0,
@@ -123,6 +125,32 @@ def touchdown_points(foot_world: np.ndarray, contact: np.ndarray,
               for leg, swings in enumerate(contact_events(contact, int(round(MIN_SWING_S / dt_s))))
               for _, land in swings]
     return np.array(points).reshape(-1, 2)
+
+
+def start_frame_displacement(base_xy: np.ndarray, start_yaw: float) -> tuple[float, float]:
+    """(forward, lateral) [m]: the base's displacement from its first to its last position in
+    the start heading frame (x along the heading ``start_yaw`` [rad], y to its left).
+
+    Args:
+        base_xy: (T, 2) [m] base positions, world frame, T >= 1.
+    """
+    base_xy = np.asarray(base_xy, dtype=float)
+    moved = base_xy[-1, :2] - base_xy[0, :2]
+    cos, sin = math.cos(start_yaw), math.sin(start_yaw)
+    return float(moved @ np.array([cos, sin])), float(moved @ np.array([-sin, cos]))
+
+
+def lateral_drift_per_m(lateral_m: float, forward_m: float,
+                        min_forward_m: float = MIN_DRIFT_DISTANCE_M) -> float:
+    """Lateral drift per metre travelled: ``|lateral_m| / forward_m``, the sideways
+    displacement from the start line (in the start heading frame, see
+    :func:`start_frame_displacement`) over the forward distance [m], e.g. 0.1 for 10 cm
+    sideways after 1 m. Meant for straight commands (vy = 0, yaw rate 0); NaN when the
+    forward distance is under ``min_forward_m`` [m] (a fall at the start says nothing).
+    """
+    if not forward_m >= min_forward_m:
+        return float("nan")
+    return abs(lateral_m) / forward_m
 
 
 def mean_and_std(values) -> dict:

@@ -15,7 +15,7 @@ from collections import Counter
 from collections.abc import Callable, Iterable
 from typing import Any
 
-from gaitor_env.evaluation import evaluate, summarize
+from gaitor_env.evaluation import EpisodeResult, evaluate, summarize
 from gaitor_env.gaits import GAIT_TABLE, GaitName, gait_spec
 from gaitor_env.parallel import Executor
 from gaitor_env.pushes import LateralPushes
@@ -76,6 +76,21 @@ class Condition:
     def pushes(self) -> LateralPushes | None:
         return LateralPushes(self.push_n) if self.push_n else None
 
+    @property
+    def terrain(self) -> Any:
+        """The episodes' course (see :func:`~gaitor_env.evaluation.evaluate`): None, a course
+        drawn from each seed with :attr:`env_kwargs`' generator."""
+        return None
+
+    @property
+    def max_seconds(self) -> float | None:
+        """[s] the episodes' length; None: the course's budget."""
+        return None
+
+    def row(self, results: list[EpisodeResult]) -> dict:
+        """The table's row of this condition from its episodes (see :func:`sweep_row`)."""
+        return sweep_row(self, summarize(results))
+
 
 def robustness_conditions(gaits: Iterable[GaitName] = ("trot", "crawl")) -> list[Condition]:
     """The sweep's cells for ``gaits``: each gait at the speeds of :data:`SWEEP_SPEEDS_MPS`;
@@ -94,18 +109,22 @@ def robustness_conditions(gaits: Iterable[GaitName] = ("trot", "crawl")) -> list
 
 
 def run_sweep(make_policy: Callable[[GaitName], Callable[[], Any]], conditions: list[Condition],
-              seeds: list[int], *, workers: int = 1, executor: Executor | None = None,
+              seeds: list[int] | None, *, workers: int = 1, executor: Executor | None = None,
               on_row: Callable[[dict], None] | None = None) -> list[dict]:
     """Evaluate the controller of ``make_policy(gait)`` (a picklable factory) on ``seeds``
-    under each condition, on ``executor`` or ``workers`` local processes (see
-    :func:`~gaitor_env.evaluation.evaluate`); one row per condition (see :func:`sweep_row`),
-    also passed to ``on_row`` as it is done."""
+    (None: each condition's own ``seeds``) under each condition, on ``executor`` or
+    ``workers`` local processes (see :func:`~gaitor_env.evaluation.evaluate`); one row per
+    condition (its :meth:`Condition.row`), also passed to ``on_row`` as it is done."""
     rows = []
     for condition in conditions:
-        results = evaluate(make_policy(condition.gait), seeds, env_kwargs=condition.env_kwargs,
-                           command=condition.command, pushes=condition.pushes, workers=workers,
-                           executor=executor)
-        rows.append(sweep_row(condition, summarize(results)))
+        if seeds is None and not hasattr(condition, "seeds"):
+            raise ValueError(f"run_sweep: {condition.name!r} has no seeds of its own; pass seeds")
+        results = evaluate(make_policy(condition.gait),
+                           condition.seeds if seeds is None else seeds,
+                           env_kwargs=condition.env_kwargs, terrain=condition.terrain,
+                           command=condition.command, max_seconds=condition.max_seconds,
+                           pushes=condition.pushes, workers=workers, executor=executor)
+        rows.append(condition.row(results))
         if on_row is not None:
             on_row(rows[-1])
     return rows
@@ -127,26 +146,46 @@ def sweep_row(condition: Condition, summary: dict) -> dict:
             "failed_seeds": [e["seed"] for e in episodes if not e["success"]]}
 
 
-def sweep_markdown(tables: dict[str, list[dict]]) -> str:
+Column = tuple[str, Callable[[dict], str]]
+"""A table column: its header and the cell of a row."""
+
+
+def _rmse_cell(row: dict) -> str:
+    rmse = row["tracking_rmse_rad"]
+    return "-" if rmse is None or math.isnan(rmse) else f"{rmse:.3f}"
+
+
+SWEEP_COLUMNS: tuple[Column, ...] = (
+    ("success", lambda row: f"{100 * row['success_rate']:.0f} % of {row['episodes']}"),
+    ("falls: low / tilt / body / diverged",
+     lambda row: " / ".join(str(row["falls"][c]) for c in FALL_CAUSES)),
+    ("timeouts", lambda row: str(row["timeouts"])),
+    ("RMSE [rad]", _rmse_cell),
+    ("speed [m/s]", lambda row: f"{row['mean_speed_mps']:.2f}"),
+    ("torque-limit hits", lambda row: str(row["torque_limit_hits"])),
+    ("QP failures", lambda row: str(row["qp_failures"])))
+"""The sweep table's columns after the condition and the controller."""
+
+
+def sweep_markdown(tables: dict[str, list[dict]], columns: tuple[Column, ...] = SWEEP_COLUMNS,
+                   extra_rows: Callable[[int], list[tuple[str, list[str]]]] | None = None,
+                   first_header: str = "condition") -> str:
     """A Markdown table of the sweep: one row per condition and controller, the controllers of
-    ``tables`` (label -> rows, the same conditions in the same order) one under the other."""
-    head = ("condition", "controller", "success", "falls: low / tilt / body / diverged",
-            "timeouts", "RMSE [rad]", "speed [m/s]", "torque-limit hits", "QP failures")
+    ``tables`` (label -> rows, the same conditions in the same order) one under the other, in
+    ``columns``; ``extra_rows(i)``: (label, cells) rows to add under condition ``i``'s."""
+    head = (first_header, "controller", *(header for header, _ in columns))
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     names = list(tables)
     for i, first in enumerate(tables[names[0]]):
         for name in names:
             row = tables[name][i]
-            rmse = row["tracking_rmse_rad"]
             cells = (first["condition"] if name == names[0] else "", name,
-                     f"{100 * row['success_rate']:.0f} % of {row['episodes']}",
-                     " / ".join(str(row["falls"][c]) for c in FALL_CAUSES),
-                     str(row["timeouts"]), "-" if math.isnan(rmse) else f"{rmse:.3f}",
-                     f"{row['mean_speed_mps']:.2f}", str(row["torque_limit_hits"]),
-                     str(row["qp_failures"]))
+                     *(cell(row) for _, cell in columns))
             lines.append("| " + " | ".join(cells) + " |")
+        for label, cells in (extra_rows(i) if extra_rows is not None else []):
+            lines.append("| " + " | ".join(("", label, *cells)) + " |")
     return "\n".join(lines)
 
 
-__all__ = ["Condition", "FALL_CAUSES", "robustness_conditions", "run_sweep", "sweep_markdown",
-           "sweep_row"]
+__all__ = ["Column", "Condition", "FALL_CAUSES", "SWEEP_COLUMNS", "robustness_conditions",
+           "run_sweep", "sweep_markdown", "sweep_row"]
