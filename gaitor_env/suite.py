@@ -152,8 +152,10 @@ class Category(Condition):
         the distance along the start heading is no forward speed), the lateral drift per
         metre (the mean over the episodes that went at least
         :data:`~gaitor_env.metrics.MIN_DRIFT_DISTANCE_M`; None under turns or without such an
-        episode) and each episode's (seed, distance, lateral displacement [m])."""
-        row = {**sweep_row(self, summarize(results)), "key": self.key, "seeds": self.seeds}
+        episode) and each episode's record (:func:`~gaitor_env.evaluation.summarize`'s, with
+        its lateral displacement ``lateral_m`` [m], start heading frame)."""
+        summary = summarize(results)
+        row = {**sweep_row(self, summary), "key": self.key, "seeds": self.seeds}
         commanded = (float(np.mean([self.commanded_speed_mps(r.seconds) for r in results]))
                      if self.straight and results else None)
         drifts = [metrics.lateral_drift_per_m(r.lateral_m, r.distance_m) for r in results]
@@ -162,8 +164,8 @@ class Category(Condition):
                    speed_ratio=row["mean_speed_mps"] / commanded if commanded else None,
                    lateral_drift_per_m=float(np.mean(drifts)) if self.straight and drifts
                    else None,
-                   displacements=[[r.seed, round(r.distance_m, 3), round(r.lateral_m, 3)]
-                                  for r in results])
+                   by_seed=[{**e, "lateral_m": round(r.lateral_m, 3)}
+                            for e, r in zip(summary["episodes"], results, strict=True)])
         return row
 
 

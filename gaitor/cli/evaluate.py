@@ -8,6 +8,10 @@
     python scripts/evaluate.py --controller gaitor --seeds 1,2,4  # chosen courses
     python scripts/evaluate.py --controller gaitor --policy-config '{"stance_threshold": 0.6}'
     python scripts/evaluate.py --controller expert --episodes 500 --ray 10.0.0.1:6379  # cluster
+    python scripts/evaluate.py --suite validation --controllers expert gaitor  # the suite
+
+``--suite {validation,test}`` runs the evaluation suite instead, with options of its own
+(:mod:`gaitor.cli.suite`; ``--suite validation --help`` lists them).
 
 Courses are drawn from the seeds (``--terrain FILE.json`` for a fixed one, ``--terrain flat``
 for flat ground); the command defaults to the gait's evaluation speed
@@ -292,7 +296,13 @@ def transition(args: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Run the experiment the command line asks for."""
+    """Run the experiment the command line asks for (the suite's, with ``--suite``)."""
+    argv = sys.argv[1:] if argv is None else argv
+    if any(a == "--suite" or a.startswith("--suite=") for a in argv):
+        from gaitor.cli.suite import main as suite_main
+
+        suite_main(argv)
+        return
     args = parse_args(argv)
     try:
         (transition if args.experiment == "transition" else courses)(args)
