@@ -69,12 +69,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    default=["expert"])
     p.add_argument("--experiment", choices=get_args(Experiment), default="courses")
     p.add_argument("--gait", choices=sorted(GAIT_NAMES), default="trot")
-    p.add_argument("--planner", choices=PLANNER_NAMES, default="auto",
-                   help="footstep planner of the expert (auto: rl when its weights are shipped)")
-    p.add_argument("--checkpoint", default=None, help="Gaitor weights (default: shipped)")
-    p.add_argument("--policy-config", type=json_dict, default=None,
-                   help='Gaitor: JSON overrides of GaitorPolicyConfig fields, e.g. '
-                        '\'{"stance_threshold": 0.6, "wbc": {"swing_weight": 10}}\'')
+    add_controller_options(p)
     p.add_argument("--episodes", type=positive_int, default=20)
     p.add_argument("--seed", type=non_negative_int, default=0,
                    help="first seed; episodes use seed .. seed+N-1")
@@ -108,6 +103,18 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         p.error(f"argument --terrain: {err}")
     check_policy_config(p, args)
     return args
+
+
+def add_controller_options(parser: argparse.ArgumentParser) -> None:
+    """``--planner`` (the expert's), ``--checkpoint`` and ``--policy-config`` (Gaitor's): what
+    :func:`policy_factory` builds the controllers from."""
+    parser.add_argument("--planner", choices=PLANNER_NAMES, default="auto",
+                        help="footstep planner of the expert (auto: rl when its weights are "
+                             "shipped)")
+    parser.add_argument("--checkpoint", default=None, help="Gaitor weights (default: shipped)")
+    parser.add_argument("--policy-config", type=json_dict, default=None,
+                        help='Gaitor: JSON overrides of GaitorPolicyConfig fields, e.g. '
+                             '\'{"stance_threshold": 0.6, "wbc": {"swing_weight": 10}}\'')
 
 
 def check_policy_config(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:

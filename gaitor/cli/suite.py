@@ -7,9 +7,9 @@ category of one part of the suite, side by side, with the ratio Gaitor / expert;
     python scripts/evaluate.py --suite test --json outputs/suite_test.json --resume
     python scripts/evaluate.py --suite test --ray 10.0.0.1:6379   # on a cluster
 
-The JSON is rewritten (atomically) after every category, so a stopped run keeps the categories
-it finished; ``--resume`` reuses those of the ``--json`` file (same part, same seeds) and runs
-the rest.
+The JSON is rewritten (atomically) after every category and controller, so a stopped run keeps
+the rows it finished; ``--resume`` reuses those of the ``--json`` file (same part, same seeds)
+and runs the rest.
 """
 
 from __future__ import annotations
@@ -21,8 +21,13 @@ import time
 from pathlib import Path
 from typing import get_args
 
-from expert.rl_footstep import PLANNER_NAMES
-from gaitor.cli.evaluate import ControllerName, check_policy_config, json_dict, report_json, write
+from gaitor.cli.evaluate import (
+    ControllerName,
+    add_controller_options,
+    check_policy_config,
+    report_json,
+    write,
+)
 from gaitor.cli.sweep import controller_for_gait
 from gaitor_env.arguments import (
     add_parallel_options,
@@ -52,11 +57,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    metavar="CATEGORY", help="some of: " + " ".join(CATEGORY_KEYS))
     p.add_argument("--episodes", type=positive_int, default=None,
                    help="at most this many episodes per category (quick runs)")
-    p.add_argument("--planner", choices=PLANNER_NAMES, default="auto",
-                   help="the expert's footstep planner (auto: rl when its weights are shipped)")
-    p.add_argument("--checkpoint", default=None, help="Gaitor weights (default: shipped)")
-    p.add_argument("--policy-config", type=json_dict, default=None,
-                   help="Gaitor: JSON overrides of GaitorPolicyConfig fields")
+    add_controller_options(p)
     add_parallel_options(p)
     p.add_argument("--json", type=output_path, default=None,
                    help="write the report here (after every category)")
@@ -115,7 +116,8 @@ def finished_row(previous: dict, label: str, category: Category) -> dict | None:
 
 def run_category(args: argparse.Namespace, category: Category, report: dict,
                  labels: dict[str, str], executor: Executor | None) -> None:
-    """Every controller over ``category`` (reusing a resumed row), then its ratios."""
+    """Every controller over ``category`` (reusing a resumed row), then its ratios; the
+    ``--json`` file is rewritten after each row."""
     previous = getattr(args, "previous", {})
     for name in args.controller:
         label = labels[name]
@@ -133,6 +135,7 @@ def run_category(args: argparse.Namespace, category: Category, report: dict,
         report["controllers"].setdefault(label, {})[category.key] = row
         print(f"{label} | {row['condition']}: {100 * row['success_rate']:.0f} % of "
               f"{row['episodes']} (failed {row['failed_seeds']})", flush=True)
+        save(args, report)
     reference = labels.get(REFERENCE)
     for name in args.controller:
         if reference is not None and name != REFERENCE:
@@ -140,6 +143,13 @@ def run_category(args: argparse.Namespace, category: Category, report: dict,
             report["ratios"][category.key] = ratio_row(rows[labels[name]][category.key],
                                                        rows[reference][category.key])
             report["ratio_label"] = f"{labels[name]} / {reference}"
+    save(args, report)
+
+
+def save(args: argparse.Namespace, report: dict) -> None:
+    """Rewrite the ``--json`` file (atomically), if there is one."""
+    if args.json is not None:
+        atomic_write_text(args.json, report_json(report))
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -152,8 +162,6 @@ def main(argv: list[str] | None = None) -> dict:
         with optional_ray(args.ray, args.workers) as executor:
             for category in categories:
                 run_category(args, category, report, labels, executor)
-                if args.json is not None:
-                    atomic_write_text(args.json, report_json(report))
     except ConnectionError as err:  # --ray ADDRESS where no cluster answers
         sys.exit(f"error: {err}")
     write(args.json, report_json(report))
