@@ -222,3 +222,30 @@ def test_a_category_runs_its_own_seeds_terrain_and_length():
         Category("shapes", "trot", 0.45, key="x", terrain_source="shape", shape="stairs")
     with pytest.raises(ValueError, match="episodes"):
         Category("courses", "trot", 0.45, key="x", episodes=0)
+
+
+class _Recorder(_Stand):
+    """Stands, and keeps the command it is given at every tick."""
+
+    def __init__(self):
+        self.commands = []
+
+    def predict(self, obs, **kwargs):
+        self.commands.append(np.array(obs["command"]))
+        return super().predict(obs, **kwargs)
+
+
+@pytest.mark.slow
+def test_each_seed_of_the_turns_gets_its_own_commands():
+    (turns,) = (dataclasses.replace(c, episodes=2, seconds=3.1)
+                for c in suite("validation", ["flat-turns"]))
+    recorder = _Recorder()
+    (row,) = run_sweep(lambda gait: lambda: recorder, [turns], None)
+    assert row["seeds"] == [1000, 1001] and row["success_rate"] == 1.0  # standing: no fall
+    assert turns_command(0.45, 1.0, 1000)[1]["vy"] != turns_command(0.45, 1.0, 1001)[1]["vy"]
+    ticks = len(recorder.commands) // 2
+    assert ticks == 1240  # 3.1 s at 400 Hz per episode
+    for k, seed in enumerate((1000, 1001)):
+        vy = turns_command(0.45, 1.0, seed)[1]["vy"]
+        assert recorder.commands[k * ticks + 1100][1] == 0.0  # straight before 3 s
+        assert recorder.commands[k * ticks + 1220][1] == pytest.approx(vy)  # the lateral step
