@@ -174,9 +174,8 @@ def evaluate(make_policy: Callable[[], Any], seeds, *, env_kwargs: dict | None =
     """Evaluate a fresh policy from ``make_policy`` (picklable) over ``seeds`` (see
     :func:`run_episode` for the arguments; ``terrain`` and ``command`` may also be picklable
     callables of the seed, for episodes that differ per seed), in parallel: on ``executor``
-    (e.g. Ray, see
-    :mod:`gaitor_env.parallel`), else ``workers`` local processes. The results, in seed
-    order, are the same on every executor."""
+    (e.g. Ray, see :mod:`gaitor_env.parallel`), else ``workers`` local processes. The
+    results, in seed order, are the same on every executor."""
     results = map_seeds(lambda part: (make_policy, part, env_kwargs or {}, terrain, command,
                                       max_seconds, pushes), _worker, seeds, workers, executor)
     return sorted(results, key=lambda r: r.seed)

@@ -4,7 +4,9 @@ of conditions (commanded speed, ground friction, payload, pushes), one row per c
 The conditions are data (:class:`Condition`); :func:`robustness_conditions` lists the sweep's
 default cells. :func:`run_sweep` evaluates them with :func:`gaitor_env.evaluation.evaluate` and
 :func:`sweep_markdown` writes the table. Controllers come from a factory ``make_policy(gait)``,
-so the sweep stays controller-agnostic.
+so the sweep stays controller-agnostic. A condition also names its episodes' terrain and
+length and builds its own row, which is how the evaluation suite's categories
+(:mod:`gaitor_env.suite`) extend it.
 """
 
 from __future__ import annotations
