@@ -27,6 +27,7 @@ from expert.gaits import Gait, gait_by_name, nearest_gait
 from expert.kinematics import RobotModel
 from expert.legs import LegStates
 from expert.measured import Measured
+from expert.payload import PayloadConfig, PayloadEstimator
 from expert.rl_footstep import PlannerName, planner_by_name
 from expert.slip import SlipConfig, SlipDetector
 from expert.swing import SwingConfig
@@ -61,6 +62,7 @@ class ExpertConfig:
     max_velocity_correction_mps: float = 0.2
     max_qp_failures: int = 40  # infeasible QPs in a row (0.1 s) before the controller gives up
     slip: SlipConfig = SlipConfig()  # slipping stance feet -> a smaller friction pyramid
+    payload: PayloadConfig = PayloadConfig()  # estimated from the feet's forces -> COM feed-forward
     wbc: WBCConfig = WBCConfig()
     base: BaseMotionConfig = BaseMotionConfig()
     swing: SwingConfig = SwingConfig()
@@ -117,6 +119,7 @@ class ExpertController(Policy):
                                            c.wbc, self.foot_radius)
         self._guard = GuardedWBC(self.wbc, c.max_qp_failures)
         self.slip = SlipDetector(c.slip)
+        self.payload = PayloadEstimator(c.payload, self.robot.mass)
 
     @property
     def planner(self) -> FootstepPlanner:
@@ -136,6 +139,7 @@ class ExpertController(Policy):
         command = np.asarray(obs["command"], dtype=float)  # (5,) see gaitor_env.commands
         if not self._started:
             self._start(measured, command)
+        self.payload.update(obs["foot_force"])
         command = self._velocity.corrected(command, measured.robot.base_lin_vel,
                                            active=self._timer.stepping)
         timing = self._timer.advance(command[4], self._legs.waits_for_late_foot)
@@ -146,7 +150,8 @@ class ExpertController(Policy):
             self._footholds.replan(state, command, self._maps.get(obs), self._legs)
         motion = self._motion.update(
             measured, command, timing, self._legs,
-            self.slip.friction_coefficient(timing.gait.friction_coefficient))
+            self.slip.friction_coefficient(timing.gait.friction_coefficient),
+            self.payload.vertical_feedforward())
         q_des, qd_des, tau, failed = self._guard.command(measured.dyn, motion.reference,
                                                          measured.robot.joint_pos)
         self.last_tick = self._record(timing, motion, (q_des, qd_des, tau, failed))
@@ -161,6 +166,7 @@ class ExpertController(Policy):
         self._motion.reset(measured.robot, measured.yaw, measured.feet)
         self._velocity.reset()
         self.slip.reset()
+        self.payload.reset()
         self._started = True
 
     def _record(self, timing: GaitTiming, motion: PlannedMotion,

@@ -68,18 +68,23 @@ class WBCReferenceBuilder:
                              self.sway[1], self.sway[0])
 
     def update(self, measured: Measured, command: np.ndarray, timing: GaitTiming,
-               legs: LegStates, friction_coefficient: float | None = None) -> PlannedMotion:
+               legs: LegStates, friction_coefficient: float | None = None,
+               vertical_feedforward_mps2: float = 0.0) -> PlannedMotion:
         """Plan this tick's motion for the (5,) ``command``, the gait ``timing`` and the
         legs' swing/stance state; the WBC's friction pyramid uses ``friction_coefficient``
-        (None: the gait's)."""
+        (None: the gait's); ``vertical_feedforward_mps2`` [m/s^2] is added to the COM's
+        planned upward acceleration (a payload the model lacks, :mod:`expert.payload`)."""
         feet_ref, feet_vel, feet_acc = legs.reference(measured.feet)
         stance = legs.stance
         base = self._base(measured, command, timing, legs.footholds, stance)
         self.joint_pos = self.robot.inverse_kinematics(base.base_pos, base.rot, feet_ref,
                                                        self.joint_pos)
         gait = timing.gait
+        com_acc = base.com_acc
+        if vertical_feedforward_mps2:
+            com_acc = com_acc + np.array([0.0, 0.0, vertical_feedforward_mps2])
         ref = WBCReference(stance=stance, com_pos=base.com_pos, com_vel=base.com_vel,
-                           com_acc=base.com_acc, base_rot=base.rot, base_ang_vel=base.ang_vel,
+                           com_acc=com_acc, base_rot=base.rot, base_ang_vel=base.ang_vel,
                            base_ang_acc=np.zeros(3), foot_pos=feet_ref, foot_vel=feet_vel,
                            foot_acc=feet_acc, joint_pos=self.joint_pos,
                            max_normal_force=self._caps(stance, timing),

@@ -82,3 +82,15 @@ def test_footstep_state_carries_the_last_planned_sway(robot):
     assert np.abs(after.sway_offset).max() > 1e-3 and np.abs(after.sway_velocity).max() > 0.01
     assert after.sway_offset is builder.sway[0] and after.sway_velocity is builder.sway[1]
     assert after.gait is PACE and after.period_s == 0.5 and after.foot_radius_m == RADIUS_M
+
+
+def test_vertical_feedforward_adds_to_the_planned_com_acceleration_only(robot):
+    measured = standing(robot)
+    plain, legs = parts(robot, measured)
+    fed, fed_legs = parts(robot, measured)
+    a = plain.update(measured, COMMAND, timing(TROT, 0.0025), legs).reference
+    b = fed.update(measured, COMMAND, timing(TROT, 0.0025), fed_legs,
+                   vertical_feedforward_mps2=0.6).reference
+    np.testing.assert_allclose(b.com_acc - a.com_acc, [0.0, 0.0, 0.6])
+    np.testing.assert_array_equal(b.com_pos, a.com_pos)
+    np.testing.assert_array_equal(b.joint_pos, a.joint_pos)
