@@ -60,6 +60,8 @@ class ExpertConfig:
     velocity_integral_gain: float = 1.0  # [1/s]
     velocity_integral_leak_s: float = 10.0
     max_velocity_correction_mps: float = 0.2
+    max_corrected_speed_mps: float | None = 0.7  # the correction never asks for more forward
+    # speed than this (docs/experiments.md#speed-schedule); None: no bound
     max_qp_failures: int = 40  # infeasible QPs in a row (0.1 s) before the controller gives up
     slip: SlipConfig = SlipConfig()  # slipping stance feet -> a smaller friction pyramid
     payload: PayloadConfig = PayloadConfig()  # estimated from the feet's forces -> COM feed-forward
@@ -108,7 +110,8 @@ class ExpertController(Policy):
         self.last_tick: ExpertTick | None = None
         self._maps = HeightMapCache(c.height_map)
         self._velocity = VelocityCorrection(c.velocity_integral_gain, c.velocity_integral_leak_s,
-                                            c.max_velocity_correction_mps)
+                                            c.max_velocity_correction_mps,
+                                            c.max_corrected_speed_mps)
         self._timer = GaitTimer(c.start_delay_s, c.max_wait_s)
         self._legs = LegStates(c.early_touchdown_progress, self.foot_radius, c.swing)
         self._footholds = FootholdScheduler(

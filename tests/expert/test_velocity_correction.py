@@ -38,3 +38,29 @@ def test_leak_sets_the_steady_state_and_the_limit_bounds_it():
     np.testing.assert_array_equal(part.integral, [0.2, -0.2])
     part.reset()
     np.testing.assert_array_equal(part.integral, [0.0, 0.0])
+
+
+@pytest.mark.parametrize(("vx", "bound"), [(0.6, 0.1), (-0.6, -0.1), (0.5, 0.2), (0.3, 0.2),
+                                           (0.8, 0.0)])
+def test_the_speed_bound_stops_the_forward_correction(vx, bound):
+    part = VelocityCorrection(gain=1.0, leak_s=10.0, limit_mps=0.2, max_speed_mps=0.7)
+    command = np.array([vx, 0.0, 0.0, 1.0, 2.0])
+    for _ in range(2_000):  # a robot stalled on a climb: the integral winds up
+        out = part.corrected(command, np.array([0.0, -1.0, 0.0]), active=True)
+    assert part.integral[0] == pytest.approx(bound, abs=1e-12)
+    assert out[0] == pytest.approx(vx + bound, abs=1e-12)
+    assert part.integral[1] == 0.2  # the lateral limit alone bounds v_y
+
+
+def test_the_speed_bound_leaves_the_nominal_trot_bit_for_bit():
+    free, bounded = correction(), VelocityCorrection(1.0, 10.0, 0.2, max_speed_mps=0.7)
+    rng = np.random.default_rng(0)
+    for _ in range(4_000):  # wound up to the 0.2 limit and back, at the 0.5 m/s command
+        measured = np.array([rng.uniform(-0.5, 1.0), rng.uniform(-0.3, 0.3), 0.0])
+        np.testing.assert_array_equal(free.corrected(COMMAND, measured, True),
+                                      bounded.corrected(COMMAND, measured, True))
+
+
+def test_bad_speed_bound_is_refused():
+    with pytest.raises(ValueError, match="max_speed_mps"):
+        VelocityCorrection(1.0, 10.0, 0.2, max_speed_mps=0.0)
