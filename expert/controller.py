@@ -22,7 +22,7 @@ import numpy as np
 from expert.base_motion import BaseMotionConfig
 from expert.foothold_schedule import FootholdRules, FootholdScheduler
 from expert.footstep import FootstepPlanner
-from expert.gait_timing import GaitTimer, GaitTiming
+from expert.gait_timing import CadenceSchedule, GaitTimer, GaitTiming
 from expert.gaits import Gait, gait_by_name, nearest_gait
 from expert.kinematics import RobotModel
 from expert.legs import LegStates
@@ -62,6 +62,8 @@ class ExpertConfig:
     max_velocity_correction_mps: float = 0.2
     max_corrected_speed_mps: float | None = 0.7  # the correction never asks for more forward
     # speed than this (docs/experiments.md#speed-schedule); None: no bound
+    # the cadence the gait clock runs at, by the commanded speed (None: the command's)
+    cadence_schedule: CadenceSchedule | None = CadenceSchedule()
     max_qp_failures: int = 40  # infeasible QPs in a row (0.1 s) before the controller gives up
     slip: SlipConfig = SlipConfig()  # slipping stance feet -> a smaller friction pyramid
     payload: PayloadConfig = PayloadConfig()  # estimated from the feet's forces -> COM feed-forward
@@ -143,9 +145,11 @@ class ExpertController(Policy):
         if not self._started:
             self._start(measured, command)
         self.payload.update(obs["foot_force"])
+        cadence = (command[4] if self.config.cadence_schedule is None
+                   else self.config.cadence_schedule.cadence_hz(self._timer.gait, command))
         command = self._velocity.corrected(command, measured.robot.base_lin_vel,
                                            active=self._timer.stepping)
-        timing = self._timer.advance(command[4], self._legs.waits_for_late_foot)
+        timing = self._timer.advance(cadence, self._legs.waits_for_late_foot)
         self.slip.update(measured.feet, measured.contact & self._legs.stance)
         lifted = self._legs.update(timing, measured.contact, measured.feet)
         if self._footholds.tick(lifted):

@@ -2,18 +2,62 @@
 
 :class:`GaitTimer` is the stateful part (reset at every episode start); each tick it returns a
 :class:`GaitTiming`, the value the other parts read: gait, phase, cycle period, scheduled
-stance and how far the start delay has gone.
+stance and how far the start delay has gone. :class:`CadenceSchedule` turns the commanded
+cadence into the one the clock runs at, by the commanded speed.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 
 import numpy as np
 
 from expert.gaits import TROT, Gait, GaitClock
 from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
+
+
+@dataclasses.dataclass(frozen=True)
+class CadenceSchedule:
+    """The gait cycle's period by the commanded planar speed, as a factor on the period of the
+    commanded cadence: piecewise-linear through ``(speeds_mps[i], period_factors[i])``, held
+    beyond the ends; the gaits not in ``gaits`` keep the commanded cadence.
+
+    The default shortens the trot's cycle below 0.5 m/s, where its gains and timing were
+    tuned (factor 1 there and above): 0.6 s instead of 0.72 s at 0.3 m/s
+    (docs/experiments.md#speed-schedule).
+    """
+
+    speeds_mps: tuple[float, ...] = (0.3, 0.5)
+    period_factors: tuple[float, ...] = (0.6 / 0.72, 1.0)
+    gaits: tuple[str, ...] = ("trot",)
+
+    def __post_init__(self) -> None:
+        speeds, factors = self.speeds_mps, self.period_factors
+        if len(speeds) != len(factors) or not speeds:
+            raise ValueError(f"CadenceSchedule needs one period factor per speed, got "
+                             f"speeds {speeds!r} and factors {factors!r}")
+        if any(b <= a for a, b in zip(speeds, speeds[1:], strict=False)) or speeds[0] < 0:
+            raise ValueError(f"CadenceSchedule.speeds_mps must be >= 0 and increasing, got "
+                             f"{speeds!r}")
+        if not all(0.2 <= f <= 5.0 for f in factors):
+            raise ValueError(f"CadenceSchedule.period_factors must be in [0.2, 5], got "
+                             f"{factors!r}")
+
+    def period_factor(self, speed_mps: float) -> float:
+        """The factor on the cycle period at the planar speed ``speed_mps`` [m/s]."""
+        return float(np.interp(speed_mps, self.speeds_mps, self.period_factors))
+
+    def cadence_hz(self, gait: Gait, command: np.ndarray) -> float:
+        """[Hz] the cadence the clock runs at for the (5,) env ``command`` (v_x, v_y, yaw
+        rate, gait label, cadence) in ``gait``: the commanded one where the factor is 1."""
+        vx, vy, _, _, cadence = command.tolist()
+        if gait.name not in self.gaits:
+            return cadence
+        factor = self.period_factor(math.hypot(vx, vy))
+        return cadence if factor == 1.0 else cadence / factor
+
 
 LateFootTest = Callable[[np.ndarray], bool]
 """Next tick's scheduled stance (4,) bool -> whether a lift-off into it must wait for a late

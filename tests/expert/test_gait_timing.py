@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from expert.gait_timing import GaitTimer, GaitTiming
-from expert.gaits import CRAWL, TROT
+from expert.gait_timing import CadenceSchedule, GaitTimer, GaitTiming
+from expert.gaits import CRAWL, PACE, TROT
 from gaitor_env.constants import CONTROL_DT_S
 
 CADENCE_HZ = 2.0  # period 0.5 s
@@ -65,3 +65,34 @@ def test_time_to_liftoff_while_standing_starts_the_first_swings_at_the_delay_end
     stepping = GaitTiming(gait=TROT, phase=0.1, period_s=0.5, elapsed_s=0.5,
                           start_delay_s=0.4, schedule=TROT.in_stance(0.1))
     np.testing.assert_allclose(stepping.time_to_liftoff(), [0.2, 0.45, 0.45, 0.2])
+
+
+def _command(vx, vy=0.0, cadence=1 / 0.72):
+    return np.array([vx, vy, 0.0, 1.0, cadence])
+
+
+@pytest.mark.parametrize(("speed", "period_s"), [(0.1, 0.6), (0.3, 0.6), (0.45, 0.69),
+                                                 (0.5, 0.72), (0.6, 0.72)])
+def test_cadence_schedule_shortens_the_trot_cycle_below_half_a_metre_per_second(speed, period_s):
+    assert 1.0 / CadenceSchedule().cadence_hz(TROT, _command(speed)) == pytest.approx(period_s)
+
+
+def test_cadence_schedule_keeps_the_commanded_cadence_bit_for_bit_where_it_is_one():
+    schedule = CadenceSchedule()
+    for cadence in (1 / 0.72, 2.0):
+        assert schedule.cadence_hz(TROT, _command(0.5, cadence=cadence)) == cadence
+        assert schedule.cadence_hz(TROT, _command(0.6, cadence=cadence)) == cadence
+        assert schedule.cadence_hz(CRAWL, _command(0.1, cadence=cadence)) == cadence
+        assert schedule.cadence_hz(PACE, _command(0.1, cadence=cadence)) == cadence
+    # the commanded cadence scales the schedule; the planar speed counts (0.3 forward, 0.4 side)
+    assert schedule.cadence_hz(TROT, _command(0.3, cadence=2.0)) == pytest.approx(2.4)
+    assert schedule.cadence_hz(TROT, _command(0.3, 0.4)) == 1 / 0.72
+
+
+def test_cadence_schedule_refuses_bad_points():
+    with pytest.raises(ValueError, match="one period factor per speed"):
+        CadenceSchedule(speeds_mps=(0.3, 0.5), period_factors=(1.0,))
+    with pytest.raises(ValueError, match="increasing"):
+        CadenceSchedule(speeds_mps=(0.5, 0.3))
+    with pytest.raises(ValueError, match="period_factors"):
+        CadenceSchedule(period_factors=(0.1, 1.0))
