@@ -21,7 +21,8 @@ from gaitor_env.constants import CONTROL_DT_S, GRAVITY_MPS2
 class PayloadConfig:
     """How the payload is estimated and what of it the base's feed-forward uses."""
 
-    enabled: bool = True
+    enabled: bool = False  # the feed-forward walked worse with a payload on the validation
+    # courses (docs/experiments.md#speed-schedule): the estimate alone is kept
     time_constant_s: float = 1.0  # low-pass of the feet's total vertical force
     deadband_kg: float = 2.0  # estimates this small are the gait's ripple: no feed-forward
     max_payload_kg: float = 20.0  # the estimate is clipped to +- this

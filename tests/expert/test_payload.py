@@ -37,7 +37,7 @@ def test_estimate_converges_on_a_simulated_payload_through_the_trot_ripple(paylo
 
 
 def test_feedforward_counts_from_the_deadband_edge():
-    est = PayloadEstimator(PayloadConfig(deadband_kg=2.0), MODEL_KG)
+    est = PayloadEstimator(PayloadConfig(enabled=True, deadband_kg=2.0), MODEL_KG)
     run(est, 1.5, 8.0, ripple_n=0.0)
     assert est.payload_kg == pytest.approx(1.5, abs=1e-3) and est.vertical_feedforward() == 0.0
     run(est, 5.0, 12.0, ripple_n=0.0)
