@@ -66,7 +66,7 @@ class ExpertConfig:
     cadence_schedule: CadenceSchedule | None = CadenceSchedule()
     max_qp_failures: int = 40  # infeasible QPs in a row (0.1 s) before the controller gives up
     slip: SlipConfig = SlipConfig()  # slipping stance feet -> a smaller friction pyramid
-    payload: PayloadConfig = PayloadConfig()  # estimated from the feet's forces (-> COM feed-forward, off)
+    payload: PayloadConfig = PayloadConfig()  # from the feet's forces (COM feed-forward: off)
     wbc: WBCConfig = WBCConfig()
     base: BaseMotionConfig = BaseMotionConfig()
     swing: SwingConfig = SwingConfig()

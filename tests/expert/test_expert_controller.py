@@ -109,3 +109,21 @@ def test_an_episode_starts_standing_and_reset_starts_it_again(make_env):
     ctrl.predict(obs)
     assert ctrl.last_tick.phase == 0.0 and ctrl.last_tick.stance.all()
     np.testing.assert_array_equal(ctrl.last_tick.footholds, first.footholds)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("added_kg", [0.0, 5.0])
+def test_the_payload_estimate_converges_on_the_mass_added_to_the_base(make_env, added_kg):
+    env = make_env(command={"vx": 0.5, "gait": 1.0}, added_base_mass_kg=added_kg)
+    ctrl = ExpertController(gait="trot", planner="heuristic")
+    obs, _ = env.reset(seed=0)
+    estimates = []
+    for _ in range(1200):  # 3 s: standing, then trotting on flat ground
+        action, _ = ctrl.predict(obs)
+        obs, _, terminated, _, _ = env.step(action)
+        assert not terminated
+        estimates.append(ctrl.payload.payload_kg)
+    late = np.array(estimates[600:])  # from 1.5 s on, over the trot's steps
+    assert np.abs(late - added_kg).max() < 1.0
+    if added_kg == 0.0:  # within the deadband: the nominal trot gets no feed-forward
+        assert np.abs(late).max() < ctrl.config.payload.deadband_kg
