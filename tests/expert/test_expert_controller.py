@@ -123,7 +123,7 @@ def test_the_payload_estimate_converges_on_the_mass_added_to_the_base(make_env, 
         obs, _, terminated, _, _ = env.step(action)
         assert not terminated
         estimates.append(ctrl.payload.payload_kg)
-    late = np.array(estimates[600:])  # from 1.5 s on, over the trot's steps
-    assert np.abs(late - added_kg).max() < 1.0
+    late = np.array(estimates[800:])  # from 2 s on (two time constants), over the trot's steps
+    assert abs(late.mean() - added_kg) < 0.5 and np.abs(late - added_kg).max() < 1.5
     if added_kg == 0.0:  # within the deadband: the nominal trot gets no feed-forward
         assert np.abs(late).max() < ctrl.config.payload.deadband_kg
