@@ -22,11 +22,12 @@ import numpy as np
 from expert.base_motion import BaseMotionConfig
 from expert.foothold_schedule import FootholdRules, FootholdScheduler
 from expert.footstep import FootstepPlanner
-from expert.gait_timing import GaitTimer, GaitTiming
+from expert.gait_timing import CadenceSchedule, GaitTimer, GaitTiming
 from expert.gaits import Gait, gait_by_name, nearest_gait
 from expert.kinematics import RobotModel
 from expert.legs import LegStates
 from expert.measured import Measured
+from expert.payload import PayloadConfig, PayloadEstimator
 from expert.rl_footstep import PlannerName, planner_by_name
 from expert.slip import SlipConfig, SlipDetector
 from expert.swing import SwingConfig
@@ -59,8 +60,13 @@ class ExpertConfig:
     velocity_integral_gain: float = 1.0  # [1/s]
     velocity_integral_leak_s: float = 10.0
     max_velocity_correction_mps: float = 0.2
+    max_corrected_speed_mps: float | None = 0.7  # the correction never asks for more forward
+    # speed than this (docs/experiments.md#speed-schedule); None: no bound
+    # the cadence the gait clock runs at, by the commanded speed (None: the command's)
+    cadence_schedule: CadenceSchedule | None = CadenceSchedule()
     max_qp_failures: int = 40  # infeasible QPs in a row (0.1 s) before the controller gives up
     slip: SlipConfig = SlipConfig()  # slipping stance feet -> a smaller friction pyramid
+    payload: PayloadConfig = PayloadConfig()  # from the feet's forces (COM feed-forward: off)
     wbc: WBCConfig = WBCConfig()
     base: BaseMotionConfig = BaseMotionConfig()
     swing: SwingConfig = SwingConfig()
@@ -106,7 +112,8 @@ class ExpertController(Policy):
         self.last_tick: ExpertTick | None = None
         self._maps = HeightMapCache(c.height_map)
         self._velocity = VelocityCorrection(c.velocity_integral_gain, c.velocity_integral_leak_s,
-                                            c.max_velocity_correction_mps)
+                                            c.max_velocity_correction_mps,
+                                            c.max_corrected_speed_mps)
         self._timer = GaitTimer(c.start_delay_s, c.max_wait_s)
         self._legs = LegStates(c.early_touchdown_progress, self.foot_radius, c.swing)
         self._footholds = FootholdScheduler(
@@ -117,6 +124,7 @@ class ExpertController(Policy):
                                            c.wbc, self.foot_radius)
         self._guard = GuardedWBC(self.wbc, c.max_qp_failures)
         self.slip = SlipDetector(c.slip)
+        self.payload = PayloadEstimator(c.payload, self.robot.mass)
 
     @property
     def planner(self) -> FootstepPlanner:
@@ -136,9 +144,12 @@ class ExpertController(Policy):
         command = np.asarray(obs["command"], dtype=float)  # (5,) see gaitor_env.commands
         if not self._started:
             self._start(measured, command)
+        self.payload.update(obs["foot_force"])
+        cadence = (command[4] if self.config.cadence_schedule is None
+                   else self.config.cadence_schedule.cadence_hz(self._timer.gait, command))
         command = self._velocity.corrected(command, measured.robot.base_lin_vel,
                                            active=self._timer.stepping)
-        timing = self._timer.advance(command[4], self._legs.waits_for_late_foot)
+        timing = self._timer.advance(cadence, self._legs.waits_for_late_foot)
         self.slip.update(measured.feet, measured.contact & self._legs.stance)
         lifted = self._legs.update(timing, measured.contact, measured.feet)
         if self._footholds.tick(lifted):
@@ -146,7 +157,8 @@ class ExpertController(Policy):
             self._footholds.replan(state, command, self._maps.get(obs), self._legs)
         motion = self._motion.update(
             measured, command, timing, self._legs,
-            self.slip.friction_coefficient(timing.gait.friction_coefficient))
+            self.slip.friction_coefficient(timing.gait.friction_coefficient),
+            self.payload.vertical_feedforward())
         q_des, qd_des, tau, failed = self._guard.command(measured.dyn, motion.reference,
                                                          measured.robot.joint_pos)
         self.last_tick = self._record(timing, motion, (q_des, qd_des, tau, failed))
@@ -161,6 +173,7 @@ class ExpertController(Policy):
         self._motion.reset(measured.robot, measured.yaw, measured.feet)
         self._velocity.reset()
         self.slip.reset()
+        self.payload.reset()
         self._started = True
 
     def _record(self, timing: GaitTiming, motion: PlannedMotion,
