@@ -62,8 +62,10 @@ class ExpertConfig:
     max_velocity_correction_mps: float = 0.2
     max_corrected_speed_mps: float | None = 0.7  # the correction never asks for more forward
     # speed than this (docs/experiments.md#speed-schedule); None: no bound
-    # the cadence the gait clock runs at, by the commanded speed (None: the command's)
-    cadence_schedule: CadenceSchedule | None = CadenceSchedule()
+    # the cadence the gait clock runs at, by the commanded speed (None: the command's). Off:
+    # the command (and the dataset's record of it) would no longer give the cadence walked,
+    # and its validation gain was within noise (docs/experiments.md#speed-schedule)
+    cadence_schedule: CadenceSchedule | None = None
     max_qp_failures: int = 40  # infeasible QPs in a row (0.1 s) before the controller gives up
     slip: SlipConfig = SlipConfig()  # slipping stance feet -> a smaller friction pyramid
     payload: PayloadConfig = PayloadConfig()  # from the feet's forces (COM feed-forward: off)
