@@ -14,6 +14,10 @@ Every 400 Hz tick, from the observation:
    expert's whole-body controller tracks it, giving the env action;
 6. the gait clock follows the predicted contacts (:class:`gaitor.gait_clock.ContactSyncedClock`),
    and the latent phase, the clock and the yaw reference advance by the command.
+
+With ``velocity_integral_gain`` > 0 every part reads the command with the expert's leaky
+velocity integral added to its (v_x, v_y) (:class:`expert.velocity_correction.VelocityCorrection`
+on the measured base velocity; docs/experiments.md#velocity-integral).
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from expert.kinematics import RobotModel
+from expert.velocity_correction import VelocityCorrection
 from expert.wbc import WholeBodyController
 from expert.wbc.guarded import GuardedWBC
 from gaitor.checkpoint import GaitorBundle, load_checkpoint
@@ -86,6 +91,9 @@ class GaitorPolicy(Policy):
         self.reference = ReferenceBuilder(config, self.foot_radius)
         self.wbc = GuardedWBC(WholeBodyController(self.robot, config.wbc),
                               config.max_qp_failures)
+        self.velocity = VelocityCorrection(config.velocity_integral_gain,
+                                           config.velocity_integral_leak_s,
+                                           config.max_velocity_correction_mps)
         self._maps = HeightMapCache()
         self._ticks = 0  # ticks of the episode so far
         self.last_tick: GaitorTick | None = None
@@ -109,6 +117,7 @@ class GaitorPolicy(Policy):
         tick = TickInput.from_observation(obs, self.robot, self._maps)
         if not self._started:
             self._start(tick)
+        tick = self._corrected(tick)
         self.history.push(tick.instant, tick.robot.base_pos, tick.rot)
         footholds = self.footholds.predict(tick, self._ticks)
         xg = self.terrain.step(footholds[:, 2] - self.foot_radius)
@@ -128,6 +137,15 @@ class GaitorPolicy(Policy):
         self._ticks += 1
         return encode_action(q_des, qd_des, tau)
 
+    def _corrected(self, tick: TickInput) -> TickInput:
+        """``tick`` with the velocity integral (:attr:`velocity`, of the measured base-frame
+        velocity) added to its commanded (v_x, v_y); ``tick`` itself while it is off."""
+        if self.config.velocity_integral_gain == 0:
+            return tick
+        command = self.velocity.corrected(tick.command.astype(float), tick.robot.base_lin_vel,
+                                          active=True)
+        return dataclasses.replace(tick, command=command.astype(np.float32))
+
     def _start(self, tick: TickInput) -> None:
         """Reset every part at an episode's first observation."""
         self.history.reset(tick.instant, tick.robot.base_pos, tick.rot)
@@ -137,6 +155,7 @@ class GaitorPolicy(Policy):
         self.runtime.reset(self.history)
         self.reference.reset(tick)
         self.wbc.reset(tick.robot.joint_pos)
+        self.velocity.reset()
         self._ticks = 0
         self._started = True
 

@@ -24,7 +24,8 @@ class GaitorPolicyConfig:
 
     Raises:
         ValueError: for a ``stance_threshold`` outside [0, 1], an unknown ``footholds``
-            source, a negative or non-finite guard setting, a count below 1, an unknown
+            source, a negative or non-finite guard setting, a negative or non-finite
+            velocity-integral setting (the leak > 0), a count below 1, an unknown
             ``runtime``, or an ``onnx_dir`` without ``runtime="onnx"``.
     """
 
@@ -53,6 +54,12 @@ class GaitorPolicyConfig:
     # on the ONNX files of scripts/export_onnx.py in onnx_dir, or ("") exported at load.
     runtime: Runtime = "numpy"
     onnx_dir: str = ""
+    # The expert's leaky integral of the base-velocity error (expert.velocity_correction),
+    # added to the commanded (v_x, v_y) that the decoder, the footholds and the velocity
+    # reference see (docs/experiments.md#velocity-integral); gain [1/s] 0 turns it off.
+    velocity_integral_gain: float = 0.0
+    velocity_integral_leak_s: float = 10.0  # [s] time constant of the leak back to zero
+    max_velocity_correction_mps: float = 0.2  # [m/s] bound of each component
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.stance_threshold <= 1.0:  # also refuses nan
@@ -72,6 +79,14 @@ class GaitorPolicyConfig:
         if not (self.landing_speed_mps >= 0 and self.landing_depth_m >= 0):
             raise ValueError(f"landing_speed_mps and landing_depth_m must be >= 0, got "
                              f"{self.landing_speed_mps} and {self.landing_depth_m}")
+        if not (0.0 <= self.velocity_integral_gain < math.inf
+                and 0.0 < self.velocity_integral_leak_s < math.inf
+                and 0.0 <= self.max_velocity_correction_mps < math.inf):
+            raise ValueError(f"velocity_integral_gain and max_velocity_correction_mps must be "
+                             f"finite numbers >= 0 and velocity_integral_leak_s > 0 s, got "
+                             f"{self.velocity_integral_gain}, "
+                             f"{self.max_velocity_correction_mps} and "
+                             f"{self.velocity_integral_leak_s}")
         if self.runtime not in RUNTIMES:
             raise ValueError(f"runtime must be one of {RUNTIMES}, got {self.runtime!r}")
         if self.onnx_dir and self.runtime != "onnx":
