@@ -138,12 +138,19 @@ class GaitorPolicy(Policy):
         return encode_action(q_des, qd_des, tau)
 
     def _corrected(self, tick: TickInput) -> TickInput:
-        """``tick`` with the velocity integral (:attr:`velocity`, of the measured base-frame
-        velocity) added to its commanded (v_x, v_y); ``tick`` itself while it is off."""
+        """``tick`` with the velocity integral (:attr:`velocity`) added to its commanded
+        (v_x, v_y); ``tick`` itself while it is off. The error is taken in the frame that
+        ``velocity_integral_frame`` names: "heading", the measured world velocity turned into
+        the yaw reference's heading; "base", the measured base-frame velocity (the expert's)."""
         if self.config.velocity_integral_gain == 0:
             return tick
-        command = self.velocity.corrected(tick.command.astype(float), tick.robot.base_lin_vel,
-                                          active=True)
+        measured = tick.robot.base_lin_vel
+        if self.config.velocity_integral_frame == "heading":
+            # the world velocity in the frame of the yaw reference (the commanded heading)
+            vx, vy = (tick.rot[:2] @ measured).tolist()
+            c, s = math.cos(self.reference.yaw), math.sin(self.reference.yaw)
+            measured = np.array([c * vx + s * vy, c * vy - s * vx])
+        command = self.velocity.corrected(tick.command.astype(float), measured, active=True)
         return dataclasses.replace(tick, command=command.astype(np.float32))
 
     def _start(self, tick: TickInput) -> None:

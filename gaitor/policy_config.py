@@ -16,6 +16,8 @@ FootholdSource = Literal["decoded", "nominal"]
 FOOTHOLD_SOURCES: tuple[str, ...] = typing.get_args(FootholdSource)
 Runtime = Literal["numpy", "onnx"]  # what runs the networks (gaitor.runtime.GaitorRuntime)
 RUNTIMES: tuple[str, ...] = typing.get_args(Runtime)
+VelocityFrame = Literal["heading", "base"]  # the frame of the velocity integral's error
+VELOCITY_FRAMES: tuple[str, ...] = typing.get_args(VelocityFrame)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -25,8 +27,8 @@ class GaitorPolicyConfig:
     Raises:
         ValueError: for a ``stance_threshold`` outside [0, 1], an unknown ``footholds``
             source, a negative or non-finite guard setting, a negative or non-finite
-            velocity-integral setting (the leak > 0), a count below 1, an unknown
-            ``runtime``, or an ``onnx_dir`` without ``runtime="onnx"``.
+            velocity-integral setting (the leak > 0) or an unknown frame of it, a count
+            below 1, an unknown ``runtime``, or an ``onnx_dir`` without ``runtime="onnx"``.
     """
 
     stance_threshold: float = 0.5  # contact probability above which a foot carries load
@@ -60,6 +62,9 @@ class GaitorPolicyConfig:
     velocity_integral_gain: float = 0.0
     velocity_integral_leak_s: float = 10.0  # [s] time constant of the leak back to zero
     max_velocity_correction_mps: float = 0.2  # [m/s] bound of each component
+    # "heading": the error of the measured world velocity in the yaw reference's heading (the
+    # world direction the command means); "base": in the base frame, as the expert's.
+    velocity_integral_frame: VelocityFrame = "heading"
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.stance_threshold <= 1.0:  # also refuses nan
@@ -87,6 +92,9 @@ class GaitorPolicyConfig:
                              f"{self.velocity_integral_gain}, "
                              f"{self.max_velocity_correction_mps} and "
                              f"{self.velocity_integral_leak_s}")
+        if self.velocity_integral_frame not in VELOCITY_FRAMES:
+            raise ValueError(f"velocity_integral_frame must be one of {VELOCITY_FRAMES}, "
+                             f"got {self.velocity_integral_frame!r}")
         if self.runtime not in RUNTIMES:
             raise ValueError(f"runtime must be one of {RUNTIMES}, got {self.runtime!r}")
         if self.onnx_dir and self.runtime != "onnx":
@@ -119,4 +127,5 @@ def _check_finite(value: Any, where: str) -> None:
         raise ValueError(f"{where} must be a finite number, got {value}")
 
 
-__all__ = ["FOOTHOLD_SOURCES", "RUNTIMES", "FootholdSource", "GaitorPolicyConfig", "Runtime"]
+__all__ = ["FOOTHOLD_SOURCES", "RUNTIMES", "VELOCITY_FRAMES", "FootholdSource",
+           "GaitorPolicyConfig", "Runtime", "VelocityFrame"]

@@ -1,0 +1,63 @@
+"""Gaitor follows the commanded velocity in the world: the leaky velocity integral of
+:class:`gaitor.policy.GaitorPolicy` (docs/experiments.md#velocity-integral)."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import gaitor_env
+from gaitor.policy import GaitorPolicy, GaitorPolicyConfig
+from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.terrain import TerrainSpec
+
+
+def test_velocity_integral_settings_are_checked():
+    base = GaitorPolicyConfig()
+    with pytest.raises(ValueError, match="velocity_integral_gain and max_velocity_correction"):
+        base.with_overrides({"velocity_integral_gain": -1.0})
+    with pytest.raises(ValueError, match="velocity_integral_leak_s > 0"):
+        base.with_overrides({"velocity_integral_leak_s": 0.0})
+    with pytest.raises(ValueError, match="must be a finite number"):
+        base.with_overrides({"max_velocity_correction_mps": math.inf})
+    with pytest.raises(ValueError, match="velocity_integral_frame must be one of"):
+        base.with_overrides({"velocity_integral_frame": "world"})
+
+
+@pytest.mark.parametrize("frame", ["heading", "base"])
+def test_the_integral_takes_the_error_in_its_frame(frame):
+    """One tick, the base yawed 0.3 rad off the yaw reference and walking 0.4 m/s forward in
+    its own frame: the "heading" error sees that velocity turned by -0.3 rad, "base" as is."""
+    gain = 2.0
+    config = GaitorPolicyConfig(velocity_integral_gain=gain, velocity_integral_frame=frame)
+    policy = GaitorPolicy.load(config=config)
+    env = gym.make(gaitor_env.ENV_ID, terrain=TerrainSpec.flat(),
+                   command={"vx": 0.5, "gait": 1.0}).unwrapped
+    obs, _ = env.reset(seed=0)
+    policy.predict(obs, episode_start=np.array([True]))
+    policy.velocity.reset()
+    policy.reference.yaw -= 0.3  # the base heads 0.3 rad left of the reference
+    obs = dict(obs, base_lin_vel=np.array([0.4, 0.0, 0.0]))
+    yaw = policy.reference.yaw
+    corrected = policy._corrected(policy_tick(policy, obs))
+    rot_z = obs_rotation(obs)[:2, :2]
+    world = rot_z @ np.array([0.4, 0.0])
+    heading = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+    measured = heading @ world if frame == "heading" else np.array([0.4, 0.0])
+    expected = CONTROL_DT_S * gain * (np.array([0.5, 0.0]) - measured)
+    np.testing.assert_allclose(policy.velocity.integral, expected, atol=1e-9)
+    np.testing.assert_allclose(corrected.command[:2], [0.5, 0.0] + expected, atol=1e-6)
+    if frame == "heading":  # walking left of the heading: the integral steers right
+        assert policy.velocity.integral[1] == pytest.approx(-CONTROL_DT_S * gain * 0.4
+                                                            * math.sin(0.3), rel=1e-3)
+
+
+def policy_tick(policy, obs):
+    from gaitor.tick_input import TickInput
+    return TickInput.from_observation(obs, policy.robot, policy._maps)
+
+
+def obs_rotation(obs):
+    from gaitor_env.rotations import quat_to_matrix
+    return quat_to_matrix(np.asarray(obs["base_quat"], dtype=float))
