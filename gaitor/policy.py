@@ -91,9 +91,13 @@ class GaitorPolicy(Policy):
         self.reference = ReferenceBuilder(config, self.foot_radius)
         self.wbc = GuardedWBC(WholeBodyController(self.robot, config.wbc),
                               config.max_qp_failures)
+        # (v_x, v_y) corrections: v_x of the first, v_y of the second (its own leak)
         self.velocity = VelocityCorrection(config.velocity_integral_gain,
                                            config.velocity_integral_leak_s,
                                            config.max_velocity_correction_mps)
+        self.lateral = VelocityCorrection(config.velocity_integral_gain,
+                                          config.lateral_integral_leak_s,
+                                          config.max_velocity_correction_mps)
         self._maps = HeightMapCache()
         self._ticks = 0  # ticks of the episode so far
         self.last_tick: GaitorTick | None = None
@@ -138,8 +142,9 @@ class GaitorPolicy(Policy):
         return encode_action(q_des, qd_des, tau)
 
     def _corrected(self, tick: TickInput) -> TickInput:
-        """``tick`` with the velocity integral (:attr:`velocity`) added to its commanded
-        (v_x, v_y); ``tick`` itself while it is off. The error is taken in the frame that
+        """``tick`` with the velocity integrals added to its commanded (v_x, v_y): v_x that of
+        :attr:`velocity`, v_y that of :attr:`lateral` (the lateral leak); ``tick`` itself
+        while they are off. The error is taken in the frame that
         ``velocity_integral_frame`` names: "heading", the measured world velocity turned into
         the yaw reference's heading; "base", the measured base-frame velocity (the expert's)."""
         if self.config.velocity_integral_gain == 0:
@@ -150,8 +155,10 @@ class GaitorPolicy(Policy):
             vx, vy = (tick.rot[:2] @ measured).tolist()
             c, s = math.cos(self.reference.yaw), math.sin(self.reference.yaw)
             measured = np.array([c * vx + s * vy, c * vy - s * vx])
-        command = self.velocity.corrected(tick.command.astype(float), measured, active=True)
-        return dataclasses.replace(tick, command=command.astype(np.float32))
+        command = tick.command.astype(float)
+        corrected = self.velocity.corrected(command, measured, active=True)
+        corrected[1] = self.lateral.corrected(command, measured, active=True)[1]
+        return dataclasses.replace(tick, command=corrected.astype(np.float32))
 
     def _start(self, tick: TickInput) -> None:
         """Reset every part at an episode's first observation."""
@@ -163,6 +170,7 @@ class GaitorPolicy(Policy):
         self.reference.reset(tick)
         self.wbc.reset(tick.robot.joint_pos)
         self.velocity.reset()
+        self.lateral.reset()
         self._ticks = 0
         self._started = True
 

@@ -61,6 +61,7 @@ class GaitorPolicyConfig:
     # reference see (docs/experiments.md#velocity-integral); gain [1/s] 0 turns it off.
     velocity_integral_gain: float = 0.0
     velocity_integral_leak_s: float = 10.0  # [s] time constant of the leak back to zero
+    lateral_integral_leak_s: float = 10.0  # [s] the same for the v_y correction
     max_velocity_correction_mps: float = 0.2  # [m/s] bound of each component
     # "heading": the error of the measured world velocity in the yaw reference's heading (the
     # world direction the command means); "base": in the base frame, as the expert's.
@@ -86,12 +87,15 @@ class GaitorPolicyConfig:
                              f"{self.landing_speed_mps} and {self.landing_depth_m}")
         if not (0.0 <= self.velocity_integral_gain < math.inf
                 and 0.0 < self.velocity_integral_leak_s < math.inf
+                and 0.0 < self.lateral_integral_leak_s < math.inf
                 and 0.0 <= self.max_velocity_correction_mps < math.inf):
             raise ValueError(f"velocity_integral_gain and max_velocity_correction_mps must be "
-                             f"finite numbers >= 0 and velocity_integral_leak_s > 0 s, got "
+                             f"finite numbers >= 0, velocity_integral_leak_s and "
+                             f"lateral_integral_leak_s finite and > 0 s, got "
                              f"{self.velocity_integral_gain}, "
-                             f"{self.max_velocity_correction_mps} and "
-                             f"{self.velocity_integral_leak_s}")
+                             f"{self.max_velocity_correction_mps}, "
+                             f"{self.velocity_integral_leak_s} and "
+                             f"{self.lateral_integral_leak_s}")
         if self.velocity_integral_frame not in VELOCITY_FRAMES:
             raise ValueError(f"velocity_integral_frame must be one of {VELOCITY_FRAMES}, "
                              f"got {self.velocity_integral_frame!r}")

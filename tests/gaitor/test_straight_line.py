@@ -17,8 +17,10 @@ def test_velocity_integral_settings_are_checked():
     base = GaitorPolicyConfig()
     with pytest.raises(ValueError, match="velocity_integral_gain and max_velocity_correction"):
         base.with_overrides({"velocity_integral_gain": -1.0})
-    with pytest.raises(ValueError, match="velocity_integral_leak_s > 0"):
+    with pytest.raises(ValueError, match="lateral_integral_leak_s finite and > 0"):
         base.with_overrides({"velocity_integral_leak_s": 0.0})
+    with pytest.raises(ValueError, match="lateral_integral_leak_s finite and > 0"):
+        base.with_overrides({"lateral_integral_leak_s": -1.0})
     with pytest.raises(ValueError, match="must be a finite number"):
         base.with_overrides({"max_velocity_correction_mps": math.inf})
     with pytest.raises(ValueError, match="velocity_integral_frame must be one of"):
@@ -61,3 +63,25 @@ def policy_tick(policy, obs):
 def obs_rotation(obs):
     from gaitor_env.rotations import quat_to_matrix
     return quat_to_matrix(np.asarray(obs["base_quat"], dtype=float))
+
+
+def straight_walk(run_controller, config, vx=0.5, seconds=8.0, settle_s=3.0):
+    """(sideways drift per metre travelled, mean speed [m/s], fell) of flat trot at ``vx`` after
+    the first ``settle_s`` of ``seconds``, heading +x."""
+    result, log = run_controller(GaitorPolicy.load(config=config), {"vx": vx, "gait": 1.0},
+                                 seconds)
+    base = log.array("base_pos")[int(round(settle_s / CONTROL_DT_S)):, :2]
+    travel = base[-1] - base[0]
+    return abs(travel[1] / travel[0]), travel[0] / (len(base) * CONTROL_DT_S), result.fell
+
+
+@pytest.mark.slow
+def test_walks_straight_at_the_commanded_speed(run_controller):
+    """Flat trot at 0.5 m/s: without the integral Gaitor drifts sideways and walks slow; with
+    it (the default) it holds the line and the speed."""
+    drift, speed, fell = straight_walk(run_controller, GaitorPolicyConfig())
+    assert not fell
+    assert drift < DRIFT_BOUND and abs(speed / 0.5 - 1) < SPEED_BOUND
+    off_drift, off_speed, _ = straight_walk(
+        run_controller, GaitorPolicyConfig(velocity_integral_gain=0.0))
+    assert off_drift > OFF_DRIFT and off_speed < OFF_SPEED
