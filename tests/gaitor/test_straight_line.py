@@ -39,6 +39,7 @@ def test_the_integral_takes_the_error_in_its_frame(frame):
     obs, _ = env.reset(seed=0)
     policy.predict(obs, episode_start=np.array([True]))
     policy.velocity.reset()
+    policy.lateral.reset()
     policy.reference.yaw -= 0.3  # the base heads 0.3 rad left of the reference
     obs = dict(obs, base_lin_vel=np.array([0.4, 0.0, 0.0]))
     yaw = policy.reference.yaw
@@ -48,10 +49,11 @@ def test_the_integral_takes_the_error_in_its_frame(frame):
     heading = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
     measured = heading @ world if frame == "heading" else np.array([0.4, 0.0])
     expected = CONTROL_DT_S * gain * (np.array([0.5, 0.0]) - measured)
-    np.testing.assert_allclose(policy.velocity.integral, expected, atol=1e-9)
+    np.testing.assert_allclose([policy.velocity.integral[0], policy.lateral.integral[1]],
+                               expected, atol=1e-9)
     np.testing.assert_allclose(corrected.command[:2], [0.5, 0.0] + expected, atol=1e-6)
     if frame == "heading":  # walking left of the heading: the integral steers right
-        assert policy.velocity.integral[1] == pytest.approx(-CONTROL_DT_S * gain * 0.4
+        assert policy.lateral.integral[1] == pytest.approx(-CONTROL_DT_S * gain * 0.4
                                                             * math.sin(0.3), rel=1e-3)
 
 
@@ -81,7 +83,7 @@ def test_walks_straight_at_the_commanded_speed(run_controller):
     it (the default) it holds the line and the speed."""
     drift, speed, fell = straight_walk(run_controller, GaitorPolicyConfig())
     assert not fell
-    assert drift < DRIFT_BOUND and abs(speed / 0.5 - 1) < SPEED_BOUND
+    assert drift < 0.02 and abs(speed / 0.5 - 1) < 0.05  # 2 cm a metre, speed within 5 %
     off_drift, off_speed, _ = straight_walk(
         run_controller, GaitorPolicyConfig(velocity_integral_gain=0.0))
-    assert off_drift > OFF_DRIFT and off_speed < OFF_SPEED
+    assert off_drift > 0.10 and off_speed < 0.45
