@@ -56,10 +56,10 @@ class GaitorPolicyConfig:
     # on the ONNX files of scripts/export_onnx.py in onnx_dir, or ("") exported at load.
     runtime: Runtime = "numpy"
     onnx_dir: str = ""
-    # The expert's leaky integral of the base-velocity error (expert.velocity_correction),
-    # added to the commanded (v_x, v_y) that the decoder, the footholds and the velocity
-    # reference see (docs/experiments.md#velocity-integral); gain [1/s] 0 turns it off.
-    velocity_integral_gain: float = 0.0
+    # The expert's leaky integral of the velocity error (expert.velocity_correction), added
+    # to the commanded (v_x, v_y) that the decoder, the footholds and the velocity reference
+    # see (docs/experiments.md#velocity-integral); gain [1/s] 0 turns it off.
+    velocity_integral_gain: float = 1.0
     velocity_integral_leak_s: float = 10.0  # [s] time constant of the leak back to zero
     lateral_integral_leak_s: float = 10.0  # [s] the same for the v_y correction
     max_velocity_correction_mps: float = 0.2  # [m/s] bound of each component
