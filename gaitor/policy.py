@@ -14,6 +14,11 @@ Every 400 Hz tick, from the observation:
    expert's whole-body controller tracks it, giving the env action;
 6. the gait clock follows the predicted contacts (:class:`gaitor.gait_clock.ContactSyncedClock`),
    and the latent phase, the clock and the yaw reference advance by the command.
+
+Every part reads the command with the expert's leaky velocity integral added to its
+(v_x, v_y) (:class:`expert.velocity_correction.VelocityCorrection`, by default on the measured
+world velocity in the heading of the yaw reference; ``velocity_integral_gain`` 0 turns it off;
+docs/experiments.md#velocity-integral).
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from expert.kinematics import RobotModel
+from expert.velocity_correction import VelocityCorrection
 from expert.wbc import WholeBodyController
 from expert.wbc.guarded import GuardedWBC
 from gaitor.checkpoint import GaitorBundle, load_checkpoint
@@ -86,6 +92,13 @@ class GaitorPolicy(Policy):
         self.reference = ReferenceBuilder(config, self.foot_radius)
         self.wbc = GuardedWBC(WholeBodyController(self.robot, config.wbc),
                               config.max_qp_failures)
+        # (v_x, v_y) corrections: v_x of the first, v_y of the second (its own leak)
+        self.velocity = VelocityCorrection(config.velocity_integral_gain,
+                                           config.velocity_integral_leak_s,
+                                           config.max_velocity_correction_mps)
+        self.lateral = VelocityCorrection(config.velocity_integral_gain,
+                                          config.lateral_integral_leak_s,
+                                          config.max_velocity_correction_mps)
         self._maps = HeightMapCache()
         self._ticks = 0  # ticks of the episode so far
         self.last_tick: GaitorTick | None = None
@@ -109,6 +122,7 @@ class GaitorPolicy(Policy):
         tick = TickInput.from_observation(obs, self.robot, self._maps)
         if not self._started:
             self._start(tick)
+        tick = self._corrected(tick)
         self.history.push(tick.instant, tick.robot.base_pos, tick.rot)
         footholds = self.footholds.predict(tick, self._ticks)
         xg = self.terrain.step(footholds[:, 2] - self.foot_radius)
@@ -128,6 +142,25 @@ class GaitorPolicy(Policy):
         self._ticks += 1
         return encode_action(q_des, qd_des, tau)
 
+    def _corrected(self, tick: TickInput) -> TickInput:
+        """``tick`` with the velocity integrals added to its commanded (v_x, v_y): v_x that of
+        :attr:`velocity`, v_y that of :attr:`lateral` (the lateral leak); ``tick`` itself
+        while they are off. The error is taken in the frame that
+        ``velocity_integral_frame`` names: "heading", the measured world velocity turned into
+        the yaw reference's heading; "base", the measured base-frame velocity (the expert's)."""
+        if self.config.velocity_integral_gain == 0:
+            return tick
+        measured = tick.robot.base_lin_vel
+        if self.config.velocity_integral_frame == "heading":
+            # the world velocity in the frame of the yaw reference (the commanded heading)
+            vx, vy = (tick.rot[:2] @ measured).tolist()
+            c, s = math.cos(self.reference.yaw), math.sin(self.reference.yaw)
+            measured = np.array([c * vx + s * vy, c * vy - s * vx])
+        command = tick.command.astype(float)
+        corrected = self.velocity.corrected(command, measured, active=True)
+        corrected[1] = self.lateral.corrected(command, measured, active=True)[1]
+        return dataclasses.replace(tick, command=corrected.astype(np.float32))
+
     def _start(self, tick: TickInput) -> None:
         """Reset every part at an episode's first observation."""
         self.history.reset(tick.instant, tick.robot.base_pos, tick.rot)
@@ -137,6 +170,8 @@ class GaitorPolicy(Policy):
         self.runtime.reset(self.history)
         self.reference.reset(tick)
         self.wbc.reset(tick.robot.joint_pos)
+        self.velocity.reset()
+        self.lateral.reset()
         self._ticks = 0
         self._started = True
 
