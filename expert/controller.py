@@ -159,7 +159,8 @@ class ExpertController(Policy):
             self._footholds.replan(state, command, self._maps.get(obs), self._legs)
         motion = self._motion.update(
             measured, command, timing, self._legs,
-            self.slip.friction_coefficient(timing.gait.friction_coefficient),
+            self.slip.friction_coefficient(timing.gait.friction_coefficient,
+                                           timing.gait.least_friction_coefficient),
             self.payload.vertical_feedforward())
         q_des, qd_des, tau, failed = self._guard.command(measured.dyn, motion.reference,
                                                          measured.robot.joint_pos)

@@ -36,12 +36,19 @@ class Gait:
     swing_height_m: float  # nominal apex of a swing above the higher of its two ends
     foot_y_m: float = 0.30  # nominal |y| of the feet in the base frame (half stance width)
     friction_coefficient: float = 0.5  # what the WBC may use of the ground's friction
+    # the smallest friction pyramid the gait still walks with: a slipping foot shrinks the
+    # pyramid (expert.slip) no further (docs/experiments.md#pace-slip)
+    least_friction_coefficient: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0 < self.duty_factor < 1:
             raise ValueError(f"duty_factor must be in (0, 1), got {self.duty_factor}")
         if len(self.offsets) != len(LEGS):
             raise ValueError(f"one offset per leg {LEGS}, got {self.offsets}")
+        least, mu = self.least_friction_coefficient, self.friction_coefficient
+        if not 0 <= least <= mu:
+            raise ValueError(f"least_friction_coefficient must be in [0, friction_coefficient "
+                             f"= {mu}], got {least}")
 
     def leg_phase_list(self, phi: float) -> list[float]:
         """Each leg's phase within its own cycle (see :meth:`leg_phases`), as 4 floats: the
@@ -96,9 +103,9 @@ CRAWL = scheduled("crawl", 0.8, (0.0, 0.78, 0.5, 0.28), 0.48, 0.06)
 # Pace: on a lateral pair the leg force must point from the feet through the COM, sideways by
 # (half stance width) / (COM height): 0.45 with the narrow stance, 0.67 on the first step from
 # the nominal one. The pace therefore needs ground friction of at least 0.75 (its data are on
-# flat ground with friction 1).
+# flat ground with friction 1), and a smaller pyramid while slipping makes it fall.
 PACE = scheduled("pace", 0.5, (0.0, 0.0, 0.5, 0.5), 0.52, 0.05, foot_y_m=0.20,
-                 friction_coefficient=0.75)
+                 friction_coefficient=0.75, least_friction_coefficient=0.75)
 GAITS: dict[GaitName, Gait] = {g.name: g for g in (TROT, CRAWL, PACE)}
 
 

@@ -83,9 +83,12 @@ class SlipDetector:
             self._quiet_s += self.dt_s
         return detected
 
-    def friction_coefficient(self, nominal: float) -> float:
-        """The friction pyramid's coefficient to use now, given the gait's ``nominal``."""
-        return min(nominal, self.config.slippery_friction) if self.slipping else nominal
+    def friction_coefficient(self, nominal: float, least: float = 0.0) -> float:
+        """The friction pyramid's coefficient to use now, given the gait's ``nominal`` one and
+        the ``least`` it still walks with (the slippery coefficient is raised to it)."""
+        if not self.slipping:
+            return nominal
+        return min(nominal, max(least, self.config.slippery_friction))
 
 
 __all__ = ["SlipConfig", "SlipDetector"]

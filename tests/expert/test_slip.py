@@ -7,6 +7,7 @@ import pytest
 
 import gaitor_env
 from expert.controller import ExpertController
+from expert.gaits import CRAWL, PACE, TROT, Gait
 from expert.slip import SlipConfig, SlipDetector
 from gaitor_env.constants import CONTROL_DT_S
 from gaitor_env.terrain import TerrainSpec
@@ -62,6 +63,9 @@ def test_the_friction_is_lowered_while_slipping_and_restored_after_quiet():
     assert fired == [config.ticks - 1]  # the slip is this call's last tick
     assert detector.friction_coefficient(0.5) == 0.25
     assert detector.friction_coefficient(0.2) == 0.2  # never above the gait's own
+    assert detector.friction_coefficient(0.5, least=0.3) == 0.3  # nor below the gait's least
+    assert detector.friction_coefficient(PACE.friction_coefficient,
+                                         PACE.least_friction_coefficient) == 0.75
     quiet = int(round(config.recover_s / CONTROL_DT_S))
     _drive(detector, quiet - 2, feet=feet)
     assert detector.slipping
@@ -93,3 +97,11 @@ def _trot_slips(friction: float, seconds: float = 3.0) -> int:
 def test_quiet_in_a_normal_trot_and_firing_on_ice():
     assert _trot_slips(1.0) == 0
     assert _trot_slips(0.2) > 0
+
+
+def test_only_the_pace_keeps_its_pyramid_while_slipping():
+    """The pace needs its whole 0.75 (docs/experiments.md#pace-slip); trot and crawl may shrink."""
+    assert PACE.least_friction_coefficient == PACE.friction_coefficient == 0.75
+    assert TROT.least_friction_coefficient == CRAWL.least_friction_coefficient == 0.0
+    with pytest.raises(ValueError, match="least_friction_coefficient must be in"):
+        Gait("trot", 1.0, 0.5, (0.0, 0.5, 0.5, 0.0), 0.5, 0.08, least_friction_coefficient=0.6)
