@@ -61,7 +61,8 @@ class ExpertConfig:
     max_velocity_correction_mps: float = 0.2
     max_qp_failures: int = 40  # infeasible QPs in a row (0.1 s) before the controller gives up
     slip: SlipConfig = SlipConfig()  # slipping stance feet -> a smaller friction pyramid
-    wbc: WBCConfig = WBCConfig()
+    # the COM task asks no more horizontal acceleration than half the friction pyramid gives
+    wbc: WBCConfig = WBCConfig(com_acc_friction_fraction=0.5)
     base: BaseMotionConfig = BaseMotionConfig()
     swing: SwingConfig = SwingConfig()
     height_map: HeightMapConfig = HeightMapConfig()
@@ -143,6 +144,8 @@ class ExpertController(Policy):
         lifted = self._legs.update(timing, measured.contact, measured.feet)
         if self._footholds.tick(lifted):
             state = self._motion.footstep_state(measured, timing)
+            if self.slip.slipping:  # footholds further from pallet edges (expert.footstep)
+                state = dataclasses.replace(state, slipping=True)
             self._footholds.replan(state, command, self._maps.get(obs), self._legs)
         motion = self._motion.update(
             measured, command, timing, self._legs,

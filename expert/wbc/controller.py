@@ -18,6 +18,7 @@ terms with ``WBCProblem.from_terms`` (tests/expert/test_wbc_layout.py).
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -74,8 +75,20 @@ class WBCConfig:
     joint_limit_horizon_s: float = 0.05
     max_limit_acceleration: float = 400.0  # [rad/s^2] cap, so the bounds stay feasible
     relaxed_contact_weight: float = 1e3  # contacts as a cost in the fallback QP
+    # The COM task's horizontal desired acceleration is capped at this fraction of mu g (mu:
+    # the tick's friction pyramid), the most friction gives the whole robot: a step in the
+    # reference then asks for no forces at the pyramid's corners, where a foot slides
+    # (docs/experiments.md#com-acceleration-cap). None: no cap.
+    com_acc_friction_fraction: float | None = None
     control_dt_s: float = CONTROL_DT_S
     backend: QPBackend = "proxsuite"
+
+    def __post_init__(self) -> None:
+        cap = self.com_acc_friction_fraction
+        if cap is not None and (isinstance(cap, bool) or not isinstance(cap, (int, float))
+                                or not 0 < cap < float("inf")):
+            raise ValueError("WBCConfig.com_acc_friction_fraction must be None or a finite "
+                             f"number > 0, got {cap!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -173,10 +186,26 @@ class WholeBodyController:
             dyn, (ref.com_pos, ref.com_vel, ref.com_acc),
             (ref.base_rot, ref.base_ang_vel, ref.base_ang_acc),
             (ref.foot_pos, ref.foot_vel, ref.foot_acc), ref.joint_pos)
+        if self.config.com_acc_friction_fraction is not None:
+            self._cap_com_acceleration(targets, dyn, ref.friction_coefficient)
         layout.fill_constraints(dyn.mass_matrix, dyn.foot_jac,
                                 self._vector_source(dyn, ref.max_normal_force))
         layout.fill_cost(dyn, targets, self._weights)
         return layout
+
+    def _cap_com_acceleration(self, targets: np.ndarray, dyn: Dynamics,
+                              mu: float | None) -> None:
+        """Scale the horizontal COM rows of ``targets`` (30,) in place so the desired COM
+        acceleration [m/s^2] (target plus drift) is at most the configured fraction of
+        ``mu`` g (None: the config's mu)."""
+        mu = self.config.friction_coefficient if mu is None else mu
+        cap = self.config.com_acc_friction_fraction * mu * GRAVITY_MPS2
+        drift = dyn.com_drift
+        ax, ay = float(targets[0] + drift[0]), float(targets[1] + drift[1])
+        norm = math.hypot(ax, ay)
+        if norm > cap:
+            scale = cap / norm
+            targets[0], targets[1] = ax * scale - drift[0], ay * scale - drift[1]
 
     def _layout(self, ref: WBCReference, relaxed: bool) -> QPLayout:
         stance = np.asarray(ref.stance, dtype=bool)
