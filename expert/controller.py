@@ -144,8 +144,6 @@ class ExpertController(Policy):
         lifted = self._legs.update(timing, measured.contact, measured.feet)
         if self._footholds.tick(lifted):
             state = self._motion.footstep_state(measured, timing)
-            if self.slip.slipping:  # footholds further from pallet edges (expert.footstep)
-                state = dataclasses.replace(state, slipping=True)
             self._footholds.replan(state, command, self._maps.get(obs), self._legs)
         motion = self._motion.update(
             measured, command, timing, self._legs,

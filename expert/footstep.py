@@ -66,7 +66,6 @@ class FootstepState:
     sway_offset: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))
     # (2,) [m] world: the planned COM offset from the gait's centre line now (pace); the sway
     # returns to the centre line at every touchdown
-    slipping: bool = False  # a stance foot has slipped lately (expert.slip.SlipDetector)
 
     def time_to_touchdown(self) -> np.ndarray:
         return self.gait.time_to_touchdown(self.phase, self.period_s)
@@ -138,7 +137,6 @@ class HeuristicFootholds:
     ground: np.ndarray  # (4,) [m] sensed terrain height at them
     nominal: np.ndarray  # (4, 2) [m] world Raibert footholds they were searched around
     reachable: ReachMask  # the reach of the legs (HeuristicFootstepPlanner.reachable)
-    margin_m: float  # [m] radius of the flat disk the footholds were searched with
 
 
 @dataclasses.dataclass(frozen=True)
@@ -146,9 +144,6 @@ class HeuristicPlannerConfig:
     """Foothold search around the nominal foothold."""
 
     edge_margin_m: float = 0.07  # radius of the flat disk a foothold needs
-    # ... while the expert slips (FootstepState.slipping): a foot that slides in stance
-    # slides off a pallet edge it landed near (docs/experiments.md#slippery-edge-margin)
-    slippery_edge_margin_m: float = 0.07
     flatness_tol_m: float = 0.01  # height range allowed over that disk
     search_ahead_m: float = 0.27  # the search reaches this far ahead of the nominal foothold
     search_behind_m: float = 0.15  # ... this far behind it
@@ -179,10 +174,8 @@ class HeuristicFootstepPlanner:
         order = np.argsort(cost, kind="stable")
         self._offsets, self._cost = grid[order], cost[order]
         angles = np.linspace(0, 2 * np.pi, 8, endpoint=False)
-        self._disks = {}  # margin [m] -> (17, 2) samples of a foothold's disk
-        for margin in (c.edge_margin_m, c.slippery_edge_margin_m):
-            ring = margin * np.stack([np.cos(angles), np.sin(angles)], -1)
-            self._disks[margin] = np.vstack([[0.0, 0.0], ring, 0.5 * ring])
+        ring = c.edge_margin_m * np.stack([np.cos(angles), np.sin(angles)], -1)
+        self._disk = np.vstack([[0.0, 0.0], ring, 0.5 * ring])  # (17, 2) samples of a foothold
 
     def plan(self, state: FootstepState, command: np.ndarray, height_at: HeightFn) -> np.ndarray:
         xy = self.search(state, command, height_at).xy
@@ -194,27 +187,20 @@ class HeuristicFootstepPlanner:
         neutral = neutral_points(state, command)
         nominal = nominal_footholds(state, command, self.config.feedback_gain, neutral[0])
         reach = self._reach_mask(state, neutral)
-        margin = self.margin_m(state)
         xy, ground = self._flat_nearest(nominal, travel_direction(state.yaw, command), height_at,
-                                        reach, margin)
-        return HeuristicFootholds(xy, ground, nominal, reach, margin)
+                                        reach)
+        return HeuristicFootholds(xy, ground, nominal, reach)
 
-    def margin_m(self, state: FootstepState) -> float:
-        """[m] radius of the flat disk a foothold needs in ``state``."""
-        c = self.config
-        return c.slippery_edge_margin_m if state.slipping else c.edge_margin_m
-
-    def _heights(self, candidates: np.ndarray, height_at: HeightFn, margin_m: float):
-        """Centre, lowest and highest terrain height over each candidate's disk of radius
-        ``margin_m`` (one of the config's margins) (each (4, K)).
+    def _heights(self, candidates: np.ndarray, height_at: HeightFn):
+        """Centre, lowest and highest terrain height over each candidate's disk (each (4, K)).
 
         A :class:`~gaitor_env.height_map.HeightMap` answers all three in one pass from its
         min/max-filtered grids; any other ``height_at`` callable is sampled on the disk.
         """
         both = getattr(height_at, "heights_and_span", None)
         if both is not None:
-            return both(candidates, margin_m)
-        heights = height_at(candidates[:, :, None, :] + self._disks[margin_m])  # (4, K, D)
+            return both(candidates, self.config.edge_margin_m)
+        heights = height_at(candidates[:, :, None, :] + self._disk)  # (4, K, D)
         return heights[:, :, 0], heights.min(axis=2), heights.max(axis=2)
 
     def reachable(self, state: FootstepState, command: np.ndarray) -> ReachMask:
@@ -240,15 +226,13 @@ class HeuristicFootstepPlanner:
                    height_at: HeightFn) -> np.ndarray:
         """(4, K) bool: the world candidates (4, K, 2) are flat and within each leg's reach."""
         return self.assess(candidates, height_at,
-                           self.reachable(state, command), self.margin_m(state))[0]
+                           self.reachable(state, command))[0]
 
-    def assess(self, candidates: np.ndarray, height_at: HeightFn, reachable: ReachMask,
-               margin_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(4, K) bool: the world candidates (4, K, 2) are flat over the disk of ``margin_m``
-        (None: the config's ``edge_margin_m``) and ``reachable`` (see :meth:`acceptable`);
-        with the (4, K) [m] sensed terrain heights at them."""
-        margin = self.config.edge_margin_m if margin_m is None else margin_m
-        centre, low, high = self._heights(candidates, height_at, margin)
+    def assess(self, candidates: np.ndarray, height_at: HeightFn,
+               reachable: ReachMask) -> tuple[np.ndarray, np.ndarray]:
+        """(4, K) bool: the world candidates (4, K, 2) are flat and ``reachable`` (see
+        :meth:`acceptable`); with the (4, K) [m] sensed terrain heights at them."""
+        centre, low, high = self._heights(candidates, height_at)
         return (high - low <= self.config.flatness_tol_m) & reachable(candidates), centre
 
     def flat_nearest(self, nominal: np.ndarray, direction: float, height_at: HeightFn,
@@ -259,17 +243,14 @@ class HeuristicFootstepPlanner:
         return self._flat_nearest(nominal, direction, height_at, reachable)[0]
 
     def _flat_nearest(self, nominal: np.ndarray, direction: float, height_at: HeightFn,
-                      reachable=None, margin_m: float | None = None,
-                      ) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`flat_nearest` over disks of ``margin_m`` (None: ``edge_margin_m``), with
-        the (4,) [m] sensed terrain heights there."""
-        margin = self.config.edge_margin_m if margin_m is None else margin_m
+                      reachable=None) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`flat_nearest`, with the (4,) [m] sensed terrain heights there."""
         rot = planar_rotation(direction)
         candidates = nominal[:, None, :] + self._offsets @ rot.T  # (4, K, 2)
         # Most footholds are flat within the first few offsets: look there first (the first
         # flat candidate of all is the first one there, if any is).
         near = candidates[:, :self.FIRST_LOOK]
-        centre, low, high = self._heights(near, height_at, margin)
+        centre, low, high = self._heights(near, height_at)
         flat = high - low <= self.config.flatness_tol_m
         if reachable is not None:
             flat &= reachable(near)
@@ -278,7 +259,7 @@ class HeuristicFootstepPlanner:
         if found.all():
             best = flat.argmax(axis=1)
             return candidates[legs, best], centre[legs, best]
-        centre, low, high = self._heights(candidates, height_at, margin)  # each (4, K)
+        centre, low, high = self._heights(candidates, height_at)  # each (4, K)
         reach = (np.ones(candidates.shape[:2], dtype=bool) if reachable is None
                  else reachable(candidates))
         spread = high - low

@@ -107,8 +107,7 @@ class RLFootstepPlanner:
         obs = foothold_observations(state, command, base, height_at, self.env_config,
                                     nominal=heuristic.nominal, ground=heuristic.ground)
         xy = apply_correction(base, self.act(obs), state.yaw, self.env_config)
-        keep, ground = self._heuristic.assess(xy[:, None, :], height_at, heuristic.reachable,
-                                              heuristic.margin_m)
+        keep, ground = self._heuristic.assess(xy[:, None, :], height_at, heuristic.reachable)
         keep, ground = keep[:, 0], np.where(keep[:, 0], ground[:, 0], heuristic.ground)
         xy = np.where(keep[:, None], xy, base)
         return np.column_stack([xy, ground + state.foot_radius_m])

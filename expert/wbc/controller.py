@@ -75,9 +75,10 @@ class WBCConfig:
     joint_limit_horizon_s: float = 0.05
     max_limit_acceleration: float = 400.0  # [rad/s^2] cap, so the bounds stay feasible
     relaxed_contact_weight: float = 1e3  # contacts as a cost in the fallback QP
-    # The COM task's horizontal desired acceleration is capped at this fraction of mu g (mu:
-    # the tick's friction pyramid), the most friction gives the whole robot: a step in the
-    # reference then asks for no forces at the pyramid's corners, where a foot slides
+    # Where the COM tracks a horizontal position (WBCReference.com_xy_stiff: static gaits),
+    # its desired horizontal acceleration is capped at this fraction of mu g (mu: the tick's
+    # friction pyramid), the most friction gives the whole robot: a step in the reference
+    # then asks for no forces at the pyramid's corners, where a foot slides
     # (docs/experiments.md#com-acceleration-cap). None: no cap.
     com_acc_friction_fraction: float | None = None
     control_dt_s: float = CONTROL_DT_S
@@ -186,7 +187,7 @@ class WholeBodyController:
             dyn, (ref.com_pos, ref.com_vel, ref.com_acc),
             (ref.base_rot, ref.base_ang_vel, ref.base_ang_acc),
             (ref.foot_pos, ref.foot_vel, ref.foot_acc), ref.joint_pos)
-        if self.config.com_acc_friction_fraction is not None:
+        if self.config.com_acc_friction_fraction is not None and ref.com_xy_stiff:
             self._cap_com_acceleration(targets, dyn, ref.friction_coefficient)
         layout.fill_constraints(dyn.mass_matrix, dyn.foot_jac,
                                 self._vector_source(dyn, ref.max_normal_force))

@@ -1,5 +1,5 @@
-"""What the expert does once it has felt a slip: footholds further from pallet edges, and (in
-the WBC) a COM acceleration that friction can give."""
+"""The expert's WBC asks a static gait's COM for no more horizontal acceleration than friction
+can give (WBCConfig.com_acc_friction_fraction)."""
 
 import dataclasses
 
@@ -7,44 +7,9 @@ import numpy as np
 import pytest
 
 from expert import ExpertConfig
-from expert.footstep import HeuristicFootstepPlanner, HeuristicPlannerConfig
 from expert.kinematics import RobotModel
-from expert.rl_footstep import RLFootstepPlanner
 from expert.wbc import WBCConfig, WholeBodyController
-from gaitor_env import constants as C
-from gaitor_env.terrain import Pallet, TerrainSpec
-from tests.expert.test_footstep import sensed, state
 from tests.expert.test_wbc import check_physics, reference, standing_state
-
-COMMAND = np.array([0, 0, 0, 1, 1 / 0.72])
-# A pallet edge at x = 0.46, right where the front feet would step (the robot stands at x = 0).
-EDGE = TerrainSpec(pallets=(Pallet((1.06, 0.0), (1.2, 2.0), 0.1),), goal_x=3.0,
-                   start=(-1.0, 0.0, 0.0))
-
-
-@pytest.mark.parametrize("planner_cls", [HeuristicFootstepPlanner, "rl"])
-def test_slipping_moves_footholds_further_from_pallet_edges_and_only_then(planner_cls):
-    config = HeuristicPlannerConfig(slippery_edge_margin_m=0.16)
-    if planner_cls == "rl":
-        if not RLFootstepPlanner.available():
-            pytest.skip("no shipped footstep-planner weights")
-        planner, default = RLFootstepPlanner.load(), RLFootstepPlanner.load()
-        planner._heuristic = HeuristicFootstepPlanner(config)
-    else:
-        planner, default = HeuristicFootstepPlanner(config), HeuristicFootstepPlanner()
-    hmap = sensed(EDGE)
-    walking = planner.plan(state(), COMMAND, hmap)
-    np.testing.assert_array_equal(walking, default.plan(state(), COMMAND, hmap))
-    slipping = planner.plan(dataclasses.replace(state(), slipping=True), COMMAND, hmap)
-    front = C.LEG_IS_FRONT
-    assert EDGE.edge_distance(walking[front, :2]).max() < 0.125
-    assert EDGE.edge_distance(slipping[front, :2]).min() >= 0.16 - 0.02
-    np.testing.assert_array_equal(slipping[~front], walking[~front])  # hind feet: flat ground
-
-
-def test_the_shipped_slippery_margin_is_wider_than_the_walking_one():
-    c = HeuristicPlannerConfig()
-    assert c.slippery_edge_margin_m > c.edge_margin_m
 
 
 @pytest.fixture(scope="module")
@@ -77,6 +42,16 @@ def test_the_cap_scales_with_the_ticks_friction_and_leaves_small_pulls_alone(rob
                                    friction_coefficient=0.25)
     total = wbc.solve(dyn, slippery).forces.sum(axis=0)
     assert total[0] / total[2] == pytest.approx(0.125, abs=0.02)
+
+
+def test_the_cap_leaves_dynamic_gaits_alone(robot):
+    """Trot and pace only damp the COM velocity (com_xy_stiff False): no cap there."""
+    dyn = robot.dynamics(standing_state())
+    ref = dataclasses.replace(reference(dyn), com_acc=np.array([6.0, 0.0, 0.0]),
+                              com_xy_stiff=False)
+    capped = WholeBodyController(robot, WBCConfig(com_acc_friction_fraction=0.5))
+    np.testing.assert_array_equal(capped.problem(dyn, ref).gradient,
+                                  WholeBodyController(robot).problem(dyn, ref).gradient)
 
 
 def test_the_expert_caps_its_com_acceleration():
