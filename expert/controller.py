@@ -61,8 +61,8 @@ class ExpertConfig:
     max_velocity_correction_mps: float = 0.2
     max_qp_failures: int = 40  # infeasible QPs in a row (0.1 s) before the controller gives up
     slip: SlipConfig = SlipConfig()  # slipping stance feet -> a smaller friction pyramid
-    # the COM task asks no more horizontal acceleration than half the friction pyramid gives
-    wbc: WBCConfig = WBCConfig(com_acc_friction_fraction=0.5)
+    # the crawl's COM task asks no more horizontal acceleration than the friction pyramid gives
+    wbc: WBCConfig = WBCConfig(com_acc_friction_fraction=1.0)
     base: BaseMotionConfig = BaseMotionConfig()
     swing: SwingConfig = SwingConfig()
     height_map: HeightMapConfig = HeightMapConfig()

@@ -55,7 +55,7 @@ def test_the_cap_leaves_dynamic_gaits_alone(robot):
 
 
 def test_the_expert_caps_its_com_acceleration():
-    assert ExpertConfig().wbc.com_acc_friction_fraction == 0.5
+    assert ExpertConfig().wbc.com_acc_friction_fraction == 1.0
 
 
 @pytest.mark.parametrize("bad", [0.0, -1.0, float("inf"), True, "0.5"])
