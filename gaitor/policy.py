@@ -15,10 +15,10 @@ Every 400 Hz tick, from the observation:
 6. the gait clock follows the predicted contacts (:class:`gaitor.gait_clock.ContactSyncedClock`),
    and the latent phase, the clock and the yaw reference advance by the command.
 
-Every part reads the command with the expert's leaky velocity integral added to its
-(v_x, v_y) (:class:`expert.velocity_correction.VelocityCorrection`, by default on the measured
-world velocity in the heading of the yaw reference; ``velocity_integral_gain`` 0 turns it off;
-docs/experiments.md#velocity-integral).
+With ``velocity_integral_gain`` > 0 (default 0: off), every part reads the command with the
+expert's leaky velocity integral added to its (v_x, v_y)
+(:class:`expert.velocity_correction.VelocityCorrection`, by default on the measured world
+velocity in the heading of the yaw reference; docs/experiments.md#gaitor-velocity-integral).
 """
 
 from __future__ import annotations

@@ -58,8 +58,10 @@ class GaitorPolicyConfig:
     onnx_dir: str = ""
     # The expert's leaky integral of the velocity error (expert.velocity_correction), added
     # to the commanded (v_x, v_y) that the decoder, the footholds and the velocity reference
-    # see (docs/experiments.md#velocity-integral); gain [1/s] 0 turns it off.
-    velocity_integral_gain: float = 1.0
+    # see; gain [1/s] 0 turns it off. Off by default: it holds the line and the speed on flat
+    # ground but crossed fewer courses (docs/experiments.md#gaitor-velocity-integral); 1.0 is
+    # the expert's gain.
+    velocity_integral_gain: float = 0.0
     velocity_integral_leak_s: float = 10.0  # [s] time constant of the leak back to zero
     lateral_integral_leak_s: float = 10.0  # [s] the same for the v_y correction
     max_velocity_correction_mps: float = 0.2  # [m/s] bound of each component

@@ -79,11 +79,12 @@ def straight_walk(run_controller, config, vx=0.5, seconds=8.0, settle_s=3.0):
 
 @pytest.mark.slow
 def test_walks_straight_at_the_commanded_speed(run_controller):
-    """Flat trot at 0.5 m/s: without the integral Gaitor drifts sideways and walks slow; with
-    it (the default) it holds the line and the speed."""
-    drift, speed, fell = straight_walk(run_controller, GaitorPolicyConfig())
+    """Flat trot at 0.5 m/s: without the integral (the default) Gaitor drifts sideways and
+    walks slow; with it (the expert's gain 1 /s) it holds the line and the speed."""
+    drift, speed, fell = straight_walk(run_controller,
+                                       GaitorPolicyConfig(velocity_integral_gain=1.0))
     assert not fell
     assert drift < 0.02 and abs(speed / 0.5 - 1) < 0.05  # 2 cm a metre, speed within 5 %
     off_drift, off_speed, _ = straight_walk(
-        run_controller, GaitorPolicyConfig(velocity_integral_gain=0.0))
+        run_controller, GaitorPolicyConfig())
     assert off_drift > 0.10 and off_speed < 0.45
