@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 from typing import get_args
@@ -26,9 +25,8 @@ from gaitor.cli.evaluate import (
     add_controller_options,
     check_policy_config,
     report_json,
-    write,
 )
-from gaitor.cli.sweep import controller_for_gait
+from gaitor.cli.sweep import controller_for_gait, run_and_write
 from gaitor_env.arguments import (
     add_parallel_options,
     check_parallel_options,
@@ -36,7 +34,7 @@ from gaitor_env.arguments import (
     positive_int,
 )
 from gaitor_env.io import atomic_write_text
-from gaitor_env.parallel import Executor, optional_ray
+from gaitor_env.parallel import Executor
 from gaitor_env.suite import CATEGORY_KEYS, SUITE_PARTS, Category, ratio_row, suite, suite_markdown
 from gaitor_env.sweep import run_sweep
 
@@ -158,17 +156,13 @@ def main(argv: list[str] | None = None) -> dict:
     categories = suite(args.suite, args.categories, args.episodes)
     report = new_report(args, categories)
     labels = {name: controller_for_gait(name, args, "trot")[1] for name in args.controller}
-    try:
-        with optional_ray(args.ray, args.workers) as executor:
-            for category in categories:
-                run_category(args, category, report, labels, executor)
-    except ConnectionError as err:  # --ray ADDRESS where no cluster answers
-        sys.exit(f"error: {err}")
-    write(args.json, report_json(report))
-    table = suite_markdown(report)
-    print(table)
-    write(args.markdown, table + "\n")
-    return report
+
+    def run(executor: Executor | None) -> tuple[dict, str]:
+        for category in categories:
+            run_category(args, category, report, labels, executor)
+        return report, suite_markdown(report)
+
+    return run_and_write(args, run)
 
 
 if __name__ == "__main__":

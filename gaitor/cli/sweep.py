@@ -82,13 +82,25 @@ def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
     conditions = [c for c in robustness_conditions(args.gaits) if c.group in args.groups]
     seeds = list(range(args.seed, args.seed + args.episodes))
+
+    def run(executor: Executor | None) -> tuple[dict, str]:
+        tables, report = _run(args, conditions, seeds, executor)
+        return report, sweep_markdown(tables)
+
+    return run_and_write(args, run)
+
+
+def run_and_write(args: argparse.Namespace,
+                  run: Callable[[Executor | None], tuple[dict, str]]) -> dict:
+    """``run(executor)`` on the executor ``--ray`` / ``--workers`` name, then the report it
+    returns to ``--json`` and its Markdown table to stdout and ``--markdown``; returns the
+    report. An unreachable ``--ray`` address exits with its error."""
     try:
         with optional_ray(args.ray, args.workers) as executor:
-            tables, report = _run(args, conditions, seeds, executor)
+            report, table = run(executor)
     except ConnectionError as err:  # --ray ADDRESS where no cluster answers
         sys.exit(f"error: {err}")
     write(args.json, report_json(report))
-    table = sweep_markdown(tables)
     print(table)
     write(args.markdown, table + "\n")
     return report
