@@ -89,6 +89,11 @@ class Condition:
         """[s] the episodes' length; None: the course's budget."""
         return None
 
+    @property
+    def seeds(self) -> list[int] | None:
+        """The condition's own seeds; None: the sweep's (see :func:`run_sweep`)."""
+        return None
+
     def row(self, results: list[EpisodeResult]) -> dict:
         """The table's row of this condition from its episodes (see :func:`sweep_row`)."""
         return sweep_row(self, summarize(results))
@@ -119,10 +124,10 @@ def run_sweep(make_policy: Callable[[GaitName], Callable[[], Any]], conditions: 
     condition (its :meth:`Condition.row`), also passed to ``on_row`` as it is done."""
     rows = []
     for condition in conditions:
-        if seeds is None and not hasattr(condition, "seeds"):
+        chosen = condition.seeds if seeds is None else seeds
+        if chosen is None:
             raise ValueError(f"run_sweep: {condition.name!r} has no seeds of its own; pass seeds")
-        results = evaluate(make_policy(condition.gait),
-                           condition.seeds if seeds is None else seeds,
+        results = evaluate(make_policy(condition.gait), chosen,
                            env_kwargs=condition.env_kwargs, terrain=condition.terrain,
                            command=condition.command, max_seconds=condition.max_seconds,
                            pushes=condition.pushes, workers=workers, executor=executor)
