@@ -158,8 +158,11 @@ class BaseMotionPlanner:
         self._start_delay = start_delay_s
         self.support = SupportTerrain(config, dt_s)  # the base's terrain height and pitch
 
-    def reset(self, base_pos: np.ndarray, yaw: float, terrain_z: float) -> None:
-        self.t = 0.0
+    def reset(self, base_pos: np.ndarray, yaw: float, terrain_z: float,
+              moving: bool = False) -> None:
+        """Start at ``base_pos`` (3,) [m], ``yaw`` [rad] over ``terrain_z`` [m]; the command
+        ramps in over ``command_ramp_s`` unless the robot is already ``moving``."""
+        self.t = self.config.command_ramp_s if moving else 0.0
         self.pos = np.array(base_pos, dtype=float)  # base-origin reference, world
         self.yaw = yaw
         self.support.reset(terrain_z)

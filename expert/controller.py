@@ -128,6 +128,22 @@ class ExpertController(Policy):
         self._guard = GuardedWBC(self.wbc, c.max_qp_failures)
         self.slip = SlipDetector(c.slip)
         self.payload = PayloadEstimator(c.payload, self.robot.mass)
+        self._handover_phase: float | None = None  # set by hand_over, used at the next start
+
+    def hand_over(self, phase: float) -> None:
+        """Take over an episode already under way (from another controller) at the next
+        observation, instead of starting one from standing: the gait clock starts at
+        ``phase`` in [0, 1) (of this controller's gait at that tick), stepping at once with
+        the command unramped; the feet in the air swing on from where they are to new
+        footholds, over the rest of their scheduled swing; the others stand where they are.
+
+        Raises:
+            ValueError: if ``phase`` is not in [0, 1).
+        """
+        if not 0.0 <= phase < 1.0:
+            raise ValueError(f"a gait phase is in [0, 1), got {phase}")
+        self._handover_phase = float(phase)
+        self._started = False
 
     @property
     def planner(self) -> FootstepPlanner:
@@ -171,10 +187,19 @@ class ExpertController(Policy):
     def _start(self, measured: Measured, command: np.ndarray) -> None:
         # Nothing carries over from the last episode (warm starts, failure counts).
         self._guard.reset(measured.robot.joint_pos)
-        self._timer.reset(self.fixed_gait or nearest_gait(float(command[3])))
-        self._legs.reset(measured.feet)
-        self._footholds.reset()
-        self._motion.reset(measured.robot, measured.yaw, measured.feet)
+        gait = self.fixed_gait or nearest_gait(float(command[3]))
+        phase, self._handover_phase = self._handover_phase, None
+        if phase is None:
+            self._timer.reset(gait)
+            self._legs.reset(measured.feet)
+        else:  # a hand-over: walking already
+            self._timer.resume(gait, phase)
+            period_s = 1.0 / float(command[4])
+            swing_left = (1.0 - gait.swing_progress(phase)) * (1.0 - gait.duty_factor) * period_s
+            self._legs.resume(measured.feet, gait.in_stance(phase), ~measured.contact,
+                              swing_left)
+        self._footholds.reset(replan_at_once=phase is not None)
+        self._motion.reset(measured.robot, measured.yaw, measured.feet, moving=phase is not None)
         self._velocity.reset()
         self.slip.reset()
         self.payload.reset()

@@ -35,14 +35,19 @@ class FootholdScheduler:
         self.rules = rules
         self.reset()
 
-    def reset(self) -> None:
-        """Restart the tick count."""
+    def reset(self, replan_at_once: bool = False) -> None:
+        """Restart the tick count; with ``replan_at_once`` the next tick re-plans (a
+        hand-over: the legs in the air have no footholds yet)."""
         self.ticks = 0  # ticks since the episode started
+        self._replan_at_once = replan_at_once
 
     def tick(self, lifted: np.ndarray) -> bool:
         """Count this tick; whether to re-plan now (a leg in ``lifted`` (4,) bool lifted off
-        this tick, or the re-planning period is up)."""
+        this tick, the re-planning period is up, or a re-plan at once is pending)."""
         self.ticks += 1
+        if self._replan_at_once:
+            self._replan_at_once = False
+            return True
         return True in lifted.tolist() or self.ticks % self.rules.replan_ticks == 0
 
     def replan(self, state: FootstepState, command: np.ndarray, height_map: HeightMap,

@@ -130,6 +130,15 @@ class GaitTimer:
         self.elapsed_s = 0.0  # [s] since the episode started
         self._waited_s = 0.0  # [s] the clock has held the phase for a late foot, in a row
 
+    def resume(self, gait: Gait, phase: float) -> None:
+        """Start an episode already under way in ``gait`` at ``phase`` in [0, 1): stepping at
+        the next tick, with no start delay (a hand-over from another controller)."""
+        if not 0.0 <= phase < 1.0:
+            raise ValueError(f"a gait phase is in [0, 1), got {phase}")
+        self.reset(gait)
+        self.clock.phi = float(phase)
+        self.elapsed_s = self.start_delay_s
+
     @property
     def stepping(self) -> bool:
         """The start delay was over at the last tick (``>=``: at the tick that ends the delay

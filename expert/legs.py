@@ -16,6 +16,7 @@ from expert.swing import SwingConfig, swing_apex, swing_point
 from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
 
 Vectors3 = tuple[np.ndarray, np.ndarray, np.ndarray]
+MIN_RESUMED_SWING_S = 0.1  # [s] shortest swing of a foot taken over in the air
 
 
 class LegStates:
@@ -44,6 +45,19 @@ class LegStates:
         self.apex = feet[:, 2].copy()  # (4,) [m] apex height of each swing, world z
         self.footholds = feet.copy()  # (4, 3) [m] next touchdown of each foot
         self.stance_pos = feet.copy()  # (4, 3) [m] where each stance foot landed
+
+    def resume(self, feet: np.ndarray, schedule: np.ndarray, airborne: np.ndarray,
+               swing_left_s: np.ndarray) -> None:
+        """Take over legs already walking: the feet at ``feet`` (4, 3) [m], world, in
+        ``airborne`` (4,) bool swing on from where they are, over ``swing_left_s`` (4,) [s]
+        each (at least :data:`MIN_RESUMED_SWING_S`); the others stand where they are. The
+        gait schedule of the hand-over tick is ``schedule`` (4,) bool (lift-offs happen where
+        it turns to swing). The swinging feet's footholds and apexes are where they are
+        until the next :meth:`retarget`."""
+        self.reset(feet)
+        self._schedule = np.asarray(schedule, dtype=bool).copy()
+        self.swinging[:] = airborne
+        self.swing_duration[:] = np.maximum(swing_left_s, MIN_RESUMED_SWING_S)
 
     @property
     def stance(self) -> np.ndarray:

@@ -53,9 +53,12 @@ class WBCReferenceBuilder:
         self.wbc = wbc
         self.foot_radius_m = foot_radius_m
 
-    def reset(self, robot: RobotState, yaw: float, feet: np.ndarray) -> None:
-        """Start from the robot standing on ``feet`` (4, 3) [m], world, at ``yaw`` [rad]."""
-        self.base_planner.reset(robot.base_pos, yaw, feet[:, 2].mean() - self.foot_radius_m)
+    def reset(self, robot: RobotState, yaw: float, feet: np.ndarray,
+              moving: bool = False) -> None:
+        """Start from the robot standing on ``feet`` (4, 3) [m], world, at ``yaw`` [rad];
+        ``moving``: already walking (a hand-over), so the command applies at once, unramped."""
+        self.base_planner.reset(robot.base_pos, yaw, feet[:, 2].mean() - self.foot_radius_m,
+                                moving)
         self.joint_pos = robot.joint_pos.copy()  # (12,) [rad] the planned joints
         self.sway = (np.zeros(2), np.zeros(2))  # (2,) [m], (2,) [m/s] planned COM sway offset
         # and velocity, world (pace)

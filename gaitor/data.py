@@ -12,6 +12,10 @@ A window ends at tick ``k`` of an episode:
   relative to the previous tick, and the contact states (feet the expert's WBC loaded) of
   those ticks.
 
+An episode whose attribute :data:`TEACHER_ATTR` is ``t0`` > 0 (a DAgger episode,
+:mod:`gaitor.dagger`: Gaitor drove it up to tick ``t0``, the expert from there) ends windows
+only at ticks ``k >= t0``: their targets are the expert's, their histories may be Gaitor's.
+
 Episodes are concatenated into one array per quantity; a window is an index into it, so a
 batch is built by index arithmetic.
 """
@@ -65,6 +69,7 @@ class EpisodeArrays:
     episode: np.ndarray  # (T,) episode index
     starts: np.ndarray  # (E,) first row of each episode
     lengths: np.ndarray  # (E,) rows of each episode
+    teacher_from: np.ndarray  # (E,) first tick of each episode that may end a window
 
     def __len__(self) -> int:
         return len(self.instant)
@@ -74,8 +79,9 @@ def episode_arrays(episodes) -> EpisodeArrays:
     """Concatenate dataset episodes (dicts of :class:`gaitor_env.dataset.DatasetReader`)."""
     parts: dict[str, list] = {k: [] for k in ("instant", "pos", "rot", "step_delta", "contact",
                                               "terrain", "command", "gait", "phase", "episode")}
-    lengths = []
+    lengths, teacher_from = [], []
     for e, ep in enumerate(episodes):
+        teacher_from.append(int(ep.get("attrs", {}).get(TEACHER_ATTR, 0)))
         obs, infos = ep["observations"], ep["infos"]
         pos, rot = poses(obs)
         parts["instant"].append(instant_features(obs).astype(np.float32))
@@ -92,28 +98,36 @@ def episode_arrays(episodes) -> EpisodeArrays:
     cat = {k: np.concatenate(v) for k, v in parts.items()}
     lengths = np.array(lengths)
     return EpisodeArrays(**cat, starts=np.concatenate([[0], np.cumsum(lengths)[:-1]]),
-                         lengths=lengths)
+                         lengths=lengths, teacher_from=np.array(teacher_from, dtype=int))
 
 
 INFO_KEYS = ("stance", "terrain_signal", "gait_label", "gait_phase")
+TEACHER_ATTR = "teacher_from_tick"
+"""The episode attribute of the first tick the expert controlled (absent or 0: all of it)."""
 
 
-def load_dataset(path: str | Path) -> EpisodeArrays:
-    """The training arrays of a dataset folder (reads only what x_k and the targets need).
+def load_dataset(path: str | Path | list[str | Path]) -> EpisodeArrays:
+    """The training arrays of a dataset folder, or of several (their episodes in the order
+    of the folders); reads only what x_k and the targets need.
 
     Raises:
         FileNotFoundError: if there is no dataset there.
-        DatasetError: if it holds no episodes, or cannot be read (check it with
+        DatasetError: if a folder holds no episodes, or cannot be read (check it with
             scripts/validate_dataset.py).
     """
     from gaitor_env.dataset import DatasetReader
     from gaitor_env.errors import DatasetError
 
-    reader = DatasetReader(path)
-    if len(reader) == 0:
-        raise DatasetError(f"{reader.main_file} holds no episodes; training needs at least one")
-    return episode_arrays(reader.iter_episodes(observations=OBS_KEYS + ("command",),
-                                               infos=INFO_KEYS))
+    readers = [DatasetReader(p) for p in ([path] if isinstance(path, (str, Path)) else path)]
+    if not readers:
+        raise DatasetError("no dataset folder given; training needs at least one")
+    for reader in readers:
+        if len(reader) == 0:
+            raise DatasetError(f"{reader.main_file} holds no episodes; training needs at "
+                               f"least one")
+    return episode_arrays(episode for reader in readers
+                          for episode in reader.iter_episodes(
+                              observations=OBS_KEYS + ("command",), infos=INFO_KEYS))
 
 
 def split_episodes(num_episodes: int, config: WindowConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -129,7 +143,8 @@ def window_ends(data: EpisodeArrays, episodes: np.ndarray, config: WindowConfig,
     stride = config.window_stride if stride is None else stride
     ends = []
     for e in episodes:
-        first = data.starts[e]  # earlier history repeats the first tick
+        first = data.starts[e] + data.teacher_from[e]  # earlier history repeats the first
+        # tick; a DAgger episode's windows end where the expert took over or later
         last = data.starts[e] + data.lengths[e] - 1 - config.horizon
         if last >= first:
             ends.append(np.arange(first, last + 1, stride))
@@ -199,5 +214,6 @@ class Normalizer:
         return cls({k: (state[f"{k}.mean"].numpy(), state[f"{k}.std"].numpy()) for k in cls.KEYS})
 
 
-__all__ = ["EpisodeArrays", "INSTANT_DIM", "Normalizer", "POSE_DIM", "WindowConfig",
+__all__ = ["EpisodeArrays", "INSTANT_DIM", "Normalizer", "POSE_DIM", "TEACHER_ATTR",
+           "WindowConfig",
            "build_windows", "episode_arrays", "load_dataset", "split_episodes", "window_ends"]

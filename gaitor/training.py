@@ -129,12 +129,13 @@ def evaluate_vae(vae: GaitorVAE, data: EpisodeArrays, ends: np.ndarray, norm: No
     return {"mse": mse / n, "contact_accuracy": acc / n, "posterior_variance": var / n}
 
 
-def train_gaitor(data: EpisodeArrays | str | Path, out: str | Path, *,
+def train_gaitor(data: EpisodeArrays | str | Path | list[str | Path], out: str | Path, *,
                  config: TrainConfig = TrainConfig(), window: WindowConfig | None = None,
                  model_config: GaitorConfig | None = None, loss: LossConfig | None = None,
                  log_csv: str | Path | None = None, progress: bool = True,
                  provenance: dict | None = None) -> dict:
-    """Train on a dataset (folder or loaded arrays) and write the checkpoint to ``out``.
+    """Train on a dataset (a folder, several, or loaded arrays) and write the checkpoint to
+    ``out``.
 
     ``window`` and ``loss`` default to ``WindowConfig()`` and ``LossConfig()``;
     ``model_config`` defaults to :meth:`GaitorConfig.for_window` of ``window``, and one given

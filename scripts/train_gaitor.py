@@ -1,7 +1,7 @@
 """Train Gaitor on the expert dataset: VAE + terrain autoencoder + performance predictor (GECO),
 then the latent planner.
 
-    python scripts/train_gaitor.py --data outputs/datasets/gaitor/pallets-v0 \\
+    python scripts/train_gaitor.py --data outputs/datasets/gaitor/pallets-v0 [DAGGER ...] \\
         --out gaitor/weights/gaitor.pt [--device cpu|cuda] [--epochs 10] [--seed 0]
 
 ``--phase-epochs 0`` leaves out the phase-consistency stage, which the paper does not have.
@@ -20,7 +20,9 @@ from gaitor.training import TrainConfig, train_gaitor
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--data", required=True, help="dataset folder (scripts/generate_dataset.py)")
+    p.add_argument("--data", required=True, nargs="+",
+                   help="dataset folder (scripts/generate_dataset.py), or several: the "
+                        "reference dataset and DAgger rounds (scripts/dagger.py)")
     p.add_argument("--out", type=Path, required=True, help="checkpoint to write")
     p.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
     p.add_argument("--epochs", type=int, default=TrainConfig.epochs)
@@ -42,13 +44,13 @@ def main() -> None:
                          device=args.device)
     loss = LossConfig(reconstruction_target=args.reconstruction_target)
     log = args.log or args.out.with_suffix(".csv")
-    command = (f"python scripts/train_gaitor.py --data {args.data} --out {args.out} "
+    command = (f"python scripts/train_gaitor.py --data {' '.join(args.data)} --out {args.out} "
                f"--device {args.device} --epochs {args.epochs} "
                f"--phase-epochs {args.phase_epochs} --seed {args.seed} "
                f"--reconstruction-target {args.reconstruction_target}")
     start = time.time()
     metrics = train_gaitor(args.data, args.out, config=config, loss=loss, log_csv=log,
-                           provenance={"command": command, "dataset": str(args.data)})
+                           provenance={"command": command, "dataset": " ".join(args.data)})
     metrics.pop("posterior_variance")
     print(json.dumps({"checkpoint": str(args.out), "loss_log": str(log),
                       "wall_minutes": round((time.time() - start) / 60, 2), **metrics},

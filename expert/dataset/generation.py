@@ -19,6 +19,7 @@ import os
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
@@ -146,6 +147,16 @@ def _schedule(config: GenerationConfig, rng, gait: GaitName, speed: float, secon
 
 # --- running tasks (worker processes) -----------------------------------------------------
 
+
+class TaskRunner(Protocol):
+    """What runs one task in a worker process, in place of :func:`run_task`: called with the
+    task and the episodes folder, it writes the episode's file if it keeps it and returns
+    :func:`run_task`'s summary; picklable, and ``to_dict()`` describes it (JSON)."""
+
+    def __call__(self, task: EpisodeTask, episodes_dir: str) -> dict: ...
+
+    def to_dict(self) -> dict: ...
+
 _WORKER: dict = {}
 
 
@@ -157,17 +168,23 @@ def _worker_init() -> None:
     _WORKER["experts"] = {}  # (gait, planner) -> ExpertController, made on first use
 
 
-def run_task(task: EpisodeTask, episodes_dir: str) -> dict:
-    """Run one task; keep it (write its file) if the expert neither fell nor diverged and, on
-    a course, reached the goal. Returns a summary."""
+def worker_env_and_expert(gait: GaitName, planner: PlannerName) -> tuple:
+    """This worker process's env and its expert for ``gait`` and ``planner`` (each made on
+    first use and kept for the tasks after)."""
     if not _WORKER:
         _worker_init()
-    env, key = _WORKER["env"], (task.gait, task.planner)
+    key = (gait, planner)
     if key not in _WORKER["experts"]:
         from expert.controller import ExpertController
 
-        _WORKER["experts"][key] = ExpertController(gait=task.gait, planner=task.planner)
-    expert = _WORKER["experts"][key]
+        _WORKER["experts"][key] = ExpertController(gait=gait, planner=planner)
+    return _WORKER["env"], _WORKER["experts"][key]
+
+
+def run_task(task: EpisodeTask, episodes_dir: str) -> dict:
+    """Run one task; keep it (write its file) if the expert neither fell nor diverged and, on
+    a course, reached the goal. Returns a summary."""
+    env, expert = worker_env_and_expert(task.gait, task.planner)
     started = time.perf_counter()
     obs, _ = env.reset(seed=task.seed, options={"terrain": task.terrain, "command": task.commands})
     ticks = int(round(task.seconds / CONTROL_DT_S))
@@ -197,30 +214,39 @@ def run_task(task: EpisodeTask, episodes_dir: str) -> dict:
                "kept": not reason, "reason": reason,
                "wall_s": time.perf_counter() - started}
     if not reason:
-        attrs = {"seed": task.seed, "task": task.index, "gait": task.gait,
-                 "total_steps": recorder.steps, "seconds": seconds, "terrain": task.terrain,
-                 "commands": task.commands, "pushes": task.pushes, "planner": task.planner,
-                 "qp_failures": expert.last_tick.qp_failures,
-                 "env_config": env_config_dict(env.config), "versions": package_versions()}
-        write_episode_file(Path(episodes_dir) / episode_file_name(task.index, task.seed),
-                           recorder.arrays(), attrs)
+        write_task_episode(task, recorder, env, expert.last_tick.qp_failures, episodes_dir)
     return summary
+
+
+def write_task_episode(task: EpisodeTask, recorder: EpisodeRecorder, env, qp_failures: int,
+                       episodes_dir: str, attrs: dict | None = None) -> Path:
+    """Write the episode ``recorder`` holds for ``task`` to its file in ``episodes_dir``
+    (atomically), with the attributes that rebuild its env and replay it, and ``attrs``."""
+    attrs = {"seed": task.seed, "task": task.index, "gait": task.gait,
+             "total_steps": recorder.steps, "seconds": recorder.steps * CONTROL_DT_S,
+             "terrain": task.terrain, "commands": task.commands, "pushes": task.pushes,
+             "planner": task.planner, "qp_failures": qp_failures,
+             "env_config": env_config_dict(env.config), "versions": package_versions(),
+             **(attrs or {})}
+    return write_episode_file(Path(episodes_dir) / episode_file_name(task.index, task.seed),
+                              recorder.arrays(), attrs)
 
 
 # --- the whole run ------------------------------------------------------------------------
 
 
-def _prepare(out: Path, config: GenerationConfig, resume: bool) -> tuple[set, list]:
-    """Check the output folder; return the task indices already done and the rejected log."""
+def _prepare(out: Path, config_dict: dict, resume: bool) -> tuple[set, list]:
+    """Check the output folder for a run of ``config_dict``; return the task indices already
+    done and the rejected log."""
     episodes = out / EPISODES_DIR
     config_file = out / CONFIG_FILE
     # Fields added after a saved run was made count as their defaults.
-    check_output_folder(out, config.to_dict(), GenerationConfig().to_dict(), resume)
+    check_output_folder(out, config_dict, GenerationConfig().to_dict(), resume)
     episodes.mkdir(parents=True, exist_ok=True)
     # episodes in flight, or an assembly, when the last run was killed
     for stale in [*episodes.glob(f"*{TMP_SUFFIX}"), *(out / DATA_DIR).glob(f"*{TMP_SUFFIX}")]:
         stale.unlink()
-    atomic_write_text(config_file, json.dumps(config.to_dict(), indent=2))
+    atomic_write_text(config_file, json.dumps(config_dict, indent=2))
     done = set(kept_episodes(out))
     rejected = []
     log = episodes / REJECTED_LOG
@@ -236,7 +262,7 @@ def _prepare(out: Path, config: GenerationConfig, resume: bool) -> tuple[set, li
 def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
              resume: bool = False, progress: bool = True,
              on_episode: Callable[[dict], None] | None = None,
-             executor: Executor | None = None) -> dict:
+             executor: Executor | None = None, runner: TaskRunner | None = None) -> dict:
     """Generate (or continue) a dataset in ``out`` on ``executor`` (e.g. Ray, see
     :mod:`gaitor_env.parallel`), else on ``workers`` local processes; returns the run's
     summary (its ``size_on_disk_mb``: the folder's files [10^6 bytes] once assembled). The
@@ -245,6 +271,9 @@ def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
     ``on_episode`` is called with each finished episode's summary (kept or rejected), once
     its file or its line in the rejected log is on disk: the run's progress signal.
 
+    ``runner`` runs each task in a worker (default :func:`run_task`: the expert alone); its
+    ``to_dict()`` is saved with the config, and a resumed run must have the same.
+
     Raises:
         ValueError: if ``config`` holds a value the run could not use (nothing is written).
         DatasetError: if ``out`` cannot take the run (see
@@ -252,15 +281,18 @@ def generate(config: GenerationConfig, out: str | Path, *, workers: int = 1,
     """
     check_generation_config(config)
     out = Path(out)
-    done, rejected = _prepare(out, config, resume)
+    config_dict = config.to_dict()
+    if runner is not None:
+        config_dict["runner"] = runner.to_dict()
+    done, rejected = _prepare(out, config_dict, resume)
     kept_s = _kept_seconds(out)  # [s] per gait, of the episodes already kept
     started = time.time()
     with _Progress(config.minutes, progress) as bar:
         bar.advance(sum(kept_s.values()))
         simulated, new_rejected = _run_tasks(config, out / EPISODES_DIR, done, kept_s, workers,
-                                             bar, on_episode, executor)
+                                             bar, on_episode, executor, runner or run_task)
     wall = time.time() - started
-    _assemble(out, config)
+    _assemble(out, config_dict)
     return {
         "dataset": str(out), "episodes_kept": len(kept_episodes(out)),
         "episodes_rejected": len(rejected) + new_rejected,
@@ -312,7 +344,8 @@ def _task_stream(config: GenerationConfig, done: set):
 
 def _run_tasks(config: GenerationConfig, episodes_dir: Path, done: set, kept_s: dict,
                workers: int, bar: _Progress, on_episode: Callable[[dict], None] | None = None,
-               executor: Executor | None = None) -> tuple[float, int]:
+               executor: Executor | None = None,
+               runner: Callable[[EpisodeTask, str], dict] = run_task) -> tuple[float, int]:
     """Run tasks on ``executor`` (else ``workers`` local processes) until ``config.minutes``
     are kept, adding to ``kept_s`` and logging the rejected ones; returns the simulated
     seconds and the count of rejected episodes.
@@ -332,7 +365,7 @@ def _run_tasks(config: GenerationConfig, episodes_dir: Path, done: set, kept_s: 
         stream, in_flight = _task_stream(config, done), collections.deque()
         while sum(kept_s.values()) < target_s or in_flight:
             while sum(kept_s.values()) < target_s and len(in_flight) < window:
-                in_flight.append(executor.submit(run_task, next(stream), folder))
+                in_flight.append(executor.submit(runner, next(stream), folder))
             result = in_flight.popleft().get()
             simulated += result["seconds"]
             if result["kept"]:
@@ -354,12 +387,12 @@ def _log_rejected(log, result: dict) -> None:
     os.fsync(log.fileno())
 
 
-def _assemble(out: Path, config: GenerationConfig) -> None:
+def _assemble(out: Path, config_dict: dict) -> None:
     """The dataset's main file and metadata from the finished episode files."""
     import gymnasium as gym
 
     env = gym.make(ENV_ID)
-    extra = {"format": FORMAT, "generation": config.to_dict(), "versions": package_versions()}
+    extra = {"format": FORMAT, "generation": config_dict, "versions": package_versions()}
     assemble(out, observation_space=env.observation_space, action_space=env.action_space,
              env_spec_json=env.spec.to_json(), extra=extra)
 

@@ -1,0 +1,131 @@
+"""DAgger's collection (gaitor.dagger): where the expert takes over, the episodes it writes,
+and the training windows they give."""
+
+import json
+
+import numpy as np
+import pytest
+
+from expert.dataset import EpisodeTask, GenerationConfig, generate
+from expert.gaits import TROT
+from gaitor.dagger import DaggerRunner, HandoverRules, Probe, handover_tick, teacher_seconds
+from gaitor.data import TEACHER_ATTR, WindowConfig, load_dataset, window_ends
+from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.dataset import DatasetReader
+from gaitor_env.dataset.replay import replay_dataset
+from gaitor_env.errors import DatasetError
+from gaitor_env.gaits import GAIT_TABLE
+from gaitor_env.terrain import TerrainSpec
+
+CADENCE = 1 / 0.72
+CADENCE_PACE = GAIT_TABLE["pace"].cadence_hz
+
+
+def _probe(ticks: int, fell_at: int | None, contacts_follow_schedule: bool = True) -> Probe:
+    phase = (np.arange(ticks) * CADENCE * CONTROL_DT_S) % 1.0
+    contact = np.array([TROT.in_stance(p) for p in phase])
+    if not contacts_follow_schedule:
+        contact = ~contact
+    return Probe(phase, contact, np.ones(ticks), fell_at, "tilt" if fell_at else "success")
+
+
+def _task(seed: int = 3, seconds: float = 3.0) -> EpisodeTask:
+    return EpisodeTask(index=0, seed=seed, gait="trot",
+                       terrain=TerrainSpec.flat(goal_x=1000.0).to_dict(),
+                       commands=[{"t": 0.0, "vx": 0.5, "vy": 0.0, "yaw_rate": 0.0, "gait": 1.0}],
+                       seconds=seconds, planner="heuristic")
+
+
+def _holdable(probe: Probe, k: int, rules: HandoverRules) -> bool:
+    phase = probe.phase[k]
+    return bool((probe.contact[k] == TROT.in_stance(phase)).all()
+                and TROT.swing_progress(phase).max() <= rules.max_swing_progress)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_expert_takes_over_before_the_fall_where_its_legs_can_hold(seed):
+    rules = HandoverRules(before_fall_s=(0.3, 1.0), search_back_s=0.25)
+    probe = _probe(4000, fell_at=3000)
+    t0 = handover_tick(probe, _task(seed), rules)
+    ticks = lambda s: int(round(s / CONTROL_DT_S))  # noqa: E731
+    assert 3000 - ticks(1.0) - ticks(0.25) <= t0 <= 3000 - ticks(0.3)
+    assert _holdable(probe, t0, rules)
+    # the tick is drawn from the task's seed: the same task, the same tick
+    assert handover_tick(probe, _task(seed), rules) == t0
+
+
+def test_without_a_fall_the_takeover_leaves_the_teacher_its_time():
+    rules = HandoverRules(min_prefix_s=1.0, teacher_s=5.0)
+    probe = _probe(4000, fell_at=None)
+    picks = {handover_tick(probe, _task(seed), rules) for seed in range(20)}
+    assert len(picks) > 10  # drawn, not fixed
+    assert all(400 - 100 <= t0 <= 4000 - 2000 and _holdable(probe, t0, rules) for t0 in picks)
+
+
+def test_no_takeover_where_contacts_never_agree_or_the_run_is_too_short():
+    rules = HandoverRules()
+    assert handover_tick(_probe(4000, 3000, contacts_follow_schedule=False), _task(),
+                         rules) is None
+    assert handover_tick(_probe(2000, fell_at=None), _task(), rules) is None  # 5 s + 1 s > 5 s
+
+
+def test_handover_rules_refuse_bad_values():
+    for bad in ({"before_fall_s": (1.0, 0.3)}, {"before_fall_s": (-0.1, 0.3)},
+                {"teacher_s": 0.0}, {"min_prefix_s": float("inf")},
+                {"max_swing_progress": 0.0}, {"max_swing_progress": 1.5}):
+        with pytest.raises(ValueError):
+            HandoverRules(**bad)
+
+
+@pytest.fixture(scope="module")
+def dagger_folder(tmp_path_factory):
+    """A DAgger folder of one 3 s flat trot: Gaitor 1 s, the expert up to 1.5 s."""
+    out = tmp_path_factory.mktemp("dagger") / "round"
+    flat = {"gait_mix": ("pace",), "pace_seconds": 3.0}  # flat-ground tasks of 3 s
+    runner = DaggerRunner(None, "{}", HandoverRules(min_prefix_s=1.0, teacher_s=1.5))
+    summary = generate(GenerationConfig(minutes=1 / 60, seed=100_000, **flat), out, workers=1,
+                       progress=False, runner=runner)
+    return out, summary
+
+
+def test_a_dagger_episode_is_gaitor_then_the_expert_and_replays(dagger_folder):
+    out, summary = dagger_folder
+    assert summary["episodes_kept"] >= 1
+    reader = DatasetReader(out)
+    episode = reader.episode(0)
+    attrs, infos = episode["attrs"], episode["infos"]
+    t0 = attrs[TEACHER_ATTR]
+    assert 400 <= t0 <= 1200 - 600 and attrs["probe_fell_at_tick"] == -1
+    assert len(episode["actions"]) == t0 + 600  # the expert's 1.5 s
+    assert teacher_seconds(out) == pytest.approx(len(reader) * 1.5)
+    # Gaitor's rows carry its clock's phase; the expert goes on from it, one tick later
+    phase = infos["gait_phase"].astype(float)
+    assert ((phase >= 0) & (phase <= 1)).all()  # float32: 1 - 1e-9 is stored as 1
+    step = (np.diff(phase[t0 - 100:t0 + 100]) % 1.0)
+    assert (step < 0.02).all() and step.mean() == pytest.approx(CADENCE_PACE * CONTROL_DT_S,
+                                                                 rel=0.2)
+    # the folder's config says who drove, and a resumed run must say the same
+    saved = json.loads((out / "generation.json").read_text())
+    assert saved["runner"]["kind"] == "dagger"
+    with pytest.raises(DatasetError, match="different configuration"):
+        generate(GenerationConfig(minutes=1 / 60, seed=100_000, gait_mix=("pace",),
+                                  pace_seconds=3.0), out, resume=True, progress=False)
+    result = next(replay_dataset(out, 1))
+    assert result.max_abs_diff == 0.0 and result.replayed == result.steps
+
+
+def test_training_windows_of_a_dagger_episode_end_after_the_takeover(dagger_folder,
+                                                                     tiny_dataset):
+    out, _ = dagger_folder
+    data = load_dataset([tiny_dataset[0], out])
+    n_ref = len(DatasetReader(tiny_dataset[0]))
+    assert data.teacher_from[:n_ref].tolist() == [0] * n_ref
+    e = n_ref  # the DAgger episode
+    t0 = int(data.teacher_from[e])
+    assert t0 > 0
+    ends = window_ends(data, np.array([e]), WindowConfig(), stride=1)
+    assert ends.min() == data.starts[e] + t0
+    assert ends.max() == data.starts[e] + data.lengths[e] - 1 - WindowConfig().horizon
+    # the reference episodes keep every window
+    ref = window_ends(data, np.array([0]), WindowConfig(), stride=1)
+    assert ref.min() == data.starts[0]
