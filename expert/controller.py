@@ -145,6 +145,12 @@ class ExpertController(Policy):
         self._handover_phase = float(phase)
         self._started = False
 
+    def reset(self) -> None:
+        """Forget the episode (and a pending hand-over): the next observation starts a new
+        one from standing."""
+        super().reset()
+        self._handover_phase = None
+
     @property
     def planner(self) -> FootstepPlanner:
         """The footstep planner."""

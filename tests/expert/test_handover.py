@@ -78,6 +78,16 @@ def test_hand_over_refuses_a_phase_outside_the_cycle():
             expert.hand_over(bad)
 
 
+def test_reset_forgets_a_pending_hand_over():
+    env = gym.make(ENV_ID, terrain=TerrainSpec.flat()).unwrapped
+    obs, _ = env.reset(seed=0, options={"command": {"vx": 0.5, "gait": 1}})
+    expert = ExpertController("trot")
+    expert.hand_over(0.3)  # the LF/RH pair would be in the air
+    expert.reset()
+    expert.predict(obs)
+    assert expert.last_tick.stance.all() and expert.last_tick.phase == 0.0  # standing up
+
+
 def test_the_timer_resumes_stepping_at_the_phase():
     timer = GaitTimer(start_delay_s=0.4, max_wait_s=0.2)
     timer.resume(TROT, 0.3)
