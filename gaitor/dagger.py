@@ -40,6 +40,10 @@ from expert.gaits import nearest_gait
 from gaitor.data import TEACHER_ATTR
 from gaitor_env.action import decode_action
 from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.rotations import roll_pitch_yaw
+
+
+WITHOUT_FALL = ("random", "max_tilt")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,6 +60,9 @@ class HandoverRules:
     teacher_s: float = 5.0  # [s] the expert drives at most this long
     search_back_s: float = 0.25  # [s] how far back t0 may move to a tick the expert can hold
     max_swing_progress: float = 0.4  # legs in the air at t0 are at most this far into a swing
+    # Without a fall: "random", any tick; "max_tilt", before_fall_s before the tick where the
+    # base was tilted most (|roll| + |pitch|): the probe's nearest miss.
+    without_fall: str = "random"
 
     def __post_init__(self) -> None:
         low, high = self.before_fall_s
@@ -70,6 +77,9 @@ class HandoverRules:
         if not 0.0 < self.max_swing_progress <= 1.0:
             raise ValueError(f"max_swing_progress must be in (0, 1], "
                              f"got {self.max_swing_progress}")
+        if self.without_fall not in WITHOUT_FALL:
+            raise ValueError(f"without_fall must be one of {WITHOUT_FALL}, "
+                             f"got {self.without_fall!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -129,14 +139,15 @@ def _worker_gaitor(checkpoint: str | None, overrides: str):
 
 @dataclasses.dataclass
 class Probe:
-    """Gaitor's run alone: per tick, its gait-clock phase before the tick and the measured
-    foot contacts; the tick it fell at (None: it did not) and why."""
+    """Gaitor's run alone: per tick, its gait-clock phase before the tick, the measured
+    foot contacts and the base's tilt; the tick it fell at (None: it did not) and why."""
 
     phase: np.ndarray  # (T,) in [0, 1)
     contact: np.ndarray  # (T, 4) bool
     label: np.ndarray  # (T,) commanded gait label
     fell_at: int | None
     reason: str
+    tilt: np.ndarray  # (T,) [rad] |roll| + |pitch| of the base
 
 
 def _reset(env, task: EpisodeTask) -> dict:
@@ -149,29 +160,35 @@ def _probe(env, gaitor, task: EpisodeTask) -> Probe:
     gaitor.reset()
     ticks = int(round(task.seconds / CONTROL_DT_S))
     phase, contact, label = np.zeros(ticks), np.zeros((ticks, 4), bool), np.zeros(ticks)
+    tilt = np.zeros(ticks)
     fell_at, reason, k = None, "", 0
     for k in range(ticks):  # the clock's phase before the tick: what hand_over would get
         phase[k] = gaitor.clock.phi if k else 0.0
         contact[k], label[k] = obs["foot_contact"] > 0.5, obs["command"][3]
+        tilt[k] = np.abs(roll_pitch_yaw(obs["base_quat"])[:2]).sum()
         action, _ = gaitor.predict(obs)
         obs, _, terminated, _, info = env.step(action.astype(env.action_space.dtype))
         if terminated:  # a fall (termination_reason) or the goal
             reason = info["termination_reason"] or "success"
             fell_at = None if info["success"] else k
             break
-    return Probe(phase[:k + 1], contact[:k + 1], label[:k + 1], fell_at, reason)
+    return Probe(phase[:k + 1], contact[:k + 1], label[:k + 1], fell_at, reason,
+                 tilt[:k + 1])
 
 
 def handover_tick(probe: Probe, task: EpisodeTask, rules: HandoverRules) -> int | None:
     """The tick t0 the expert takes over at (None: no tick qualifies): drawn from the task's
-    seed, ``before_fall_s`` before the probe's fall or anywhere in its run, then moved back
-    by at most ``search_back_s`` to a tick whose contacts agree with the schedule."""
+    seed, ``before_fall_s`` before the probe's fall (or, without one, anywhere in its run or
+    before its largest tilt, by ``without_fall``), then moved back by at most
+    ``search_back_s`` to a tick whose contacts agree with the schedule."""
     rng = np.random.default_rng([task.seed, 0xDA66])
     first = int(round(rules.min_prefix_s / CONTROL_DT_S))
-    if probe.fell_at is not None:
-        wanted = probe.fell_at - int(round(rng.uniform(*rules.before_fall_s) / CONTROL_DT_S))
+    last = len(probe.phase) - int(round(rules.teacher_s / CONTROL_DT_S))
+    if probe.fell_at is not None or rules.without_fall == "max_tilt":
+        before = int(round(rng.uniform(*rules.before_fall_s) / CONTROL_DT_S))
+        worst = probe.fell_at if probe.fell_at is not None else int(np.argmax(probe.tilt))
+        wanted = worst - before if probe.fell_at is not None else min(worst - before, last)
     else:
-        last = len(probe.phase) - int(round(rules.teacher_s / CONTROL_DT_S))
         if last <= first:
             return None
         wanted = int(rng.integers(first, last))

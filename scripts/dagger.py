@@ -2,7 +2,7 @@
 a random tick), and those episodes are written as a dataset folder of their own.
 
     python scripts/dagger.py --checkpoint gaitor/weights/gaitor.pt \\
-        --out outputs/datasets/dagger-1 --minutes 8 --workers 2 [--seed 100000] [--resume] \\
+        --out outputs/datasets/dagger-1 --minutes 12 --workers 2 [--seed 100000] [--resume] \\
         [--config JSON] [--rules JSON] [--policy-config JSON]
 
 Then retrain on the reference dataset and every round's folder: ``python
@@ -32,7 +32,9 @@ from gaitor_env.errors import DatasetError
 from gaitor_env.parallel import optional_ray
 
 DEFAULT_SEED = 100_000  # task seeds apart from the dataset's (0 on) and every evaluation's
-DEFAULT_GAIT_MIX = ("trot", "crawl", "trot", "pace")
+# Gaitor falls most in trot. No crawl: in Gaitor's crawl the measured contacts agree with the
+# schedule at its clock's phase too rarely for a hand-over (docs/experiments.md#dagger).
+DEFAULT_GAIT_MIX = ("trot", "trot", "pace")
 
 
 def _json(parser: argparse.ArgumentParser, name: str, text: str | None) -> dict:
@@ -51,7 +53,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--checkpoint", default=None,
                    help="the Gaitor checkpoint that drives (default: the shipped weights)")
     p.add_argument("--out", type=output_dir, required=True, help="the round's dataset folder")
-    p.add_argument("--minutes", type=positive_float, default=8.0,
+    p.add_argument("--minutes", type=positive_float, default=12.0,
                    help="minutes of kept episodes, Gaitor's part included (> 0)")
     add_parallel_options(p)
     p.add_argument("--seed", type=non_negative_int, default=DEFAULT_SEED,

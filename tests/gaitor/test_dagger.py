@@ -26,7 +26,10 @@ def _probe(ticks: int, fell_at: int | None, contacts_follow_schedule: bool = Tru
     contact = np.array([TROT.in_stance(p) for p in phase])
     if not contacts_follow_schedule:
         contact = ~contact
-    return Probe(phase, contact, np.ones(ticks), fell_at, "tilt" if fell_at else "success")
+    tilt = np.zeros(ticks)
+    tilt[ticks // 2] = 0.3  # the nearest miss, half-way
+    return Probe(phase, contact, np.ones(ticks), fell_at, "tilt" if fell_at else "success",
+                 tilt)
 
 
 def _task(seed: int = 3, seconds: float = 3.0) -> EpisodeTask:
@@ -62,6 +65,14 @@ def test_without_a_fall_the_takeover_leaves_the_teacher_its_time():
     assert all(400 - 100 <= t0 <= 4000 - 2000 and _holdable(probe, t0, rules) for t0 in picks)
 
 
+def test_without_a_fall_max_tilt_takes_over_before_the_nearest_miss():
+    rules = HandoverRules(without_fall="max_tilt", before_fall_s=(0.3, 1.0))
+    probe = _probe(4000, fell_at=None)
+    for seed in range(8):
+        t0 = handover_tick(probe, _task(seed), rules)
+        assert 2000 - 400 - 100 <= t0 <= 2000 - 120 and _holdable(probe, t0, rules)
+
+
 def test_no_takeover_where_contacts_never_agree_or_the_run_is_too_short():
     rules = HandoverRules()
     assert handover_tick(_probe(4000, 3000, contacts_follow_schedule=False), _task(),
@@ -72,7 +83,8 @@ def test_no_takeover_where_contacts_never_agree_or_the_run_is_too_short():
 def test_handover_rules_refuse_bad_values():
     for bad in ({"before_fall_s": (1.0, 0.3)}, {"before_fall_s": (-0.1, 0.3)},
                 {"teacher_s": 0.0}, {"min_prefix_s": float("inf")},
-                {"max_swing_progress": 0.0}, {"max_swing_progress": 1.5}):
+                {"max_swing_progress": 0.0}, {"max_swing_progress": 1.5},
+                {"without_fall": "worst"}):
         with pytest.raises(ValueError):
             HandoverRules(**bad)
 
