@@ -42,7 +42,6 @@ from gaitor_env.action import decode_action
 from gaitor_env.constants import CONTROL_DT_S
 from gaitor_env.rotations import roll_pitch_yaw
 
-
 WITHOUT_FALL = ("random", "max_tilt")
 
 
