@@ -185,8 +185,12 @@ def handover_tick(probe: Probe, task: EpisodeTask, rules: HandoverRules) -> int 
     last = len(probe.phase) - int(round(rules.teacher_s / CONTROL_DT_S))
     if probe.fell_at is not None or rules.without_fall == "max_tilt":
         before = int(round(rng.uniform(*rules.before_fall_s) / CONTROL_DT_S))
-        worst = probe.fell_at if probe.fell_at is not None else int(np.argmax(probe.tilt))
-        wanted = worst - before if probe.fell_at is not None else min(worst - before, last)
+        if probe.fell_at is not None:
+            wanted = probe.fell_at - before
+        else:  # the largest tilt from which the expert has its time left
+            if last <= first:
+                return None
+            wanted = first + int(np.argmax(probe.tilt[first + before:last + before]))
     else:
         if last <= first:
             return None

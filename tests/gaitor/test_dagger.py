@@ -73,6 +73,15 @@ def test_without_a_fall_max_tilt_takes_over_before_the_nearest_miss():
         assert 2000 - 400 - 100 <= t0 <= 2000 - 120 and _holdable(probe, t0, rules)
 
 
+def test_max_tilt_skips_a_tilt_too_early_to_take_over_before():
+    rules = HandoverRules(without_fall="max_tilt", min_prefix_s=1.0)
+    probe = _probe(4000, fell_at=None)
+    probe.tilt[100] = 1.0  # the start's sway: before min_prefix_s
+    for seed in range(4):
+        t0 = handover_tick(probe, _task(seed), rules)
+        assert 2000 - 400 - 100 <= t0 <= 2000 - 120
+
+
 def test_no_takeover_where_contacts_never_agree_or_the_run_is_too_short():
     rules = HandoverRules()
     assert handover_tick(_probe(4000, 3000, contacts_follow_schedule=False), _task(),
