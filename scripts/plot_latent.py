@@ -20,7 +20,9 @@ from gaitor_env.plotting import save_figure
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--checkpoint", type=Path, required=True)
-    p.add_argument("--data", required=True)
+    p.add_argument("--data", required=True, nargs="+",
+                   help="the dataset folder(s) the model was trained on, in the same order "
+                        "(its held-out episodes are analysed)")
     p.add_argument("--out", type=Path, default=Path("outputs/latent"))
     p.add_argument("--grid", type=int, default=7, help="ellipse amplitudes per axis")
     args = p.parse_args()

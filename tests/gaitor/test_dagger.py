@@ -150,3 +150,20 @@ def test_training_windows_of_a_dagger_episode_end_after_the_takeover(dagger_fold
     # the reference episodes keep every window
     ref = window_ends(data, np.array([0]), WindowConfig(), stride=1)
     assert ref.min() == data.starts[0]
+
+
+def test_training_takes_the_reference_and_the_dagger_folders(dagger_folder, tiny_dataset,
+                                                             tmp_path):
+    from gaitor.data import split_episodes
+    from gaitor.training import TrainConfig, train_gaitor
+
+    folders = [tiny_dataset[0], dagger_folder[0]]
+    metrics = train_gaitor(folders, tmp_path / "g.pt",
+                           config=TrainConfig(epochs=1, planner_epochs=1, phase_epochs=0,
+                                              validation_windows=200), progress=False)
+    data = load_dataset(folders)
+    window = WindowConfig()
+    train, _ = split_episodes(len(data.starts), window)
+    assert metrics["train_episodes"] + metrics["validation_episodes"] == len(data.starts) == 3
+    # every training window of a DAgger episode ends at its hand-over or later
+    assert metrics["train_windows"] == len(window_ends(data, train, window))
