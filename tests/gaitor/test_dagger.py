@@ -115,16 +115,21 @@ def test_a_dagger_episode_is_gaitor_then_the_expert_and_replays(dagger_folder):
     reader = DatasetReader(out)
     episode = reader.episode(0)
     attrs, infos = episode["attrs"], episode["infos"]
-    t0 = attrs[TEACHER_ATTR]
-    assert 400 <= t0 <= 1200 - 600 and attrs["probe_fell_at_tick"] == -1
-    assert len(episode["actions"]) == t0 + 600  # the expert's 1.5 s
-    assert teacher_seconds(out) == pytest.approx(len(reader) * 1.5)
+    t0, fell = attrs[TEACHER_ATTR], attrs["probe_fell_at_tick"]
+    if fell >= 0:  # 0.3-1.0 s before Gaitor's fall, moved back by 0.25 s at most
+        assert fell - 500 <= t0 <= fell - 120
+    else:  # anywhere that leaves the expert its 1.5 s
+        assert 400 - 100 <= t0 < 1200 - 600
+    steps = len(episode["actions"])
+    assert steps == min(1200, t0 + 600)  # the expert's 1.5 s, within the task's 3 s
+    assert len(reader) == 1
+    assert teacher_seconds(out) == pytest.approx((steps - t0) * CONTROL_DT_S)
     # Gaitor's rows carry its clock's phase; the expert goes on from it, one tick later
     phase = infos["gait_phase"].astype(float)
     assert ((phase >= 0) & (phase <= 1)).all()  # float32: 1 - 1e-9 is stored as 1
-    step = (np.diff(phase[t0 - 100:t0 + 100]) % 1.0)
-    assert (step < 0.02).all() and step.mean() == pytest.approx(CADENCE_PACE * CONTROL_DT_S,
-                                                                 rel=0.2)
+    tick = CADENCE_PACE * CONTROL_DT_S
+    assert (phase[t0] - phase[t0 - 1]) % 1.0 == pytest.approx(tick, abs=1e-6)
+    assert np.median(np.diff(phase[t0:]) % 1.0) == pytest.approx(tick, abs=1e-6)
     # the folder's config says who drove, and a resumed run must say the same
     saved = json.loads((out / "generation.json").read_text())
     assert saved["runner"]["kind"] == "dagger"
