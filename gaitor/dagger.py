@@ -9,14 +9,15 @@ in a worker:
    tick ``t0`` and the expert from there (:meth:`expert.controller.ExpertController.hand_over`
    at Gaitor's gait-clock phase), for ``teacher_s`` seconds at most.
 
-``t0`` lies ``before_fall_s`` (drawn) before the probe's fall, or at a random tick when the
-probe did not fall; it is moved back to the nearest tick where the measured foot contacts
-agree with the gait schedule at Gaitor's phase and no leg in the air is far into its swing
-(so the expert starts from a state its own legs' rules can hold). The episode is kept if the
-expert neither falls nor gives up; its file holds every tick from the start (so it replays
-from its seed like any other episode) and ``teacher_from_tick = t0``: training takes only
-windows that end at or after it (:func:`gaitor.data.window_ends`), so its targets are the
-expert's and its histories Gaitor's.
+``t0`` lies ``before_fall_s`` (drawn) before the probe's fall; when the probe did not fall, at
+a random tick or before its largest tilt (:attr:`HandoverRules.without_fall`). It is moved
+back to the nearest tick where the measured foot contacts agree with the gait schedule at
+Gaitor's phase and no leg in the air is far into its swing (so the expert starts from a state
+its own legs' rules can hold). The episode is kept if the expert neither falls nor gives up;
+its file holds every tick from the start (so it replays from its seed like any other
+episode) and ``teacher_from_tick = t0``: training takes only windows that end at or after it
+(:func:`gaitor.data.window_ends`), so its targets are the expert's and its histories
+Gaitor's. A task's pushes (``push_interval_s``) act in both runs.
 
 A round (``scripts/dagger.py``) collects such episodes with the current checkpoint into a
 dataset folder of its own (crash-safe and resumable, :func:`expert.dataset.generate`), and
@@ -40,6 +41,7 @@ from expert.gaits import nearest_gait
 from gaitor.data import TEACHER_ATTR
 from gaitor_env.action import decode_action
 from gaitor_env.constants import CONTROL_DT_S
+from gaitor_env.pushes import PushPlayer
 from gaitor_env.rotations import roll_pitch_yaw
 
 WITHOUT_FALL = ("random", "max_tilt")
@@ -50,8 +52,8 @@ class HandoverRules:
     """Where the expert takes over from Gaitor, and for how long.
 
     Raises:
-        ValueError: for a negative or non-finite time, an empty or reversed range, or a
-            ``max_swing_progress`` outside (0, 1].
+        ValueError: for a negative or non-finite time, an empty or reversed range, a
+            ``max_swing_progress`` outside (0, 1], or an unknown ``without_fall``.
     """
 
     before_fall_s: tuple[float, float] = (0.3, 1.0)  # [s] take over this long before a fall
@@ -161,7 +163,9 @@ def _probe(env, gaitor, task: EpisodeTask) -> Probe:
     phase, contact, label = np.zeros(ticks), np.zeros((ticks, 4), bool), np.zeros(ticks)
     tilt = np.zeros(ticks)
     fell_at, reason, k = None, "", 0
+    pushes = PushPlayer(task.pushes)
     for k in range(ticks):  # the clock's phase before the tick: what hand_over would get
+        pushes.tick(env, k)
         phase[k] = gaitor.clock.phi if k else 0.0
         contact[k], label[k] = obs["foot_contact"] > 0.5, obs["command"][3]
         tilt[k] = np.abs(roll_pitch_yaw(obs["base_quat"])[:2]).sum()
@@ -227,8 +231,9 @@ def _handover_episode(env, gaitor, expert, task: EpisodeTask, t0: int,
     ticks = min(int(round(task.seconds / CONTROL_DT_S)), t0 + int(round(teacher_s / CONTROL_DT_S)))
     recorder = EpisodeRecorder(env.observation_space, ticks)
     recorder.start(obs)
-    reason = ""
+    reason, pushes = "", PushPlayer(task.pushes)
     for k in range(ticks):
+        pushes.tick(env, k)
         if k < t0:  # the tick's phase: the clock's after the tick, as the expert records
             action, _ = gaitor.predict(obs)
             row = _gaitor_row(gaitor, gaitor.last_tick, action, gaitor.clock.phi,

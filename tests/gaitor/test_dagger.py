@@ -100,9 +100,11 @@ def test_handover_rules_refuse_bad_values():
 
 @pytest.fixture(scope="module")
 def dagger_folder(tmp_path_factory):
-    """A DAgger folder of one 3 s flat trot: Gaitor 1 s, the expert up to 1.5 s."""
+    """A DAgger folder of one 3 s flat pace, pushed: Gaitor 1 s or more, the expert up to
+    1.5 s."""
     out = tmp_path_factory.mktemp("dagger") / "round"
-    flat = {"gait_mix": ("pace",), "pace_seconds": 3.0}  # flat-ground tasks of 3 s
+    flat = {"gait_mix": ("pace",), "pace_seconds": 3.0,  # flat-ground tasks of 3 s
+            "push_interval_s": (0.8, 1.2)}  # pushed in both runs, so that it replays
     runner = DaggerRunner(None, "{}", HandoverRules(min_prefix_s=1.0, teacher_s=1.5))
     summary = generate(GenerationConfig(minutes=1 / 60, seed=100_000, **flat), out, workers=1,
                        progress=False, runner=runner)
@@ -135,7 +137,9 @@ def test_a_dagger_episode_is_gaitor_then_the_expert_and_replays(dagger_folder):
     assert saved["runner"]["kind"] == "dagger"
     with pytest.raises(DatasetError, match="different configuration"):
         generate(GenerationConfig(minutes=1 / 60, seed=100_000, gait_mix=("pace",),
-                                  pace_seconds=3.0), out, resume=True, progress=False)
+                                  pace_seconds=3.0, push_interval_s=(0.8, 1.2)), out,
+                 resume=True, progress=False)
+    assert attrs["pushes"]  # the pushes acted in the recording, or it would not replay
     result = next(replay_dataset(out, 1))
     assert result.max_abs_diff == 0.0 and result.replayed == result.steps
 
