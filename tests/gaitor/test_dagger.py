@@ -176,3 +176,29 @@ def test_training_takes_the_reference_and_the_dagger_folders(dagger_folder, tiny
     assert metrics["train_episodes"] + metrics["validation_episodes"] == len(data.starts) == 3
     # every training window of a DAgger episode ends at its hand-over or later
     assert metrics["train_windows"] == len(window_ends(data, train, window))
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--rules", '{"before_fall_s": [1.0, 0.3]}'], "before_fall_s must be a range"),
+    (["--rules", "[1]"], "expected a JSON object"),
+    (["--rules", '{"without_fal": "max_tilt"}'], "without_fal"),
+    (["--config", "{nope"], "not JSON"),
+    (["--checkpoint", "no/such/gaitor.pt"], "--checkpoint"),
+])
+def test_the_dagger_script_refuses_bad_arguments_before_writing(argv, message, tmp_path,
+                                                                capsys):
+    import runpy
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[2] / "scripts" / "dagger.py"
+    saved = sys.argv
+    sys.argv = ["dagger.py", "--out", str(tmp_path / "round"), "--workers", "1", *argv]
+    try:
+        with pytest.raises(SystemExit) as exit_info:
+            runpy.run_path(str(script), run_name="__main__")
+    finally:
+        sys.argv = saved
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "round").exists()
