@@ -187,17 +187,15 @@ def handover_tick(probe: Probe, task: EpisodeTask, rules: HandoverRules) -> int 
     rng = np.random.default_rng([task.seed, 0xDA66])
     first = int(round(rules.min_prefix_s / CONTROL_DT_S))
     last = len(probe.phase) - int(round(rules.teacher_s / CONTROL_DT_S))
+    if probe.fell_at is None and last <= first:  # no room for the expert's time
+        return None
     if probe.fell_at is not None or rules.without_fall == "max_tilt":
         before = int(round(rng.uniform(*rules.before_fall_s) / CONTROL_DT_S))
         if probe.fell_at is not None:
             wanted = probe.fell_at - before
         else:  # the largest tilt from which the expert has its time left
-            if last <= first:
-                return None
             wanted = first + int(np.argmax(probe.tilt[first + before:last + before]))
     else:
-        if last <= first:
-            return None
         wanted = int(rng.integers(first, last))
     back = int(round(rules.search_back_s / CONTROL_DT_S))
     for k in range(wanted, max(first, wanted - back) - 1, -1):
@@ -209,7 +207,7 @@ def handover_tick(probe: Probe, task: EpisodeTask, rules: HandoverRules) -> int 
     return None
 
 
-def _gaitor_row(gaitor, tick, action: np.ndarray, phase: float, label: float,
+def _gaitor_row(tick, action: np.ndarray, phase: float, label: float,
                 foot_radius: float) -> SimpleNamespace:
     """Gaitor's tick in the fields the episode recorder reads of an expert tick."""
     _, qd_des, tau = decode_action(action)
@@ -236,7 +234,7 @@ def _handover_episode(env, gaitor, expert, task: EpisodeTask, t0: int,
         pushes.tick(env, k)
         if k < t0:  # the tick's phase: the clock's after the tick, as the expert records
             action, _ = gaitor.predict(obs)
-            row = _gaitor_row(gaitor, gaitor.last_tick, action, gaitor.clock.phi,
+            row = _gaitor_row(gaitor.last_tick, action, gaitor.clock.phi,
                               float(obs["command"][3]), gaitor.foot_radius)
         else:
             if k == t0:
