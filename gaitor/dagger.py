@@ -11,9 +11,10 @@ in a worker:
 
 ``t0`` lies ``before_fall_s`` (drawn) before the probe's fall; when the probe did not fall, at
 a random tick or before its largest tilt (:attr:`HandoverRules.without_fall`). It is moved
-back to the nearest tick where the measured foot contacts agree with the gait schedule at
-Gaitor's phase and no leg in the air is far into its swing (so the expert starts from a state
-its own legs' rules can hold). The episode is kept if the expert neither falls nor gives up;
+back to the nearest tick where the measured foot contacts agree with the gait schedule at a
+phase within ``max_phase_shift`` of Gaitor's, with no leg in the air far into its swing (so
+the expert starts from a state its own legs' rules can hold); the expert's clock starts at
+the nearest such phase. The episode is kept if the expert neither falls nor gives up;
 its file holds every tick from the start (so it replays from its seed like any other
 episode) and ``teacher_from_tick = t0``: training takes only windows that end at or after it
 (:func:`gaitor.data.window_ends`), so its targets are the expert's and its histories
@@ -45,6 +46,7 @@ from gaitor_env.pushes import PushPlayer
 from gaitor_env.rotations import roll_pitch_yaw
 
 WITHOUT_FALL = ("random", "max_tilt")
+PHASE_SHIFT_ATTR = "teacher_phase_shift"  # [cycles] the expert's clock against Gaitor's at t0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,7 +55,8 @@ class HandoverRules:
 
     Raises:
         ValueError: for a negative or non-finite time, an empty or reversed range, a
-            ``max_swing_progress`` outside (0, 1], or an unknown ``without_fall``.
+            ``max_swing_progress`` outside (0, 1], a ``max_phase_shift`` outside [0, 0.5], or
+            an unknown ``without_fall``.
     """
 
     before_fall_s: tuple[float, float] = (0.3, 1.0)  # [s] take over this long before a fall
@@ -64,6 +67,9 @@ class HandoverRules:
     # Without a fall: "random", any tick; "max_tilt", before_fall_s before the tick where the
     # base was tilted most (|roll| + |pitch|): the probe's nearest miss.
     without_fall: str = "random"
+    # [cycles] the expert's clock may start this far from Gaitor's phase, at the nearest phase
+    # whose schedule the measured contacts follow (0: Gaitor's phase itself)
+    max_phase_shift: float = 0.0
 
     def __post_init__(self) -> None:
         low, high = self.before_fall_s
@@ -78,6 +84,9 @@ class HandoverRules:
         if not 0.0 < self.max_swing_progress <= 1.0:
             raise ValueError(f"max_swing_progress must be in (0, 1], "
                              f"got {self.max_swing_progress}")
+        if not 0.0 <= self.max_phase_shift <= 0.5:
+            raise ValueError(f"max_phase_shift must be in [0, 0.5] cycles, "
+                             f"got {self.max_phase_shift}")
         if self.without_fall not in WITHOUT_FALL:
             raise ValueError(f"without_fall must be one of {WITHOUT_FALL}, "
                              f"got {self.without_fall!r}")
@@ -103,23 +112,25 @@ class DaggerRunner:
         env, expert = worker_env_and_expert(task.gait, task.planner)
         gaitor = _worker_gaitor(self.checkpoint, self.overrides)
         probe = _probe(env, gaitor, task)
-        t0 = handover_tick(probe, task, self.rules)
+        handover = handover_tick(probe, task, self.rules)
         summary = {"index": task.index, "seed": task.seed, "gait": task.gait,
                    "probe_fell_at_tick": probe.fell_at, "probe_reason": probe.reason}
-        if t0 is None:
+        if handover is None:
             return {**summary, "seconds": 0.0, "kept": False, "reason": "no_handover",
                     "wall_s": time.perf_counter() - started}
+        t0, shift = handover
         recorder, reason, qp_failures = _handover_episode(env, gaitor, expert, task, t0,
-                                                           self.rules.teacher_s)
+                                                           shift, self.rules.teacher_s)
         seconds = recorder.steps * CONTROL_DT_S
         if not reason:
             write_task_episode(task, recorder, env, qp_failures, episodes_dir,
                                {TEACHER_ATTR: t0, "probe_fell_at_tick": (
                                    -1 if probe.fell_at is None else probe.fell_at),
-                                "probe_reason": probe.reason,
+                                "probe_reason": probe.reason, PHASE_SHIFT_ATTR: shift,
                                 "gaitor_checkpoint": self.checkpoint or "shipped"})
         return {**summary, "seconds": seconds, "kept": not reason, "reason": reason,
-                "teacher_from_tick": t0, "teacher_s": seconds - t0 * CONTROL_DT_S,
+                "teacher_from_tick": t0, PHASE_SHIFT_ATTR: shift,
+                "teacher_s": seconds - t0 * CONTROL_DT_S,
                 "wall_s": time.perf_counter() - started}
 
 
@@ -179,11 +190,14 @@ def _probe(env, gaitor, task: EpisodeTask) -> Probe:
                  tilt[:k + 1])
 
 
-def handover_tick(probe: Probe, task: EpisodeTask, rules: HandoverRules) -> int | None:
-    """The tick t0 the expert takes over at (None: no tick qualifies): drawn from the task's
-    seed, ``before_fall_s`` before the probe's fall (or, without one, anywhere in its run or
-    before its largest tilt, by ``without_fall``), then moved back by at most
-    ``search_back_s`` to a tick whose contacts agree with the schedule."""
+def handover_tick(probe: Probe, task: EpisodeTask,
+                  rules: HandoverRules) -> tuple[int, float] | None:
+    """Where the expert takes over, ``(t0, shift)`` (None: no tick qualifies): ``t0`` drawn
+    from the task's seed, ``before_fall_s`` before the probe's fall (or, without one, anywhere
+    in its run or before its largest tilt, by ``without_fall``), then moved back by at most
+    ``search_back_s`` to a tick whose contacts a schedule follows; the expert's clock starts
+    at Gaitor's phase + ``shift`` [cycles], ``|shift| <= max_phase_shift``, the smallest that
+    gives such a schedule (see :func:`holdable_phase_shift`)."""
     rng = np.random.default_rng([task.seed, 0xDA66])
     first = int(round(rules.min_prefix_s / CONTROL_DT_S))
     last = len(probe.phase) - int(round(rules.teacher_s / CONTROL_DT_S))
@@ -198,13 +212,34 @@ def handover_tick(probe: Probe, task: EpisodeTask, rules: HandoverRules) -> int 
     else:
         wanted = int(rng.integers(first, last))
     back = int(round(rules.search_back_s / CONTROL_DT_S))
+    shifts = _phase_shifts(rules.max_phase_shift)
     for k in range(wanted, max(first, wanted - back) - 1, -1):
-        gait = nearest_gait(float(probe.label[k]))
-        schedule = gait.in_stance(probe.phase[k])
-        if (probe.contact[k] == schedule).all() and (
-                gait.swing_progress(probe.phase[k]).max() <= rules.max_swing_progress):
-            return k
+        shift = holdable_phase_shift(nearest_gait(float(probe.label[k])), probe.phase[k],
+                                     probe.contact[k], shifts, rules.max_swing_progress)
+        if shift is not None:
+            return k, shift
     return None
+
+
+_PHASE_STEP = 1.0 / 400  # [cycles] the grid of phase shifts tried
+
+
+def _phase_shifts(max_shift: float) -> np.ndarray:
+    """The shifts tried, nearest first: 0, +s, -s, +2s, -2s, ... up to ``max_shift``."""
+    steps = np.arange(1, int(np.floor(max_shift / _PHASE_STEP + 1e-9)) + 1) * _PHASE_STEP
+    return np.concatenate([[0.0], np.stack([steps, -steps], axis=1).ravel()])
+
+
+def holdable_phase_shift(gait, phase: float, contact: np.ndarray, shifts: np.ndarray,
+                         max_swing_progress: float) -> float | None:
+    """The first of ``shifts`` [cycles] at which ``gait``'s schedule, at ``phase + shift``,
+    is the measured ``contact`` (4,) bool with no leg in the air past ``max_swing_progress``
+    of its swing; None if none is."""
+    legs = (((phase + shifts) % 1.0)[:, None] - np.asarray(gait.offsets)) % 1.0  # (S, 4)
+    duty = gait.duty_factor
+    swing = np.where(legs >= duty, (legs - duty) / (1 - duty), 0.0).max(axis=1)
+    ok = ((legs < duty) == contact).all(axis=1) & (swing <= max_swing_progress)
+    return float(shifts[np.argmax(ok)]) if ok.any() else None
 
 
 def _gaitor_row(tick, action: np.ndarray, phase: float, label: float,
@@ -219,10 +254,11 @@ def _gaitor_row(tick, action: np.ndarray, phase: float, label: float,
         commanded_joint_vel=qd_des, torques=tau, qp_failed=tick.qp_failed)
 
 
-def _handover_episode(env, gaitor, expert, task: EpisodeTask, t0: int,
+def _handover_episode(env, gaitor, expert, task: EpisodeTask, t0: int, shift: float,
                       teacher_s: float) -> tuple[EpisodeRecorder, str, int]:
-    """Gaitor to tick ``t0``, the expert from there for ``teacher_s`` at most: the recorder,
-    the reason the episode is not kept ("" if it is) and the expert's QP failures."""
+    """Gaitor to tick ``t0``, the expert from there (its clock at Gaitor's phase +
+    ``shift``) for ``teacher_s`` at most: the recorder, the reason the episode is not kept
+    ("" if it is) and the expert's QP failures."""
     obs = _reset(env, task)
     gaitor.reset()
     expert.reset()
@@ -238,7 +274,7 @@ def _handover_episode(env, gaitor, expert, task: EpisodeTask, t0: int,
                               float(obs["command"][3]), gaitor.foot_radius)
         else:
             if k == t0:
-                expert.hand_over(gaitor.clock.phi)
+                expert.hand_over((gaitor.clock.phi + shift) % 1.0)
             action, _ = expert.predict(obs)
             row = expert.last_tick
         action = action.astype(env.action_space.dtype)
@@ -269,5 +305,5 @@ def teacher_seconds(path: str | Path) -> float:
     return total
 
 
-__all__ = ["DaggerRunner", "HandoverRules", "Probe", "TEACHER_ATTR", "handover_tick",
-           "teacher_seconds"]
+__all__ = ["DaggerRunner", "HandoverRules", "PHASE_SHIFT_ATTR", "Probe", "TEACHER_ATTR",
+           "handover_tick", "holdable_phase_shift", "teacher_seconds"]

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from expert.dataset import EpisodeTask, GenerationConfig, generate
-from expert.gaits import TROT
-from gaitor.dagger import DaggerRunner, HandoverRules, Probe, handover_tick, teacher_seconds
+from expert.gaits import CRAWL, PACE, TROT
+from gaitor.dagger import (PHASE_SHIFT_ATTR, DaggerRunner, HandoverRules, Probe, handover_tick,
+                           holdable_phase_shift, teacher_seconds)
 from gaitor.data import TEACHER_ATTR, WindowConfig, load_dataset, window_ends
 from gaitor_env.constants import CONTROL_DT_S
 from gaitor_env.dataset import DatasetReader
@@ -21,15 +22,19 @@ CADENCE = 1 / 0.72
 CADENCE_PACE = GAIT_TABLE["pace"].cadence_hz
 
 
-def _probe(ticks: int, fell_at: int | None, contacts_follow_schedule: bool = True) -> Probe:
+def _probe(ticks: int, fell_at: int | None, contacts_follow_schedule: bool = True,
+           gait=TROT, contacts_lag: float = 0.0) -> Probe:
+    """Gaitor's clock at the trot's cadence; its feet follow ``gait``'s schedule
+    ``contacts_lag`` cycles behind the clock (or the opposite of it)."""
     phase = (np.arange(ticks) * CADENCE * CONTROL_DT_S) % 1.0
-    contact = np.array([TROT.in_stance(p) for p in phase])
+    contact = np.array([gait.in_stance((p - contacts_lag) % 1.0) for p in phase])
     if not contacts_follow_schedule:
         contact = ~contact
     tilt = np.zeros(ticks)
     tilt[ticks // 2] = 0.3  # the nearest miss, half-way
-    return Probe(phase, contact, np.ones(ticks), fell_at, "tilt" if fell_at else "success",
-                 tilt)
+    label = {"trot": 1.0, "crawl": 0.0, "pace": -1.0}[gait.name]
+    return Probe(phase, contact, np.full(ticks, label), fell_at,
+                 "tilt" if fell_at else "success", tilt)
 
 
 def _task(seed: int = 3, seconds: float = 3.0) -> EpisodeTask:
@@ -39,22 +44,25 @@ def _task(seed: int = 3, seconds: float = 3.0) -> EpisodeTask:
                        seconds=seconds, planner="heuristic")
 
 
-def _holdable(probe: Probe, k: int, rules: HandoverRules) -> bool:
-    phase = probe.phase[k]
-    return bool((probe.contact[k] == TROT.in_stance(phase)).all()
-                and TROT.swing_progress(phase).max() <= rules.max_swing_progress)
+def _holdable(probe: Probe, handover: tuple[int, float], rules: HandoverRules,
+              gait=TROT) -> bool:
+    k, shift = handover
+    phase = (probe.phase[k] + shift) % 1.0
+    return bool((probe.contact[k] == gait.in_stance(phase)).all()
+                and gait.swing_progress(phase).max() <= rules.max_swing_progress
+                and abs(shift) <= rules.max_phase_shift)
 
 
 @pytest.mark.parametrize("seed", range(8))
 def test_the_expert_takes_over_before_the_fall_where_its_legs_can_hold(seed):
     rules = HandoverRules(before_fall_s=(0.3, 1.0), search_back_s=0.25)
     probe = _probe(4000, fell_at=3000)
-    t0 = handover_tick(probe, _task(seed), rules)
+    handover = handover_tick(probe, _task(seed), rules)
     ticks = lambda s: int(round(s / CONTROL_DT_S))  # noqa: E731
-    assert 3000 - ticks(1.0) - ticks(0.25) <= t0 <= 3000 - ticks(0.3)
-    assert _holdable(probe, t0, rules)
+    assert 3000 - ticks(1.0) - ticks(0.25) <= handover[0] <= 3000 - ticks(0.3)
+    assert _holdable(probe, handover, rules) and handover[1] == 0.0
     # the tick is drawn from the task's seed: the same task, the same tick
-    assert handover_tick(probe, _task(seed), rules) == t0
+    assert handover_tick(probe, _task(seed), rules) == handover
 
 
 def test_without_a_fall_the_takeover_leaves_the_teacher_its_time():
@@ -62,15 +70,15 @@ def test_without_a_fall_the_takeover_leaves_the_teacher_its_time():
     probe = _probe(4000, fell_at=None)
     picks = {handover_tick(probe, _task(seed), rules) for seed in range(20)}
     assert len(picks) > 10  # drawn, not fixed
-    assert all(400 - 100 <= t0 <= 4000 - 2000 and _holdable(probe, t0, rules) for t0 in picks)
+    assert all(400 - 100 <= h[0] <= 4000 - 2000 and _holdable(probe, h, rules) for h in picks)
 
 
 def test_without_a_fall_max_tilt_takes_over_before_the_nearest_miss():
     rules = HandoverRules(without_fall="max_tilt", before_fall_s=(0.3, 1.0))
     probe = _probe(4000, fell_at=None)
     for seed in range(8):
-        t0 = handover_tick(probe, _task(seed), rules)
-        assert 2000 - 400 - 100 <= t0 <= 2000 - 120 and _holdable(probe, t0, rules)
+        handover = handover_tick(probe, _task(seed), rules)
+        assert 2000 - 400 - 100 <= handover[0] <= 2000 - 120 and _holdable(probe, handover, rules)
 
 
 def test_max_tilt_skips_a_tilt_too_early_to_take_over_before():
@@ -78,7 +86,7 @@ def test_max_tilt_skips_a_tilt_too_early_to_take_over_before():
     probe = _probe(4000, fell_at=None)
     probe.tilt[100] = 1.0  # the start's sway: before min_prefix_s
     for seed in range(4):
-        t0 = handover_tick(probe, _task(seed), rules)
+        t0, _ = handover_tick(probe, _task(seed), rules)
         assert 2000 - 400 - 100 <= t0 <= 2000 - 120
 
 
@@ -89,11 +97,41 @@ def test_no_takeover_where_contacts_never_agree_or_the_run_is_too_short():
     assert handover_tick(_probe(2000, fell_at=None), _task(), rules) is None  # 5 s + 1 s > 5 s
 
 
+@pytest.mark.parametrize("gait", [TROT, CRAWL, PACE], ids=lambda g: g.name)
+def test_the_expert_clock_starts_at_the_nearest_phase_the_contacts_follow(gait):
+    """Feet 0.1 cycles behind Gaitor's clock: few hand-overs at its phase, more at the nearest
+    phase within the allowed shift whose schedule the contacts follow."""
+    probe = _probe(4000, 3000, gait=gait, contacts_lag=0.1)
+    unshifted = HandoverRules(search_back_s=0.05)
+    rules = HandoverRules(max_phase_shift=0.15, search_back_s=0.05)
+    found = [h for h in (handover_tick(probe, _task(seed), rules) for seed in range(12)) if h]
+    without = [h for h in (handover_tick(probe, _task(seed), unshifted) for seed in range(12))
+               if h]
+    assert len(found) >= 8 and len(found) >= len(without) + 5
+    assert any(shift != 0.0 for _, shift in found)
+    for handover in found:
+        assert _holdable(probe, handover, rules, gait)
+        k, shift = handover
+        steps = int(round(abs(shift) * 400))  # the shifts are tried on a 1/400-cycle grid
+        smaller = np.arange(1 - steps, steps) / 400
+        assert holdable_phase_shift(gait, probe.phase[k], probe.contact[k], smaller,
+                                    rules.max_swing_progress) is None  # the nearest one
+    with pytest.raises(ValueError, match="max_phase_shift"):
+        HandoverRules(max_phase_shift=0.6)
+
+
+def test_a_phase_shift_finds_no_schedule_the_contacts_never_follow():
+    contact = np.array([True, False, True, False])  # LF, RF down, the hinds up: a bound
+    shifts = np.linspace(-0.5, 0.5, 401)
+    for gait in (TROT, CRAWL, PACE):
+        assert holdable_phase_shift(gait, 0.3, contact, shifts, 1.0) is None
+
+
 def test_handover_rules_refuse_bad_values():
     for bad in ({"before_fall_s": (1.0, 0.3)}, {"before_fall_s": (-0.1, 0.3)},
                 {"teacher_s": 0.0}, {"min_prefix_s": float("inf")},
                 {"max_swing_progress": 0.0}, {"max_swing_progress": 1.5},
-                {"without_fall": "worst"}):
+                {"max_phase_shift": -0.01}, {"without_fall": "worst"}):
         with pytest.raises(ValueError):
             HandoverRules(**bad)
 
@@ -118,6 +156,7 @@ def test_a_dagger_episode_is_gaitor_then_the_expert_and_replays(dagger_folder):
     episode = reader.episode(0)
     attrs, infos = episode["attrs"], episode["infos"]
     t0, fell = attrs[TEACHER_ATTR], attrs["probe_fell_at_tick"]
+    assert attrs[PHASE_SHIFT_ATTR] == 0.0  # the default: the expert starts at Gaitor's phase
     if fell >= 0:  # 0.3-1.0 s before Gaitor's fall, moved back by 0.25 s at most
         assert fell - 500 <= t0 <= fell - 120
     else:  # anywhere that leaves the expert its 1.5 s
