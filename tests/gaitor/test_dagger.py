@@ -8,8 +8,15 @@ import pytest
 
 from expert.dataset import EpisodeTask, GenerationConfig, generate
 from expert.gaits import CRAWL, PACE, TROT
-from gaitor.dagger import (PHASE_SHIFT_ATTR, DaggerRunner, HandoverRules, Probe, handover_tick,
-                           holdable_phase_shift, teacher_seconds)
+from gaitor.dagger import (
+    PHASE_SHIFT_ATTR,
+    DaggerRunner,
+    HandoverRules,
+    Probe,
+    handover_tick,
+    holdable_phase_shift,
+    teacher_seconds,
+)
 from gaitor.data import TEACHER_ATTR, WindowConfig, load_dataset, window_ends
 from gaitor_env.constants import CONTROL_DT_S
 from gaitor_env.dataset import DatasetReader
