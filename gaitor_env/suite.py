@@ -37,7 +37,7 @@ from gaitor_env.terrain import TerrainSpec
 SUITE_PARTS: dict[str, int] = {"validation": 1000, "test": 0}
 """The suite's parts and their first seeds; a category's seeds run on from there."""
 TERRAIN_SOURCES = ("random", "flat", "shape")
-COMMAND_KINDS = ("straight", "turns", "stepped_labels")
+COMMAND_KINDS = ("straight", "turns", "stepped_labels", "stepped_speeds")
 STEPPED_KEYFRAMES = ((0.0, 0.3, 1.0), (5.0, 0.2375, 0.5), (10.0, 0.175, 0.0),
                      (15.0, 0.1125, -0.5), (20.0, 0.05, -1.0))
 """(start [s], vx [m/s], gait label) of the stepped labels (the keyframes of
@@ -63,8 +63,9 @@ class Category(Condition):
     ``terrain_source`` ("random": the generator's course of each seed; "shape": the
     ``shape`` family's course of each seed; "flat": flat ground ending at a goal line
     ``flat_length_m`` ahead) under ``commands`` ("straight"; "turns": a lateral and two yaw
-    segments drawn per seed; "stepped_labels": :data:`STEPPED_KEYFRAMES`), ``seconds`` long
-    (None: the course's budget)."""
+    segments drawn per seed; "stepped_labels": :data:`STEPPED_KEYFRAMES`; "stepped_speeds":
+    their speeds with the category's gait label throughout, see :meth:`for_controller`),
+    ``seconds`` long (None: the course's budget)."""
 
     key: str = ""
     terrain_source: str = "random"
@@ -98,6 +99,8 @@ class Category(Condition):
         """The row's label, e.g. ``trot 0.3 m/s, random courses``."""
         if self.commands == "stepped_labels":
             return "stepped gait labels 1 to -1, 0.3 to 0.05 m/s, flat"
+        if self.commands == "stepped_speeds":
+            return f"{self.gait} at the stepped labels' speeds, 0.3 to 0.05 m/s, flat"
         label = super().name
         if self.terrain_source == "random":
             label += ", random courses"
@@ -111,6 +114,15 @@ class Category(Condition):
     def seeds(self) -> list[int]:
         return list(range(self.first_seed, self.first_seed + self.episodes))
 
+    def for_controller(self, controller: str) -> Category:
+        """The category as ``controller`` ("expert" or "gaitor") runs it: the expert has no
+        gaits between its three, so under stepped labels it walks the category's gait at the
+        stepped speeds (its gait's label and cadence throughout; at another label's cadence
+        a trot's swing would last up to 1 s); every other category as it is."""
+        if controller == "expert" and self.commands == "stepped_labels":
+            return dataclasses.replace(self, commands="stepped_speeds")
+        return self
+
     @property
     def straight(self) -> bool:
         """Whether every command has vy = 0 and yaw rate 0 (where lateral drift is measured)."""
@@ -122,6 +134,8 @@ class Category(Condition):
         callable of the seed giving one."""
         if self.commands == "stepped_labels":
             return stepped_labels_command()
+        if self.commands == "stepped_speeds":
+            return stepped_labels_command(label=GAIT_TABLE[self.gait].label)
         if self.commands == "turns":
             return functools.partial(turns_command, self.speed_mps, GAIT_TABLE[self.gait].label)
         return super().command
@@ -142,7 +156,7 @@ class Category(Condition):
 
     def commanded_speed_mps(self, seconds: float) -> float:
         """[m/s] the commanded forward speed averaged over an episode's first ``seconds``."""
-        if self.commands == "stepped_labels":
+        if self.commands in ("stepped_labels", "stepped_speeds"):
             return mean_scheduled_vx(self.command, seconds)
         return self.speed_mps
 
@@ -174,9 +188,11 @@ def shape_terrain(family: str, friction: float, seed: int) -> dict:
     return dataclasses.replace(shape_course(family, seed), friction=friction).to_dict()
 
 
-def stepped_labels_command(keyframes=STEPPED_KEYFRAMES) -> list[dict]:
-    """The stepped labels' schedule: ``keyframes`` (start [s], vx [m/s], gait label) held."""
-    return [{"t": t, "vx": vx, "gait": label} for t, vx, label in keyframes]
+def stepped_labels_command(keyframes=STEPPED_KEYFRAMES, label: float | None = None) -> list[dict]:
+    """The stepped labels' schedule: ``keyframes`` (start [s], vx [m/s], gait label) held;
+    with ``label``, that gait label (and so its default cadence) in every keyframe instead."""
+    return [{"t": t, "vx": vx, "gait": g if label is None else label}
+            for t, vx, g in keyframes]
 
 
 def turns_command(vx: float, gait: float, seed: int) -> list[dict]:
@@ -311,8 +327,10 @@ def suite_markdown(report: dict) -> str:
         return [(report["ratio_label"], [_number(ratio[f], ".2f") if f else ""
                                          for f in _RATIO_CELLS])]
 
+    names = {c.key: c.name for c in CATEGORIES}
     return sweep_markdown({label: [rows[k] for k in keys] for label, rows in tables.items()},
-                          SUITE_COLUMNS, ratio_cells, first_header="category")
+                          SUITE_COLUMNS, ratio_cells, first_header="category",
+                          titles=[names[k] for k in keys])
 
 
 __all__ = ["CATEGORIES", "CATEGORY_KEYS", "Category", "RATIO_FIELDS", "SUITE_PARTS",

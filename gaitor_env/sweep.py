@@ -176,17 +176,19 @@ SWEEP_COLUMNS: tuple[Column, ...] = (
 
 def sweep_markdown(tables: dict[str, list[dict]], columns: tuple[Column, ...] = SWEEP_COLUMNS,
                    extra_rows: Callable[[int], list[tuple[str, list[str]]]] | None = None,
-                   first_header: str = "condition") -> str:
+                   first_header: str = "condition", titles: list[str] | None = None) -> str:
     """A Markdown table of the sweep: one row per condition and controller, the controllers of
     ``tables`` (label -> rows, the same conditions in the same order) one under the other, in
-    ``columns``; ``extra_rows(i)``: (label, cells) rows to add under condition ``i``'s."""
+    ``columns``; ``extra_rows(i)``: (label, cells) rows to add under condition ``i``'s;
+    ``titles``: the conditions' first cells (default: the first controller's row names)."""
     head = (first_header, "controller", *(header for header, _ in columns))
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     names = list(tables)
     for i, first in enumerate(tables[names[0]]):
         for name in names:
             row = tables[name][i]
-            cells = (first["condition"] if name == names[0] else "", name,
+            title = first["condition"] if titles is None else titles[i]
+            cells = (title if name == names[0] else "", name,
                      *(cell(row) for _, cell in columns))
             lines.append("| " + " | ".join(cells) + " |")
         for label, cells in (extra_rows(i) if extra_rows is not None else []):

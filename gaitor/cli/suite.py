@@ -107,9 +107,11 @@ def new_report(args: argparse.Namespace, categories: list[Category]) -> dict:
 
 
 def finished_row(previous: dict, label: str, category: Category) -> dict | None:
-    """The row of ``category`` by ``label`` in a resumed report, if it ran the same seeds."""
+    """The row of ``category`` by ``label`` in a resumed report, if it ran the same seeds
+    and the same condition."""
     row = previous.get("controllers", {}).get(label, {}).get(category.key)
-    return row if isinstance(row, dict) and row.get("seeds") == category.seeds else None
+    return row if isinstance(row, dict) and row.get("seeds") == category.seeds \
+        and row.get("condition") == category.name else None
 
 
 def run_category(args: argparse.Namespace, category: Category, report: dict,
@@ -118,12 +120,12 @@ def run_category(args: argparse.Namespace, category: Category, report: dict,
     ``--json`` file is rewritten after each row."""
     previous = getattr(args, "previous", {})
     for name in args.controller:
-        label = labels[name]
-        row = finished_row(previous, label, category)
+        label, ran = labels[name], category.for_controller(name)
+        row = finished_row(previous, label, ran)
         started = time.perf_counter()
         if row is None:
             row = run_sweep(lambda gait, name=name: controller_for_gait(name, args, gait)[0],
-                            [category], None, workers=args.workers, executor=executor)[0]
+                            [ran], None, workers=args.workers, executor=executor)[0]
             report["timings"].setdefault(label, {})[category.key] = {
                 "wall_s": time.perf_counter() - started}
         else:

@@ -104,3 +104,32 @@ def test_resume_without_a_file_yet_starts_afresh(tmp_path):
     args = suite_cli.parse_args(["--suite", "test", "--json", str(tmp_path / "new.json"),
                                  "--resume"])
     assert args.previous == {}
+
+
+def test_the_expert_runs_the_stepped_labels_at_their_speeds_in_its_trot(tmp_path, monkeypatch):
+    """run_category hands each controller its own form of a category; the table's title is
+    the category's."""
+    from gaitor_env.evaluation import EpisodeResult
+
+    result = EpisodeResult(seed=0, success=True, fell=False, termination_reason="timeout",
+                           seconds=25.0, distance_m=4.0, max_height_m=0.0, mean_speed_mps=0.16,
+                           commanded_speed_mps=0.175, tracking_rmse_rad=0.02,
+                           swing_heights_m=[0.1], swing_lengths_m=[0.2], torque_clipped=0,
+                           qp_failures=0, edge_clearances_m=[], duty_factors=[0.5] * 4,
+                           phase_lags=[0.0, 0.5, 0.5, 0.0], policy_ms_per_tick=1.0,
+                           lateral_m=0.0)
+    ran = []
+
+    def fake_sweep(make_policy, conditions, seeds, workers, executor):
+        ran.append(conditions[0])
+        return [conditions[0].row([result])]
+
+    stepped = [dataclasses.replace(suite_lib.suite("test", ["stepped-labels"])[0], episodes=1)]
+    monkeypatch.setattr(suite_cli, "suite", lambda *args: stepped)
+    monkeypatch.setattr(suite_cli, "run_sweep", fake_sweep)
+    md = tmp_path / "suite.md"
+    report = suite_cli.main(["--suite", "test", "--workers", "1", "--markdown", str(md)])
+    assert [c.commands for c in ran] == ["stepped_speeds", "stepped_labels"]  # expert, gaitor
+    rows = report["controllers"]
+    assert rows["expert (rl footsteps)"]["stepped-labels"]["condition"].startswith("trot at")
+    assert md.read_text().splitlines()[2].startswith(f"| {stepped[0].name} | expert")

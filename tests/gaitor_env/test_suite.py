@@ -134,6 +134,23 @@ def test_the_stepped_labels_hold_each_label_5_s_as_the_speed_steps_down():
     assert mean_scheduled_vx(command, 7.5) == pytest.approx((0.3 * 5 + 0.2375 * 2.5) / 7.5)
 
 
+def test_the_expert_walks_the_stepped_labels_speeds_in_its_own_gait():
+    stepped = suite("test", ["stepped-labels"])[0]
+    expert = stepped.for_controller("expert")
+    assert stepped.for_controller("gaitor") is stepped
+    assert (expert.key, expert.seeds, expert.gait) == (stepped.key, stepped.seeds, "trot")
+    assert expert.name != stepped.name
+    assert [k["vx"] for k in expert.command] == [k["vx"] for k in stepped.command]
+    trot = CommandSchedule.coerce([{"t": 0.0, "vx": 0.3, "gait": 1.0}]).at(0.0)
+    for t in (2.0, 7.0, 12.0, 17.0, 22.0):  # the trot's label and cadence in every step
+        assert CommandSchedule.coerce(expert.command).at(t)[3:] == pytest.approx(trot[3:])
+    assert CommandSchedule.coerce(stepped.command).at(12.0)[4] < 0.6 * trot[4]  # the crawl's
+    assert expert.commanded_speed_mps(25.0) == stepped.commanded_speed_mps(25.0)
+    for category in CATEGORIES:
+        if category.key != "stepped-labels":
+            assert category.for_controller("expert") is category
+
+
 def test_the_turns_draw_lateral_and_yaw_segments_in_the_datasets_ranges():
     draws = [turns_command(0.45, 1.0, seed) for seed in range(30)]
     assert turns_command(0.45, 1.0, 4) == draws[4]
