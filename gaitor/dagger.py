@@ -38,7 +38,7 @@ import numpy as np
 from expert.dataset import EpisodeTask
 from expert.dataset.episode import EpisodeRecorder
 from expert.dataset.generation import worker_env_and_expert, write_task_episode
-from expert.gaits import nearest_gait
+from expert.gaits import Gait, nearest_gait
 from gaitor.data import TEACHER_ATTR
 from gaitor_env.action import decode_action
 from gaitor_env.constants import CONTROL_DT_S
@@ -230,7 +230,7 @@ def _phase_shifts(max_shift: float) -> np.ndarray:
     return np.concatenate([[0.0], np.stack([steps, -steps], axis=1).ravel()])
 
 
-def holdable_phase_shift(gait, phase: float, contact: np.ndarray, shifts: np.ndarray,
+def holdable_phase_shift(gait: Gait, phase: float, contact: np.ndarray, shifts: np.ndarray,
                          max_swing_progress: float) -> float | None:
     """The first of ``shifts`` [cycles] at which ``gait``'s schedule, at ``phase + shift``,
     is the measured ``contact`` (4,) bool with no leg in the air past ``max_swing_progress``
