@@ -185,9 +185,9 @@ def sweep_markdown(tables: dict[str, list[dict]], columns: tuple[Column, ...] = 
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     names = list(tables)
     for i, first in enumerate(tables[names[0]]):
+        title = first["condition"] if titles is None else titles[i]
         for name in names:
             row = tables[name][i]
-            title = first["condition"] if titles is None else titles[i]
             cells = (title if name == names[0] else "", name,
                      *(cell(row) for _, cell in columns))
             lines.append("| " + " | ".join(cells) + " |")
