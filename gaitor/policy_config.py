@@ -10,7 +10,7 @@ from typing import Any, Literal
 from expert.base_motion import BaseMotionConfig
 from expert.terrain_signal import TerrainFilterConfig
 from expert.wbc import WBCConfig
-from gaitor_env.config import with_overrides
+from gaitor_env.config import check_finite, with_overrides
 
 FootholdSource = Literal["decoded", "nominal"]
 FOOTHOLD_SOURCES: tuple[str, ...] = typing.get_args(FootholdSource)
@@ -117,20 +117,8 @@ class GaitorPolicyConfig:
             ValueError: if a name is not a field, a number is nan or inf (the field is
                 named), or the result fails the config's checks.
         """
-        _check_finite(overrides, "GaitorPolicyConfig")
+        check_finite(overrides, "GaitorPolicyConfig")
         return with_overrides(self, overrides, "GaitorPolicyConfig")
-
-
-def _check_finite(value: Any, where: str) -> None:
-    """Refuse nan and inf anywhere in (nested) override values, naming the field."""
-    if isinstance(value, dict):
-        for name, item in value.items():
-            _check_finite(item, f"{where}.{name}")
-    elif isinstance(value, (list, tuple)):
-        for i, item in enumerate(value):
-            _check_finite(item, f"{where}[{i}]")
-    elif isinstance(value, float) and not math.isfinite(value):
-        raise ValueError(f"{where} must be a finite number, got {value}")
 
 
 __all__ = ["FOOTHOLD_SOURCES", "RUNTIMES", "VELOCITY_FRAMES", "FootholdSource",

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import types
+import typing
 from typing import Any, TypeVar
 
 from gaitor_env import constants as C
@@ -152,7 +154,9 @@ def with_overrides(config: Config, overrides: dict[str, Any], where: str = "conf
     """A copy of the dataclass ``config`` with ``overrides`` in place of the fields they name.
 
     A nested dataclass field takes a dict of its own fields; a (nested) list is taken for a
-    (nested) tuple field, and an int for a float field. ``where`` names the config in the errors.
+    (nested) tuple field, and an int for a float field. A field annotated ``X | None`` takes
+    None, and, where it holds None, a value of ``X`` (a dict of fields for a dataclass ``X``,
+    applied to its defaults). ``where`` names the config in the errors.
 
     Raises:
         TypeError: if ``overrides`` is not a dict, or a value is not of its field's type.
@@ -167,13 +171,61 @@ def with_overrides(config: Config, overrides: dict[str, Any], where: str = "conf
     if unknown:
         raise ValueError(f"{where}: unknown field(s) {unknown}; expected some of "
                          f"{sorted(fields)}")
-    changes = {name: _field_value(getattr(config, name), value, f"{where}.{name}")
+    hints = _type_hints(type(config))
+    changes = {name: _field_value(getattr(config, name), value, f"{where}.{name}",
+                                  hints.get(name))
                for name, value in overrides.items()}
     return dataclasses.replace(config, **changes)
 
 
-def _field_value(current: Any, value: Any, where: str) -> Any:
+def check_finite(value: Any, where: str) -> None:
+    """Refuse nan and inf anywhere in (nested) override values (dicts, lists, tuples).
+
+    Raises:
+        ValueError: naming the field (``where`` and the path into ``value``).
+    """
+    if isinstance(value, dict):
+        for name, item in value.items():
+            check_finite(item, f"{where}.{name}")
+    elif isinstance(value, (list, tuple)):
+        for i, item in enumerate(value):
+            check_finite(item, f"{where}[{i}]")
+    elif isinstance(value, float) and not math.isfinite(value):
+        raise ValueError(f"{where} must be a finite number, got {value}")
+
+
+def _type_hints(cls: type) -> dict[str, Any]:
+    """The resolved annotations of the dataclass ``cls`` ({} where they do not resolve)."""
+    try:
+        return typing.get_type_hints(cls)
+    except (NameError, TypeError):
+        return {}
+
+
+def _optional_kinds(hint: Any) -> tuple[type, ...]:
+    """The types besides None of an ``X | None`` annotation; () for any other annotation."""
+    args = typing.get_args(hint)
+    is_union = typing.get_origin(hint) in (typing.Union, types.UnionType)
+    if not is_union or type(None) not in args:
+        return ()
+    return tuple(typing.get_origin(a) or a for a in args if a is not type(None))
+
+
+def _field_value(current: Any, value: Any, where: str, hint: Any = None) -> Any:
     """``value`` for a field that now holds ``current``, converted as in :func:`with_overrides`."""
+    optional = _optional_kinds(hint)
+    if optional and value is None:
+        return None
+    if current is None and optional:
+        kind = next((k for k in optional if dataclasses.is_dataclass(k)), None)
+        if kind is not None and isinstance(value, dict):
+            return with_overrides(kind(), value, where)
+        if float in optional and isinstance(value, int) and not isinstance(value, bool):
+            return float(value)
+        if isinstance(value, optional) and (bool in optional or not isinstance(value, bool)):
+            return value
+        raise TypeError(f"{where}: expected {' or '.join(k.__name__ for k in optional)} or "
+                        f"None, got {value!r}")
     if dataclasses.is_dataclass(current):
         value = with_overrides(current, value, where)
     elif isinstance(current, tuple) and isinstance(value, list):
@@ -186,10 +238,9 @@ def _field_value(current: Any, value: Any, where: str) -> Any:
     return value
 
 
-
 def _as_tuple(value: list) -> tuple:
     """A (nested) list as a (nested) tuple, as JSON cannot write tuples."""
     return tuple(_as_tuple(v) if isinstance(v, list) else v for v in value)
 
 
-__all__ = ["EnvConfig", "check_number", "with_overrides"]
+__all__ = ["EnvConfig", "check_finite", "check_number", "with_overrides"]

@@ -30,7 +30,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Literal, get_args
 
-from expert.controller import ExpertController
+from expert.controller import ExpertConfig, ExpertController
 from expert.rl_footstep import PLANNER_NAMES, RLFootstepPlanner
 from gaitor_env.arguments import (
     add_parallel_options,
@@ -115,21 +115,29 @@ def add_controller_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--policy-config", type=json_dict, default=None,
                         help='Gaitor: JSON overrides of GaitorPolicyConfig fields, e.g. '
                              '\'{"stance_threshold": 0.6, "wbc": {"swing_weight": 10}}\'')
+    parser.add_argument("--expert-config", type=json_dict, default=None,
+                        help='the expert: JSON overrides of ExpertConfig fields, e.g. '
+                             '\'{"slip": {"slippery_friction": 0.3}, "cadence_schedule": {}}\'')
 
 
 def check_policy_config(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
-    """Refuse (exit 2) a ``--policy-config`` without Gaitor among the controllers, or one
-    that ``GaitorPolicyConfig`` does not take."""
-    if args.policy_config is None:
-        return
-    if "gaitor" not in args.controller:
-        parser.error("--policy-config configures Gaitor; add gaitor to --controller")
+    """Refuse (exit 2) a ``--policy-config`` without Gaitor among the controllers, an
+    ``--expert-config`` without the expert, or overrides their config does not take."""
     from gaitor.policy_config import GaitorPolicyConfig
 
-    try:
-        GaitorPolicyConfig().with_overrides(args.policy_config)
-    except (TypeError, ValueError) as err:
-        parser.error(f"--policy-config: {err}")
+    for option, controller, config in (("policy-config", "gaitor", GaitorPolicyConfig()),
+                                       ("expert-config", "expert", ExpertConfig())):
+        overrides = getattr(args, option.replace("-", "_"), None)
+        if overrides is None:
+            continue
+        controllers = args.controller if isinstance(args.controller, list) else [args.controller]
+        if controller not in controllers:
+            parser.error(f"--{option} configures the {controller}; add {controller} to "
+                         "--controller")
+        try:
+            config.with_overrides(overrides)
+        except (TypeError, ValueError) as err:
+            parser.error(f"--{option}: {err}")
 
 
 def seed_list(text: str) -> list[int]:
@@ -186,7 +194,8 @@ def policy_factory(name: ControllerName,
     planner = args.planner
     if planner == "auto":
         planner = "rl" if RLFootstepPlanner.available() else "heuristic"
-    return (functools.partial(ExpertController, gait=args.gait, planner=planner),
+    config = ExpertConfig().with_overrides(getattr(args, "expert_config", None) or {})
+    return (functools.partial(ExpertController, gait=args.gait, planner=planner, config=config),
             f"expert ({planner} footsteps)")
 
 
@@ -256,6 +265,8 @@ def courses(args: argparse.Namespace) -> None:
             if name == "gaitor":
                 summary["config"].update(checkpoint=args.checkpoint or "shipped",
                                          policy_config=args.policy_config or {})
+            else:
+                summary["config"].update(expert_config=args.expert_config or {})
             print(format_table(summary, f"{label} / {args.gait} / {len(results)} episodes"))
             report[label] = summary
     if len(report) > 1:

@@ -102,7 +102,8 @@ def new_report(args: argparse.Namespace, categories: list[Category]) -> dict:
     return {"suite": args.suite, "first_seed": SUITE_PARTS[args.suite],
             "categories": [c.key for c in categories],
             "settings": {"planner": args.planner, "checkpoint": args.checkpoint or "shipped",
-                         "policy_config": args.policy_config or {}},
+                         "policy_config": args.policy_config or {},
+                         "expert_config": args.expert_config or {}},
             "controllers": {}, "ratios": {}, "ratio_label": "", "timings": {}}
 
 

@@ -19,11 +19,10 @@ import time
 from collections.abc import Callable
 from typing import get_args
 
-from expert.rl_footstep import PLANNER_NAMES
 from gaitor.cli.evaluate import (
     ControllerName,
+    add_controller_options,
     check_policy_config,
-    json_dict,
     policy_factory,
     report_json,
     write,
@@ -55,11 +54,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--episodes", type=positive_int, default=30, help="courses per cell")
     p.add_argument("--seed", type=non_negative_int, default=0,
                    help="first seed; every cell uses seed .. seed+N-1")
-    p.add_argument("--planner", choices=PLANNER_NAMES, default="auto",
-                   help="the expert's footstep planner (auto: rl when its weights are shipped)")
-    p.add_argument("--checkpoint", default=None, help="Gaitor weights (default: shipped)")
-    p.add_argument("--policy-config", type=json_dict, default=None,
-                   help="Gaitor: JSON overrides of GaitorPolicyConfig fields")
+    add_controller_options(p)
     add_parallel_options(p)
     p.add_argument("--json", type=output_path, default=None,
                    help="write the table's data here (after every cell)")

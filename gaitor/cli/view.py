@@ -68,7 +68,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--viewer", choices=get_args(ViewerName), default="auto",
                    help="auto: dm_control's viewer where dm-control is installed, else MuJoCo's")
     args = p.parse_args(argv)
-    args.friction, args.policy_config = None, None  # what the evaluation's helpers also read
+    # what the evaluation's helpers also read
+    args.friction, args.policy_config, args.expert_config = None, None, None
     try:
         args.course = course_override(args)
     except (OSError, TypeError, ValueError) as err:

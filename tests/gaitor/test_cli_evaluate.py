@@ -68,3 +68,28 @@ def test_an_episode_shorter_than_the_tracking_skip_gives_strict_json_with_null(t
     assert report["episodes_run"] == 1 and report["success_rate"] == 1.0  # flat: no fall
     assert evaluate_script.report_json({"a": [math.nan, 1.5, math.inf], "b": {"c": -math.inf}}) \
         == json.dumps({"a": [None, 1.5, None], "b": {"c": None}}, indent=2)
+
+
+def test_expert_config_reaches_the_expert_and_bad_overrides_are_refused(capsys):
+    from gaitor.cli import sweep as sweep_script
+
+    args = argparse.Namespace(gait="trot", planner="heuristic", expert_config={
+        "slip": {"slippery_friction": 0.3}, "max_corrected_speed_mps": None,
+        "cadence_schedule": {}})
+    make_policy, label = evaluate_script.policy_factory("expert", args)
+    expert = make_policy()
+    assert label == "expert (heuristic footsteps)"
+    assert expert.config.slip.slippery_friction == 0.3
+    assert expert.slip.config.slippery_friction == 0.3
+    assert expert.config.max_corrected_speed_mps is None
+    assert expert.config.cadence_schedule.speeds_mps == (0.3, 0.5)
+    assert expert.config.slip.speed_mps == 0.2  # the fields not named keep their defaults
+    for argv, message in (
+            (["--expert-config", '{"slip": {"speed": 1}}'], "unknown field"),
+            (["--expert-config", '{"replan_ticks": 2.5}'], "expected int like 8, got 2.5"),
+            (["--expert-config", '{"slip": {"speed_mps": NaN}}'], "must be a finite number"),
+            (["--controller", "gaitor", "--expert-config", "{}"], "add expert to --controller")):
+        with pytest.raises(SystemExit) as exit_:
+            sweep_script.parse_args(argv)
+        assert exit_.value.code == 2
+        assert message in capsys.readouterr().err

@@ -54,3 +54,26 @@ def test_nested_lists_become_nested_tuples():
                                                  "segment_s": [1, 2]})
     assert config.speeds == (("trot", 0.3, 0.5),) and config.segment_s == (1, 2)
     assert config.to_dict()["speeds"] == [["trot", 0.3, 0.5]]
+
+
+@dataclasses.dataclass(frozen=True)
+class WithOptionals:
+    limit: float | None = 0.7
+    schedule: Inner | None = None
+    count: int | None = None
+
+
+def test_optional_fields_take_none_and_a_value_of_their_type_where_they_hold_none():
+    base = WithOptionals()
+    assert with_overrides(base, {"limit": None}).limit is None
+    assert with_overrides(base, {"limit": 1}).limit == 1.0
+    # a dataclass that is None now is built from its defaults and the dict's fields
+    assert with_overrides(base, {"schedule": {}}).schedule == Inner()
+    assert with_overrides(base, {"schedule": {"gain": 3}}).schedule == Inner(gain=3.0)
+    assert with_overrides(base, {"count": 4}).count == 4
+    with pytest.raises(TypeError, match=r"config\.count: expected int or None, got True"):
+        with_overrides(base, {"count": True})
+    with pytest.raises(TypeError, match=r"config\.schedule: expected Inner or None, got 2"):
+        with_overrides(base, {"schedule": 2})
+    with pytest.raises(TypeError, match=r"config\.steps: expected int like 3, got None"):
+        with_overrides(Outer(), {"steps": None})  # not Optional: None is refused
