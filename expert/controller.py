@@ -191,16 +191,15 @@ class ExpertController(Policy):
         command = self._velocity.corrected(command, measured.robot.base_lin_vel,
                                            active=self._timer.stepping)
         timing = self._timer.advance(cadence, self._legs.waits_for_late_foot)
-        self.slip.update(measured.feet, measured.contact & self._legs.stance)
+        self.slip.update(measured.feet, measured.contact & self._legs.stance, obs["foot_force"])
         lifted = self._legs.update(timing, measured.contact, measured.feet)
         if self._footholds.tick(lifted):
             state = self._motion.footstep_state(measured, timing)
             self._footholds.replan(state, command, self._maps.get(obs), self._legs)
-        motion = self._motion.update(
-            measured, command, timing, self._legs,
-            self.slip.friction_coefficient(timing.gait.friction_coefficient,
-                                           timing.gait.least_friction_coefficient),
-            self.payload.vertical_feedforward())
+        mu, shape = self.slip.pyramid(timing.gait.friction_coefficient,
+                                      timing.gait.least_friction_coefficient)
+        motion = self._motion.update(measured, command, timing, self._legs, mu,
+                                     self.payload.vertical_feedforward(), shape)
         q_des, qd_des, tau, failed = self._guard.command(measured.dyn, motion.reference,
                                                          measured.robot.joint_pos)
         self.last_tick = self._record(timing, motion, (q_des, qd_des, tau, failed))

@@ -3,9 +3,20 @@
 The controller is not told the ground's friction. It watches its stance feet instead: a foot
 that has been down a while (past its landing) and keeps moving over the ground faster than
 :attr:`SlipConfig.speed_mps` for :attr:`SlipConfig.ticks` ticks in a row is slipping. From a
-slip on, the whole-body QP's friction pyramid uses :attr:`SlipConfig.slippery_friction`
-instead of the gait's coefficient, until :attr:`SlipConfig.recover_s` pass without a slip
-(docs/experiments.md#slip-friction).
+slip on, until :attr:`SlipConfig.recover_s` pass without one, the whole-body QP's friction
+pyramid is smaller than the gait's:
+
+- with :attr:`SlipConfig.estimate_friction`, the ground's friction is read off the sliding
+  foot: while a foot slides, its measured contact force lies on the boundary of the ground's
+  friction region, ``(|f_x| + |f_y|) / f_z = mu`` for the simulated ground (MuJoCo's
+  pyramidal cone, tangent axes x and y of the world on level ground). The median of that
+  ratio over the slip's ticks is the estimate (the smallest of the estimates since the
+  slipping began), and the pyramid becomes a "diamond" of the same shape at
+  :attr:`SlipConfig.friction_margin` times it;
+- without it (or when the sliding foot carried too little load to read), a square pyramid of
+  :attr:`SlipConfig.slippery_friction`
+
+(docs/experiments.md#slip-friction, #friction-estimate).
 """
 
 from __future__ import annotations
@@ -15,6 +26,7 @@ import math
 
 import numpy as np
 
+from expert.wbc import PyramidShape
 from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
 
 
@@ -28,9 +40,21 @@ class SlipConfig:
     settle_ticks: int = 12  # ticks after a touchdown that are not judged (the landing)
     slippery_friction: float = 0.25  # the friction pyramid's coefficient while slipping
     recover_s: float = 10.0  # [s] without a slip before the gait's coefficient returns
+    estimate_friction: bool = False  # the pyramid from the sliding foot's forces (above)
+    friction_margin: float = 0.8  # the diamond pyramid's coefficient over the estimate
+    estimate_min_force_n: float = 50.0  # [N] a sliding foot's force is read above this load
+    min_estimate: float = 0.1  # estimates are clipped to [min_estimate, max_estimate]
+    max_estimate: float = 1.5
 
     def __post_init__(self) -> None:
-        for name in ("speed_mps", "slippery_friction", "recover_s"):
+        if not isinstance(self.estimate_friction, bool):
+            raise ValueError(f"SlipConfig.estimate_friction must be a bool, got "
+                             f"{self.estimate_friction!r}")
+        if not 0 < self.min_estimate <= self.max_estimate:
+            raise ValueError(f"SlipConfig needs 0 < min_estimate <= max_estimate, got "
+                             f"{self.min_estimate!r} and {self.max_estimate!r}")
+        for name in ("speed_mps", "slippery_friction", "recover_s", "friction_margin",
+                     "estimate_min_force_n", "min_estimate", "max_estimate"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"SlipConfig.{name} must be a finite number > 0, got {value!r}")
@@ -52,7 +76,9 @@ class SlipDetector:
         self._last: np.ndarray | None = None
         self._down = [0] * NUM_LEGS  # ticks each foot has been in stance
         self._run = [0] * NUM_LEGS  # ticks in a row each has moved too fast since
+        self._ratios: list[list[float]] = [[] for _ in range(NUM_LEGS)]  # ... and its forces
         self.slips = 0  # slips detected this episode
+        self.estimate: float | None = None  # the ground's friction read off the slips
         self._quiet_s = math.inf  # [s] since the last slip
 
     @property
@@ -60,11 +86,16 @@ class SlipDetector:
         """True from a slip until ``recover_s`` have passed without one."""
         return self._quiet_s < self.config.recover_s
 
-    def update(self, feet: np.ndarray, stance: np.ndarray) -> bool:
+    def update(self, feet: np.ndarray, stance: np.ndarray,
+               forces: np.ndarray | None = None) -> bool:
         """One tick: ``feet`` (4, 3) [m] measured foot centres (world), ``stance`` (4,) bool
-        the feet that are down and loaded. True when a slip is detected at this tick."""
+        the feet that are down and loaded, ``forces`` (4, 3) [N] the measured contact forces
+        of the ground on the feet (world; None: no friction estimate). True when a slip is
+        detected at this tick."""
         c = self.config
         detected = False
+        if not self.slipping:
+            self.estimate = None
         if self._last is not None:
             step = feet[:, :2] - self._last[:, :2]
             limit = c.speed_mps * self.dt_s
@@ -73,8 +104,13 @@ class SlipDetector:
                 self._down[leg] = self._down[leg] + 1 if down else 0
                 judged = self._down[leg] > c.settle_ticks
                 self._run[leg] = self._run[leg] + 1 if judged and moved[leg] else 0
+                if self._run[leg] == 0:
+                    self._ratios[leg].clear()
+                elif forces is not None and c.estimate_friction:
+                    self._read(leg, forces[leg])
                 if self._run[leg] == c.ticks:
                     detected = True
+                    self._estimate_from(leg)
         self._last = feet.copy()
         if detected:
             self.slips += 1
@@ -83,12 +119,37 @@ class SlipDetector:
             self._quiet_s += self.dt_s
         return detected
 
+    def _read(self, leg: int, force: np.ndarray) -> None:
+        """Keep the friction ratio of ``leg``'s (3,) force [N] at this tick of its slide."""
+        fx, fy, fz = force.tolist()
+        if fz > self.config.estimate_min_force_n:
+            self._ratios[leg].append((abs(fx) + abs(fy)) / fz)
+
+    def _estimate_from(self, leg: int) -> None:
+        """A slip of ``leg`` detected: the estimate from its slide's ratios (if it has any)."""
+        c = self.config
+        ratios = self._ratios[leg]
+        if not ratios:
+            return
+        mu = min(max(float(np.median(ratios)), c.min_estimate), c.max_estimate)
+        self.estimate = mu if self.estimate is None else min(self.estimate, mu)
+
+    def pyramid(self, nominal: float, least: float = 0.0) -> tuple[float, PyramidShape]:
+        """The friction pyramid to use now, (coefficient, shape), given the gait's ``nominal``
+        (square) coefficient and the ``least`` it still walks with: the gait's own pyramid
+        unless slipping; while slipping, the estimate's diamond where there is one, else
+        the slippery square, neither above the nominal's reach nor below ``least``."""
+        if not self.slipping or least >= nominal:
+            return nominal, "square"
+        if self.estimate is not None:
+            # the nominal square reaches |f_x| + |f_y| = 2 nominal f_z at its corners
+            mu = min(self.config.friction_margin * self.estimate, 2.0 * nominal)
+            return max(least, mu), "diamond"
+        return min(nominal, max(least, self.config.slippery_friction)), "square"
+
     def friction_coefficient(self, nominal: float, least: float = 0.0) -> float:
-        """The friction pyramid's coefficient to use now, given the gait's ``nominal`` one and
-        the ``least`` it still walks with (the slippery coefficient is raised to it)."""
-        if not self.slipping:
-            return nominal
-        return min(nominal, max(least, self.config.slippery_friction))
+        """The coefficient of :meth:`pyramid`."""
+        return self.pyramid(nominal, least)[0]
 
 
 __all__ = ["SlipConfig", "SlipDetector"]

@@ -18,7 +18,7 @@ from expert.gait_timing import GaitTiming
 from expert.kinematics import RobotModel
 from expert.legs import LegStates
 from expert.measured import Measured
-from expert.wbc import WBCConfig, WBCReference, unloading_caps
+from expert.wbc import PyramidShape, WBCConfig, WBCReference, unloading_caps
 from gaitor_env.constants import CONTROL_DT_S
 from gaitor_env.state import RobotState
 
@@ -72,10 +72,11 @@ class WBCReferenceBuilder:
 
     def update(self, measured: Measured, command: np.ndarray, timing: GaitTiming,
                legs: LegStates, friction_coefficient: float | None = None,
-               vertical_feedforward_mps2: float = 0.0) -> PlannedMotion:
+               vertical_feedforward_mps2: float = 0.0,
+               friction_shape: PyramidShape = "square") -> PlannedMotion:
         """Plan this tick's motion for the (5,) ``command``, the gait ``timing`` and the
         legs' swing/stance state; the WBC's friction pyramid uses ``friction_coefficient``
-        (None: the gait's); ``vertical_feedforward_mps2`` [m/s^2] is added to the COM's
+        (None: the gait's) and ``friction_shape``; ``vertical_feedforward_mps2`` [m/s^2] is added to the COM's
         planned upward acceleration (a payload the model lacks, :mod:`expert.payload`)."""
         feet_ref, feet_vel, feet_acc = legs.reference(measured.feet)
         stance = legs.stance
@@ -94,7 +95,8 @@ class WBCReferenceBuilder:
                            com_xy_stiff=gait.name == "crawl",
                            friction_coefficient=(gait.friction_coefficient
                                                  if friction_coefficient is None
-                                                 else friction_coefficient))
+                                                 else friction_coefficient),
+                           friction_shape=friction_shape)
         return PlannedMotion(reference=ref, foothold_pitch=base.foothold_pitch)
 
     def _caps(self, stance: np.ndarray, timing: GaitTiming) -> np.ndarray | None:

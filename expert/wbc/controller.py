@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
+from typing import Literal
 
 import numpy as np
 
@@ -38,6 +40,12 @@ from expert.wbc.tasks import (
 from gaitor_env.constants import CONTROL_DT_S, GRAVITY_MPS2, NUM_JOINTS, NUM_LEGS
 
 _INF = 1e20
+# The friction pyramid's shape (per stance foot, tangent axes x and y of the world): "square",
+# |f_x| <= mu f_z and |f_y| <= mu f_z; "diamond", |f_x| + |f_y| <= mu f_z, the shape of the
+# simulated ground's own friction region (MuJoCo's pyramidal cone, whose tangent axes are the
+# world's x and y on level ground).
+PyramidShape = Literal["square", "diamond"]
+PYRAMID_SHAPES: tuple[str, ...] = typing.get_args(PyramidShape)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -81,6 +89,10 @@ class WBCConfig:
     # then asks for no forces at the pyramid's corners, where a foot slides
     # (docs/experiments.md#com-acceleration-cap). None: no cap.
     com_acc_friction_fraction: float | None = None
+    # [1/s] a stance foot's acceleration is -this times its measured velocity instead of zero:
+    # a foot that lands moving (or slides) is brought to rest, where zero acceleration would
+    # hold its velocity and the joint commands would drive it on over the ground. 0: off.
+    stance_foot_damping: float = 0.0
     control_dt_s: float = CONTROL_DT_S
     backend: QPBackend = "proxsuite"
 
@@ -90,6 +102,11 @@ class WBCConfig:
                                 or not 0 < cap < float("inf")):
             raise ValueError("WBCConfig.com_acc_friction_fraction must be None or a finite "
                              f"number > 0, got {cap!r}")
+        damping = self.stance_foot_damping
+        if isinstance(damping, bool) or not isinstance(damping, (int, float)) \
+                or not 0 <= damping < float("inf"):
+            raise ValueError("WBCConfig.stance_foot_damping must be a finite number >= 0, got "
+                             f"{damping!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -111,6 +128,7 @@ class WBCReference:
     com_xy_stiff: bool = True  # track the horizontal COM position (static gaits) or only
     # damp its velocity error (dynamic gaits)
     friction_coefficient: float | None = None  # of the friction pyramid; None: the config's
+    friction_shape: PyramidShape = "square"  # of the friction pyramid (PyramidShape)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,9 +143,19 @@ class WBCCommand:
     joint_vel: np.ndarray  # (12,) [rad/s] commanded velocities
 
 
-def _pyramid(mu: float) -> np.ndarray:
-    """(5, 3) rows on one contact force: four friction-pyramid faces (<= 0) and the normal."""
-    return np.array([[1, 0, -mu], [-1, 0, -mu], [0, 1, -mu], [0, -1, -mu], [0, 0, 1]], float)
+def _pyramid(mu: float, shape: PyramidShape = "square") -> np.ndarray:
+    """(5, 3) rows on one contact force: four friction-pyramid faces (<= 0) and the normal.
+
+    Raises:
+        ValueError: for a shape not in :data:`PYRAMID_SHAPES`.
+    """
+    if shape == "square":
+        faces = [[1, 0], [-1, 0], [0, 1], [0, -1]]
+    elif shape == "diamond":
+        faces = [[1, 1], [1, -1], [-1, 1], [-1, -1]]
+    else:
+        raise ValueError(f"a friction pyramid is one of {PYRAMID_SHAPES}, got {shape!r}")
+    return np.array([[fx, fy, -mu] for fx, fy in faces] + [[0, 0, 1]], float)
 
 
 class WholeBodyController:
@@ -210,14 +238,16 @@ class WholeBodyController:
 
     def _layout(self, ref: WBCReference, relaxed: bool) -> QPLayout:
         stance = np.asarray(ref.stance, dtype=bool)
-        mu = ref.friction_coefficient
-        key = (*stance.tolist(), relaxed, mu)
+        mu, shape = ref.friction_coefficient, ref.friction_shape
+        key = (*stance.tolist(), relaxed, mu, shape)
         layout = self._layouts.get(key)
         if layout is None:
             nc = int(stance.sum())
             force = self.force_task.cost(nc, self.robot.mass * GRAVITY_MPS2) if nc else None
+            cone = (self._cone if mu is None and shape == "square"
+                    else _pyramid(self.config.friction_coefficient if mu is None else mu, shape))
             layout = self._layouts[key] = QPLayout(
-                stance, relaxed, self._cone if mu is None else _pyramid(mu),
+                stance, relaxed, cone,
                 self.config.min_normal_force_n, self._knee_cols, self._knee_sign, force)
         return layout
 
@@ -226,8 +256,10 @@ class WholeBodyController:
         h = dyn.nonlinear
         caps = (self._default_caps if max_force is None
                 else np.maximum(max_force, self.config.min_normal_force_n))
-        bounds = self._bound_offsets - np.concatenate([h, dyn.foot_drift, h[6:], h[6:]],
-                                                      axis=None)
+        drift = dyn.foot_drift
+        if self.config.stance_foot_damping:
+            drift = drift + self.config.stance_foot_damping * dyn.foot_vel
+        bounds = self._bound_offsets - np.concatenate([h, drift, h[6:], h[6:]], axis=None)
         return np.concatenate([bounds, self._knee_bounds(dyn), caps], axis=None)
 
     def _knee_bounds(self, dyn: Dynamics) -> list[float]:

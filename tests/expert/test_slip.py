@@ -105,3 +105,61 @@ def test_only_the_pace_keeps_its_pyramid_while_slipping():
     assert TROT.least_friction_coefficient == CRAWL.least_friction_coefficient == 0.0
     with pytest.raises(ValueError, match="least_friction_coefficient must be in"):
         Gait("trot", 1.0, 0.5, (0.0, 0.5, 0.5, 0.0), 0.5, 0.08, least_friction_coefficient=0.6)
+
+
+def _slide(detector, ticks, force, feet, leg=0, speed_mps=0.5):
+    """``leg`` dragged along x at ``speed_mps`` for ``ticks`` under the (3,) ``force`` [N]
+    (the others stand, loaded with 100 N each); returns the ticks at which it fired."""
+    forces = np.tile([0.0, 0.0, 100.0], (4, 1))
+    forces[leg] = force
+    fired = []
+    for tick in range(ticks):
+        feet[leg, 0] += speed_mps * CONTROL_DT_S
+        if detector.update(feet, ALL_DOWN, forces):
+            fired.append(tick)
+    return fired
+
+
+def test_the_friction_estimate_reads_the_sliding_foot_and_gives_a_diamond_pyramid():
+    config = SlipConfig(estimate_friction=True, friction_margin=0.8, recover_s=0.5)
+    detector = SlipDetector(config)
+    _, feet = _drive(detector, 20)
+    assert detector.pyramid(0.5) == (0.5, "square") and detector.estimate is None
+    # sliding at |f_x| + |f_y| = 0.4 f_z: the ground's friction where a foot slides
+    assert _slide(detector, config.ticks, [120.0, -40.0, 400.0], feet) == [config.ticks - 1]
+    assert detector.estimate == pytest.approx(0.4)
+    mu, shape = detector.pyramid(0.5)
+    assert shape == "diamond" and mu == pytest.approx(0.32)
+    assert detector.pyramid(0.5, least=0.35) == (0.35, "diamond")  # not below the gait's least
+    assert detector.pyramid(0.75, least=0.75) == (0.75, "square")  # the pace keeps its own
+    _drive(detector, 2, feet=feet)  # the slide ends: the next one is a new slip
+    # a later slip that reads more friction does not raise the estimate; one that reads less
+    # lowers it
+    _slide(detector, config.ticks, [0.0, 300.0, 400.0], feet, leg=1)
+    assert detector.estimate == pytest.approx(0.4)
+    _slide(detector, config.ticks, [-100.0, 0.0, 400.0], feet, leg=2)
+    assert detector.estimate == pytest.approx(0.25)
+    _drive(detector, int(round(config.recover_s / CONTROL_DT_S)) + 1, feet=feet)
+    assert not detector.slipping and detector.pyramid(0.5) == (0.5, "square")
+    assert detector.estimate is None  # quiet long enough: the next slip reads afresh
+
+
+def test_a_lightly_loaded_slide_or_no_forces_fall_back_to_the_slippery_square():
+    for forces, config in (([30.0, 0.0, 40.0], SlipConfig(estimate_friction=True)),
+                           ([120.0, 0.0, 400.0], SlipConfig(estimate_friction=False))):
+        detector = SlipDetector(config)
+        _, feet = _drive(detector, 20)
+        assert _slide(detector, config.ticks, forces, feet) == [config.ticks - 1]
+        assert detector.estimate is None
+        assert detector.pyramid(0.5) == (config.slippery_friction, "square")
+    detector = SlipDetector(SlipConfig(estimate_friction=True))
+    _, feet = _drive(detector, 20)
+    _drive(detector, 6, speed_mps=0.5, feet=feet)  # no forces given: no estimate
+    assert detector.slipping and detector.estimate is None
+
+
+@pytest.mark.parametrize("kwargs", [{"friction_margin": 0.0}, {"estimate_min_force_n": -1.0},
+                                    {"min_estimate": 2.0}, {"estimate_friction": 1}])
+def test_bad_estimate_settings_are_refused_by_name(kwargs):
+    with pytest.raises(ValueError, match=next(iter(kwargs)).split("_")[0]):
+        SlipConfig(**kwargs)
