@@ -76,8 +76,9 @@ class WBCReferenceBuilder:
                friction_shape: PyramidShape = "square") -> PlannedMotion:
         """Plan this tick's motion for the (5,) ``command``, the gait ``timing`` and the
         legs' swing/stance state; the WBC's friction pyramid uses ``friction_coefficient``
-        (None: the gait's) and ``friction_shape``; ``vertical_feedforward_mps2`` [m/s^2] is added to the COM's
-        planned upward acceleration (a payload the model lacks, :mod:`expert.payload`)."""
+        (None: the gait's) and ``friction_shape``; ``vertical_feedforward_mps2`` [m/s^2] is
+        added to the COM's planned upward acceleration (a payload the model lacks,
+        :mod:`expert.payload`)."""
         feet_ref, feet_vel, feet_acc = legs.reference(measured.feet)
         stance = legs.stance
         base = self._base(measured, command, timing, legs.footholds, stance)

@@ -11,5 +11,5 @@ from expert.wbc.controller import (
 from expert.wbc.qp import QPBackend, QPSolver, WBCProblem
 from expert.wbc.unloading import unloading_caps
 
-__all__ = ["PYRAMID_SHAPES", "PyramidShape", "QPBackend", "QPSolver", "WBCCommand", "WBCConfig", "WBCProblem", "WBCReference",
-           "WholeBodyController", "unloading_caps"]
+__all__ = ["PYRAMID_SHAPES", "PyramidShape", "QPBackend", "QPSolver", "WBCCommand", "WBCConfig",
+           "WBCProblem", "WBCReference", "WholeBodyController", "unloading_caps"]
