@@ -199,7 +199,8 @@ class ExpertController(Policy):
         mu, shape = self.slip.pyramid(timing.gait.friction_coefficient,
                                       timing.gait.least_friction_coefficient)
         motion = self._motion.update(measured, command, timing, self._legs, mu,
-                                     self.payload.vertical_feedforward(), shape)
+                                     self.payload.vertical_feedforward(), shape,
+                                     self.slip.foot_damping())
         q_des, qd_des, tau, failed = self._guard.command(measured.dyn, motion.reference,
                                                          measured.robot.joint_pos)
         self.last_tick = self._record(timing, motion, (q_des, qd_des, tau, failed))

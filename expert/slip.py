@@ -27,6 +27,7 @@ import math
 import numpy as np
 
 from expert.wbc import PyramidShape
+from expert.wbc.controller import check_damping
 from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
 
 
@@ -45,11 +46,14 @@ class SlipConfig:
     estimate_min_force_n: float = 50.0  # [N] a sliding foot's force is read above this load
     min_estimate: float = 0.1  # estimates are clipped to [min_estimate, max_estimate]
     max_estimate: float = 1.5
+    # [1/s] (x, y, z) the WBC's stance-foot damping while slipping (WBCConfig's otherwise)
+    slipping_foot_damping: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         if not isinstance(self.estimate_friction, bool):
             raise ValueError(f"SlipConfig.estimate_friction must be a bool, got "
                              f"{self.estimate_friction!r}")
+        check_damping(self.slipping_foot_damping, "SlipConfig.slipping_foot_damping")
         if not 0 < self.min_estimate <= self.max_estimate:
             raise ValueError(f"SlipConfig needs 0 < min_estimate <= max_estimate, got "
                              f"{self.min_estimate!r} and {self.max_estimate!r}")
@@ -69,6 +73,8 @@ class SlipDetector:
 
     def __init__(self, config: SlipConfig = SlipConfig(), dt_s: float = CONTROL_DT_S):
         self.config, self.dt_s = config, dt_s
+        damping = np.array(config.slipping_foot_damping, float)
+        self._slipping_damping = damping if damping.any() else None
         self.reset()
 
     def reset(self) -> None:
@@ -146,6 +152,13 @@ class SlipDetector:
             mu = min(self.config.friction_margin * self.estimate, 2.0 * nominal)
             return max(least, mu), "diamond"
         return min(nominal, max(least, self.config.slippery_friction)), "square"
+
+    def foot_damping(self) -> np.ndarray | None:
+        """(3,) [1/s] the stance-foot damping to use now: the slipping one while slipping (if
+        it is set), else None (the WBC's own)."""
+        if self.slipping and self._slipping_damping is not None:
+            return self._slipping_damping
+        return None
 
     def friction_coefficient(self, nominal: float, least: float = 0.0) -> float:
         """The coefficient of :meth:`pyramid`."""

@@ -89,10 +89,11 @@ class WBCConfig:
     # then asks for no forces at the pyramid's corners, where a foot slides
     # (docs/experiments.md#com-acceleration-cap). None: no cap.
     com_acc_friction_fraction: float | None = None
-    # [1/s] a stance foot's acceleration is -this times its measured velocity instead of zero:
-    # a foot that lands moving (or slides) is brought to rest, where zero acceleration would
-    # hold its velocity and the joint commands would drive it on over the ground. 0: off.
-    stance_foot_damping: float = 0.0
+    # [1/s] per world axis (x, y, z): a stance foot's acceleration is -this times its measured
+    # velocity instead of zero: a foot that lands moving (or slides) is brought to rest, where
+    # zero acceleration would hold its velocity and the joint commands would drive it on over
+    # the ground. Zeros: off. WBCReference.stance_foot_damping overrides it per tick.
+    stance_foot_damping: tuple[float, float, float] = (0.0, 0.0, 0.0)
     control_dt_s: float = CONTROL_DT_S
     backend: QPBackend = "proxsuite"
 
@@ -102,11 +103,17 @@ class WBCConfig:
                                 or not 0 < cap < float("inf")):
             raise ValueError("WBCConfig.com_acc_friction_fraction must be None or a finite "
                              f"number > 0, got {cap!r}")
-        damping = self.stance_foot_damping
-        if isinstance(damping, bool) or not isinstance(damping, (int, float)) \
-                or not 0 <= damping < float("inf"):
-            raise ValueError("WBCConfig.stance_foot_damping must be a finite number >= 0, got "
-                             f"{damping!r}")
+        check_damping(self.stance_foot_damping, "WBCConfig.stance_foot_damping")
+
+
+def check_damping(damping, where: str) -> None:
+    """Raise a ValueError naming ``where`` unless ``damping`` is three finite numbers >= 0."""
+    values = list(damping) if isinstance(damping, (tuple, list, np.ndarray)) else None
+    if values is None or len(values) != 3 or not all(
+            isinstance(k, (int, float, np.floating)) and not isinstance(k, bool)
+            and 0 <= k < float("inf") for k in values):
+        raise ValueError(f"{where} must be three finite numbers >= 0 [1/s] (x, y, z), got "
+                         f"{damping!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -129,6 +136,7 @@ class WBCReference:
     # damp its velocity error (dynamic gaits)
     friction_coefficient: float | None = None  # of the friction pyramid; None: the config's
     friction_shape: PyramidShape = "square"  # of the friction pyramid (PyramidShape)
+    stance_foot_damping: np.ndarray | None = None  # (3,) [1/s]; None: the config's
 
 
 @dataclasses.dataclass(frozen=True)
@@ -182,6 +190,8 @@ class WholeBodyController:
         self.acceleration_task = AccelerationTask(c.acceleration_weight)
         self.solver = QPSolver(c.backend)
         self._cone = _pyramid(c.friction_coefficient)
+        self._damping = np.array(c.stance_foot_damping, float) if any(c.stance_foot_damping) \
+            else None
         self._knee_cols = 6 + KNEE_JOINTS  # their columns in x
         self._knee_sign = KNEE_BEND_SIGN
         self._knees = list(zip(KNEE_JOINTS.tolist(), KNEE_BEND_SIGN.tolist(), strict=True))
@@ -218,7 +228,7 @@ class WholeBodyController:
         if self.config.com_acc_friction_fraction is not None and ref.com_xy_stiff:
             self._cap_com_acceleration(targets, dyn, ref.friction_coefficient)
         layout.fill_constraints(dyn.mass_matrix, dyn.foot_jac,
-                                self._vector_source(dyn, ref.max_normal_force))
+                                self._vector_source(dyn, ref))
         layout.fill_cost(dyn, targets, self._weights)
         return layout
 
@@ -251,14 +261,16 @@ class WholeBodyController:
                 self.config.min_normal_force_n, self._knee_cols, self._knee_sign, force)
         return layout
 
-    def _vector_source(self, dyn: Dynamics, max_force: np.ndarray | None) -> np.ndarray:
+    def _vector_source(self, dyn: Dynamics, ref: WBCReference) -> np.ndarray:
         """The per-tick values of the constraint vectors (layout.VECTOR_SOURCE_SIZE)."""
+        max_force = ref.max_normal_force
         h = dyn.nonlinear
         caps = (self._default_caps if max_force is None
                 else np.maximum(max_force, self.config.min_normal_force_n))
         drift = dyn.foot_drift
-        if self.config.stance_foot_damping:
-            drift = drift + self.config.stance_foot_damping * dyn.foot_vel
+        damping = self._damping if ref.stance_foot_damping is None else ref.stance_foot_damping
+        if damping is not None and any(damping):
+            drift = drift + np.asarray(damping, float) * dyn.foot_vel
         bounds = self._bound_offsets - np.concatenate([h, drift, h[6:], h[6:]], axis=None)
         return np.concatenate([bounds, self._knee_bounds(dyn), caps], axis=None)
 

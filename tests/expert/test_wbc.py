@@ -185,11 +185,17 @@ def test_stance_foot_damping_brings_moving_stance_feet_to_rest(robot):
     state = dataclasses.replace(state, joint_vel=np.tile([0.3, -0.5, 0.8], 4))
     dyn = robot.dynamics(state)
     assert np.abs(dyn.foot_vel).max() > 0.1  # the feet move
-    for k in (0.0, 40.0):
-        wbc = WholeBodyController(robot, WBCConfig(stance_foot_damping=k))
-        cmd = wbc.solve(dyn, reference(dyn))
+    undamped = WholeBodyController(robot)
+    for k, wbc, ref in (
+            ((0.0, 0.0, 0.0), undamped, reference(dyn)),
+            ((40.0, 40.0, 0.0), WholeBodyController(robot, WBCConfig(stance_foot_damping=(
+                40.0, 40.0, 0.0))), reference(dyn)),
+            ((10.0, 20.0, 30.0), undamped,  # the reference's damping, this tick only
+             dataclasses.replace(reference(dyn), stance_foot_damping=np.array([10, 20, 30.0])))):
+        cmd = wbc.solve(dyn, ref)
         qdd = np.concatenate([cmd.base_acc, cmd.joint_acc])
         foot_acc = np.einsum("fij,j->fi", dyn.foot_jac, qdd) + dyn.foot_drift
-        np.testing.assert_allclose(foot_acc, -k * dyn.foot_vel, atol=1e-5)
-    with pytest.raises(ValueError, match="stance_foot_damping"):
-        WBCConfig(stance_foot_damping=-1.0)
+        np.testing.assert_allclose(foot_acc, -np.array(k) * dyn.foot_vel, atol=1e-5)
+    for bad in (-1.0, (1.0, 2.0), (0.0, 0.0, float("inf"))):
+        with pytest.raises(ValueError, match="stance_foot_damping"):
+            WBCConfig(stance_foot_damping=bad)
