@@ -196,10 +196,10 @@ class ExpertController(Policy):
         if self._footholds.tick(lifted):
             state = self._motion.footstep_state(measured, timing)
             self._footholds.replan(state, command, self._maps.get(obs), self._legs)
-        mu, shape = self.slip.pyramid(timing.gait.friction_coefficient,
-                                      timing.gait.least_friction_coefficient)
+        mu = self.slip.friction_coefficient(timing.gait.friction_coefficient,
+                                            timing.gait.least_friction_coefficient)
         motion = self._motion.update(measured, command, timing, self._legs, mu,
-                                     self.payload.vertical_feedforward(), shape,
+                                     self.payload.vertical_feedforward(),
                                      self.slip.foot_damping())
         q_des, qd_des, tau, failed = self._guard.command(measured.dyn, motion.reference,
                                                          measured.robot.joint_pos)

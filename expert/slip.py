@@ -11,10 +11,15 @@ pyramid is smaller than the gait's:
   friction region, ``(|f_x| + |f_y|) / f_z = mu`` for the simulated ground (MuJoCo's
   pyramidal cone, tangent axes x and y of the world on level ground). The median of that
   ratio over the slip's ticks is the estimate (the smallest of the estimates since the
-  slipping began), and the pyramid becomes a "diamond" of the same shape at
-  :attr:`SlipConfig.friction_margin` times it;
-- without it (or when the sliding foot carried too little load to read), a square pyramid of
-  :attr:`SlipConfig.slippery_friction`
+  slipping began); the WBC's square pyramid (``|f_x|, |f_y| <= c f_z``) then takes
+  ``c`` = :attr:`SlipConfig.friction_margin` times it: with the margin of 0.5 its corners
+  lie on the ground's region, ``|f_x| + |f_y| <= mu f_z``;
+- without it (or when the sliding foot carried too little load to read), the coefficient
+  :attr:`SlipConfig.slippery_friction`.
+
+While slipping the WBC's stance feet may also be damped (:attr:`SlipConfig.slipping_foot_damping`,
+:attr:`expert.wbc.WBCConfig.stance_foot_damping`): a foot that lands moving on slippery
+ground slides on, unless the controller itself brings it to rest.
 
 (docs/experiments.md#slip-friction, #friction-estimate).
 """
@@ -26,7 +31,6 @@ import math
 
 import numpy as np
 
-from expert.wbc import PyramidShape
 from expert.wbc.controller import check_damping
 from gaitor_env.constants import CONTROL_DT_S, NUM_LEGS
 
@@ -42,7 +46,7 @@ class SlipConfig:
     slippery_friction: float = 0.25  # the friction pyramid's coefficient while slipping
     recover_s: float = 10.0  # [s] without a slip before the gait's coefficient returns
     estimate_friction: bool = False  # the pyramid from the sliding foot's forces (above)
-    friction_margin: float = 0.8  # the diamond pyramid's coefficient over the estimate
+    friction_margin: float = 0.5  # the square pyramid's coefficient over the estimate
     estimate_min_force_n: float = 50.0  # [N] a sliding foot's force is read above this load
     min_estimate: float = 0.1  # estimates are clipped to [min_estimate, max_estimate]
     max_estimate: float = 1.5
@@ -140,18 +144,16 @@ class SlipDetector:
         mu = min(max(float(np.median(ratios)), c.min_estimate), c.max_estimate)
         self.estimate = mu if self.estimate is None else min(self.estimate, mu)
 
-    def pyramid(self, nominal: float, least: float = 0.0) -> tuple[float, PyramidShape]:
-        """The friction pyramid to use now, (coefficient, shape), given the gait's ``nominal``
-        (square) coefficient and the ``least`` it still walks with: the gait's own pyramid
-        unless slipping; while slipping, the estimate's diamond where there is one, else
-        the slippery square, neither above the nominal's reach nor below ``least``."""
-        if not self.slipping or least >= nominal:
-            return nominal, "square"
-        if self.estimate is not None:
-            # the nominal square reaches |f_x| + |f_y| = 2 nominal f_z at its corners
-            mu = min(self.config.friction_margin * self.estimate, 2.0 * nominal)
-            return max(least, mu), "diamond"
-        return min(nominal, max(least, self.config.slippery_friction)), "square"
+    def friction_coefficient(self, nominal: float, least: float = 0.0) -> float:
+        """The friction pyramid's coefficient to use now, given the gait's ``nominal`` one and
+        the ``least`` it still walks with: the nominal unless slipping; while slipping, the
+        margin times the estimate where there is one, else the slippery coefficient, never
+        above the nominal nor below ``least``."""
+        if not self.slipping:
+            return nominal
+        mu = (self.config.slippery_friction if self.estimate is None
+              else self.config.friction_margin * self.estimate)
+        return min(nominal, max(least, mu))
 
     def foot_damping(self) -> np.ndarray | None:
         """(3,) [1/s] the stance-foot damping to use now: the slipping one while slipping (if
@@ -159,10 +161,6 @@ class SlipDetector:
         if self.slipping and self._slipping_damping is not None:
             return self._slipping_damping
         return None
-
-    def friction_coefficient(self, nominal: float, least: float = 0.0) -> float:
-        """The coefficient of :meth:`pyramid`."""
-        return self.pyramid(nominal, least)[0]
 
 
 __all__ = ["SlipConfig", "SlipDetector"]

@@ -1,8 +1,6 @@
 """Whole-body control of ANYmal C: a weighted QP over accelerations and contact forces."""
 
 from expert.wbc.controller import (
-    PYRAMID_SHAPES,
-    PyramidShape,
     WBCCommand,
     WBCConfig,
     WBCReference,
@@ -11,5 +9,5 @@ from expert.wbc.controller import (
 from expert.wbc.qp import QPBackend, QPSolver, WBCProblem
 from expert.wbc.unloading import unloading_caps
 
-__all__ = ["PYRAMID_SHAPES", "PyramidShape", "QPBackend", "QPSolver", "WBCCommand", "WBCConfig",
-           "WBCProblem", "WBCReference", "WholeBodyController", "unloading_caps"]
+__all__ = ["QPBackend", "QPSolver", "WBCCommand", "WBCConfig", "WBCProblem", "WBCReference",
+           "WholeBodyController", "unloading_caps"]

@@ -19,8 +19,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import typing
-from typing import Literal
 
 import numpy as np
 
@@ -40,12 +38,6 @@ from expert.wbc.tasks import (
 from gaitor_env.constants import CONTROL_DT_S, GRAVITY_MPS2, NUM_JOINTS, NUM_LEGS
 
 _INF = 1e20
-# The friction pyramid's shape (per stance foot, tangent axes x and y of the world): "square",
-# |f_x| <= mu f_z and |f_y| <= mu f_z; "diamond", |f_x| + |f_y| <= mu f_z, the shape of the
-# simulated ground's own friction region (MuJoCo's pyramidal cone, whose tangent axes are the
-# world's x and y on level ground).
-PyramidShape = Literal["square", "diamond"]
-PYRAMID_SHAPES: tuple[str, ...] = typing.get_args(PyramidShape)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -135,7 +127,6 @@ class WBCReference:
     com_xy_stiff: bool = True  # track the horizontal COM position (static gaits) or only
     # damp its velocity error (dynamic gaits)
     friction_coefficient: float | None = None  # of the friction pyramid; None: the config's
-    friction_shape: PyramidShape = "square"  # of the friction pyramid (PyramidShape)
     stance_foot_damping: np.ndarray | None = None  # (3,) [1/s]; None: the config's
 
 
@@ -151,19 +142,9 @@ class WBCCommand:
     joint_vel: np.ndarray  # (12,) [rad/s] commanded velocities
 
 
-def _pyramid(mu: float, shape: PyramidShape = "square") -> np.ndarray:
-    """(5, 3) rows on one contact force: four friction-pyramid faces (<= 0) and the normal.
-
-    Raises:
-        ValueError: for a shape not in :data:`PYRAMID_SHAPES`.
-    """
-    if shape == "square":
-        faces = [[1, 0], [-1, 0], [0, 1], [0, -1]]
-    elif shape == "diamond":
-        faces = [[1, 1], [1, -1], [-1, 1], [-1, -1]]
-    else:
-        raise ValueError(f"a friction pyramid is one of {PYRAMID_SHAPES}, got {shape!r}")
-    return np.array([[fx, fy, -mu] for fx, fy in faces] + [[0, 0, 1]], float)
+def _pyramid(mu: float) -> np.ndarray:
+    """(5, 3) rows on one contact force: four friction-pyramid faces (<= 0) and the normal."""
+    return np.array([[1, 0, -mu], [-1, 0, -mu], [0, 1, -mu], [0, -1, -mu], [0, 0, 1]], float)
 
 
 class WholeBodyController:
@@ -248,16 +229,14 @@ class WholeBodyController:
 
     def _layout(self, ref: WBCReference, relaxed: bool) -> QPLayout:
         stance = np.asarray(ref.stance, dtype=bool)
-        mu, shape = ref.friction_coefficient, ref.friction_shape
-        key = (*stance.tolist(), relaxed, mu, shape)
+        mu = ref.friction_coefficient
+        key = (*stance.tolist(), relaxed, mu)
         layout = self._layouts.get(key)
         if layout is None:
             nc = int(stance.sum())
             force = self.force_task.cost(nc, self.robot.mass * GRAVITY_MPS2) if nc else None
-            cone = (self._cone if mu is None and shape == "square"
-                    else _pyramid(self.config.friction_coefficient if mu is None else mu, shape))
             layout = self._layouts[key] = QPLayout(
-                stance, relaxed, cone,
+                stance, relaxed, self._cone if mu is None else _pyramid(mu),
                 self.config.min_normal_force_n, self._knee_cols, self._knee_sign, force)
         return layout
 

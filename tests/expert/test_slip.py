@@ -120,18 +120,17 @@ def _slide(detector, ticks, force, feet, leg=0, speed_mps=0.5):
     return fired
 
 
-def test_the_friction_estimate_reads_the_sliding_foot_and_gives_a_diamond_pyramid():
-    config = SlipConfig(estimate_friction=True, friction_margin=0.8, recover_s=0.5)
+def test_the_friction_estimate_reads_the_sliding_foot_and_sets_the_pyramid():
+    config = SlipConfig(estimate_friction=True, friction_margin=0.5, recover_s=0.5)
     detector = SlipDetector(config)
     _, feet = _drive(detector, 20)
-    assert detector.pyramid(0.5) == (0.5, "square") and detector.estimate is None
+    assert detector.friction_coefficient(0.5) == 0.5 and detector.estimate is None
     # sliding at |f_x| + |f_y| = 0.4 f_z: the ground's friction where a foot slides
     assert _slide(detector, config.ticks, [120.0, -40.0, 400.0], feet) == [config.ticks - 1]
     assert detector.estimate == pytest.approx(0.4)
-    mu, shape = detector.pyramid(0.5)
-    assert shape == "diamond" and mu == pytest.approx(0.32)
-    assert detector.pyramid(0.5, least=0.35) == (0.35, "diamond")  # not below the gait's least
-    assert detector.pyramid(0.75, least=0.75) == (0.75, "square")  # the pace keeps its own
+    assert detector.friction_coefficient(0.5) == pytest.approx(0.2)  # the margin of 0.5
+    assert detector.friction_coefficient(0.5, least=0.3) == 0.3  # not below the gait's least
+    assert detector.friction_coefficient(0.15) == 0.15  # nor above the gait's own
     _drive(detector, 2, feet=feet)  # the slide ends: the next one is a new slip
     # a later slip that reads more friction does not raise the estimate; one that reads less
     # lowers it
@@ -139,27 +138,40 @@ def test_the_friction_estimate_reads_the_sliding_foot_and_gives_a_diamond_pyrami
     assert detector.estimate == pytest.approx(0.4)
     _slide(detector, config.ticks, [-100.0, 0.0, 400.0], feet, leg=2)
     assert detector.estimate == pytest.approx(0.25)
+    assert detector.friction_coefficient(0.5) == pytest.approx(0.125)
     _drive(detector, int(round(config.recover_s / CONTROL_DT_S)) + 1, feet=feet)
-    assert not detector.slipping and detector.pyramid(0.5) == (0.5, "square")
+    assert not detector.slipping and detector.friction_coefficient(0.5) == 0.5
     assert detector.estimate is None  # quiet long enough: the next slip reads afresh
 
 
-def test_a_lightly_loaded_slide_or_no_forces_fall_back_to_the_slippery_square():
+def test_a_lightly_loaded_slide_or_no_forces_fall_back_to_the_slippery_coefficient():
     for forces, config in (([30.0, 0.0, 40.0], SlipConfig(estimate_friction=True)),
                            ([120.0, 0.0, 400.0], SlipConfig(estimate_friction=False))):
         detector = SlipDetector(config)
         _, feet = _drive(detector, 20)
         assert _slide(detector, config.ticks, forces, feet) == [config.ticks - 1]
         assert detector.estimate is None
-        assert detector.pyramid(0.5) == (config.slippery_friction, "square")
+        assert detector.friction_coefficient(0.5) == config.slippery_friction
     detector = SlipDetector(SlipConfig(estimate_friction=True))
     _, feet = _drive(detector, 20)
     _drive(detector, 6, speed_mps=0.5, feet=feet)  # no forces given: no estimate
     assert detector.slipping and detector.estimate is None
 
 
+def test_the_stance_feet_are_damped_only_while_slipping():
+    detector = SlipDetector(SlipConfig(slipping_foot_damping=(50.0, 50.0, 0.0), recover_s=0.5))
+    _, feet = _drive(detector, 20)
+    assert detector.foot_damping() is None  # the WBC's own damping
+    _drive(detector, 6, speed_mps=0.5, feet=feet)
+    np.testing.assert_array_equal(detector.foot_damping(), [50.0, 50.0, 0.0])
+    _drive(detector, int(round(0.5 / CONTROL_DT_S)) + 1, feet=feet)
+    assert detector.foot_damping() is None
+    assert SlipDetector().foot_damping() is None  # off by default, slipping or not
+
+
 @pytest.mark.parametrize("kwargs", [{"friction_margin": 0.0}, {"estimate_min_force_n": -1.0},
-                                    {"min_estimate": 2.0}, {"estimate_friction": 1}])
+                                    {"min_estimate": 2.0}, {"estimate_friction": 1},
+                                    {"slipping_foot_damping": (1.0, -1.0, 0.0)}])
 def test_bad_estimate_settings_are_refused_by_name(kwargs):
     with pytest.raises(ValueError, match=next(iter(kwargs)).split("_")[0]):
         SlipConfig(**kwargs)

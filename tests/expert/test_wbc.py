@@ -159,25 +159,6 @@ def test_forces_stay_in_the_friction_pyramid_when_the_com_task_pulls_out_of_it(r
     assert np.abs(f[:, 1 - axis]).max() < 1.0
 
 
-@pytest.mark.parametrize("com_acc", [(6.0, 6.0, 0), (-6.0, 4.0, 0), (6.0, 0, 0)])
-def test_a_diamond_pyramid_bounds_the_sum_of_both_tangential_forces(robot, com_acc):
-    """The diamond of mu = 0.5 keeps |f_x| + |f_y| <= 0.5 f_z, where the square of the same mu
-    lets a diagonal pull reach up to twice that."""
-    wbc = WholeBodyController(robot)
-    dyn = robot.dynamics(standing_state())
-    ref = dataclasses.replace(reference(dyn), com_acc=np.array(com_acc),
-                              friction_coefficient=0.5)
-    square = wbc.solve(dyn, ref).forces
-    diamond = wbc.solve(dyn, dataclasses.replace(ref, friction_shape="diamond")).forces
-    l1 = lambda f: (np.abs(f[:, 0]) + np.abs(f[:, 1])) / f[:, 2]  # noqa: E731
-    assert l1(diamond).max() <= 0.5 + 1e-6
-    assert l1(diamond).max() > 0.49  # the pull is more than the diamond gives: on its faces
-    if com_acc[1] != 0.0:
-        assert l1(square).max() > 0.75  # the square's corners reach further along diagonals
-    with pytest.raises(ValueError, match="friction pyramid is one of"):
-        wbc.solve(dyn, dataclasses.replace(ref, friction_shape="circle"))
-
-
 def test_stance_foot_damping_brings_moving_stance_feet_to_rest(robot):
     """With damping k, the QP's stance feet accelerate at -k times their velocity (a foot that
     lands moving is stopped); without it they keep their velocity (zero acceleration)."""
