@@ -45,13 +45,13 @@ class SlipConfig:
     settle_ticks: int = 12  # ticks after a touchdown that are not judged (the landing)
     slippery_friction: float = 0.25  # the friction pyramid's coefficient while slipping
     recover_s: float = 10.0  # [s] without a slip before the gait's coefficient returns
-    estimate_friction: bool = False  # the pyramid from the sliding foot's forces (above)
+    estimate_friction: bool = True  # the pyramid from the sliding foot's forces (above)
     friction_margin: float = 0.5  # the square pyramid's coefficient over the estimate
     estimate_min_force_n: float = 50.0  # [N] a sliding foot's force is read above this load
     min_estimate: float = 0.1  # estimates are clipped to [min_estimate, max_estimate]
     max_estimate: float = 1.5
     # [1/s] (x, y, z) the WBC's stance-foot damping while slipping (WBCConfig's otherwise)
-    slipping_foot_damping: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    slipping_foot_damping: tuple[float, float, float] = (50.0, 50.0, 50.0)
 
     def __post_init__(self) -> None:
         if not isinstance(self.estimate_friction, bool):

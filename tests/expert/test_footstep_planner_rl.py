@@ -168,34 +168,39 @@ def test_a_correction_is_taken_only_where_it_is_flat_and_within_reach():
     np.testing.assert_allclose(planned[[1, 3]], heuristic[[1, 3]] + shift, atol=1e-9)
 
 
-def test_observations_keep_their_layout_to_the_bit():
-    """Patch, shift, velocity, command, leg phase (sin, cos), one-hot leg, gait label, in the
-    order and with the numbers of the layout the weights were trained on."""
+def _expected_observations(env, legs: list[int]) -> np.ndarray:
+    """The rows of ``legs`` of the observation layout, each from that leg's own inputs: the
+    rows of a product over some legs may differ in the last bit from the same rows of a
+    product over all four (SIMD kernels by array size)."""
     import math
 
     from expert.footstep import nominal_footholds
-    from expert.footstep_env import (
-        HEIGHT_SCALE_M,
-        FootholdEnvConfig,
-        foothold_observations,
-        patch_points,
-    )
+    from expert.footstep_env import HEIGHT_SCALE_M, FootholdEnvConfig, patch_points
     from gaitor_env.rotations import rot2d
+
+    state, command, hmap, config = env.state, env.command, env.height_map, FootholdEnvConfig()
+    rot = rot2d(np.array(state.yaw))
+    phase = state.gait.leg_phases(state.phase)[legs] * 2 * math.pi
+    common = np.concatenate([state.robot.base_lin_vel[:2], command[:3]])
+    centres = env.base[legs]
+    heights = hmap.height_at(centres[:, None, :] + patch_points(config) @ rot.T)
+    patch = (heights - hmap.height_at(centres)[:, None]) / HEIGHT_SCALE_M
+    shift = (centres - nominal_footholds(state, command)[legs]) @ rot / config.max_dx_m
+    return np.column_stack([patch, shift, np.tile(common, (len(legs), 1)), np.sin(phase),
+                            np.cos(phase), np.eye(4)[legs], np.full(len(legs), state.gait.label)])
+
+
+def test_observations_keep_their_layout_to_the_bit():
+    """Patch, shift, velocity, command, leg phase (sin, cos), one-hot leg, gait label, in the
+    order and with the numbers of the layout the weights were trained on."""
+    from expert.footstep_env import FootholdEnvConfig, foothold_observations
 
     env = FootholdEnv()
     for seed in range(5):
         env.reset(seed=seed)
         state, command, base, hmap = env.state, env.command, env.base, env.height_map
         config = FootholdEnvConfig()
-        rot = rot2d(np.array(state.yaw))
-        heights = hmap.height_at(base[:, None, :] + patch_points(config) @ rot.T)
-        patch = (heights - hmap.height_at(base)[:, None]) / HEIGHT_SCALE_M
-        shift = (base - nominal_footholds(state, command)) @ rot / config.max_dx_m
-        phase = state.gait.leg_phases(state.phase) * 2 * math.pi
-        common = np.concatenate([state.robot.base_lin_vel[:2], command[:3]])
-        want = np.column_stack([patch, shift, np.tile(common, (4, 1)), np.sin(phase),
-                                np.cos(phase), np.eye(4), np.full(4, state.gait.label)])
         np.testing.assert_array_equal(foothold_observations(state, command, base, hmap, config),
-                                      want)
+                                      _expected_observations(env, [0, 1, 2, 3]))
         one = foothold_observations(state, command, base, hmap, config, [env.leg])
-        np.testing.assert_array_equal(one, want[[env.leg]])
+        np.testing.assert_array_equal(one, _expected_observations(env, [env.leg]))

@@ -166,7 +166,10 @@ def test_the_stance_feet_are_damped_only_while_slipping():
     np.testing.assert_array_equal(detector.foot_damping(), [50.0, 50.0, 0.0])
     _drive(detector, int(round(0.5 / CONTROL_DT_S)) + 1, feet=feet)
     assert detector.foot_damping() is None
-    assert SlipDetector().foot_damping() is None  # off by default, slipping or not
+    quiet = SlipDetector(SlipConfig(slipping_foot_damping=(0.0, 0.0, 0.0)))
+    _, feet = _drive(quiet, 20)
+    _drive(quiet, 6, speed_mps=0.5, feet=feet)
+    assert quiet.slipping and quiet.foot_damping() is None  # zeros: the WBC's own, always
 
 
 @pytest.mark.parametrize("kwargs", [{"friction_margin": 0.0}, {"estimate_min_force_n": -1.0},
