@@ -86,6 +86,8 @@ class WBCConfig:
     # zero acceleration would hold its velocity and the joint commands would drive it on over
     # the ground. Zeros: off. WBCReference.stance_foot_damping overrides it per tick.
     stance_foot_damping: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    max_damping_acceleration: float = 20.0  # [m/s^2] per foot: a foot that flies or slides
+    # fast (a fall) asks for no more than this
     control_dt_s: float = CONTROL_DT_S
     backend: QPBackend = "proxsuite"
 
@@ -96,6 +98,10 @@ class WBCConfig:
             raise ValueError("WBCConfig.com_acc_friction_fraction must be None or a finite "
                              f"number > 0, got {cap!r}")
         check_damping(self.stance_foot_damping, "WBCConfig.stance_foot_damping")
+        cap = self.max_damping_acceleration
+        if isinstance(cap, bool) or not isinstance(cap, (int, float)) or not 0 < cap < float("inf"):
+            raise ValueError("WBCConfig.max_damping_acceleration must be a finite number > 0, "
+                             f"got {cap!r}")
 
 
 def check_damping(damping, where: str) -> None:
@@ -249,7 +255,12 @@ class WholeBodyController:
         drift = dyn.foot_drift
         damping = self._damping if ref.stance_foot_damping is None else ref.stance_foot_damping
         if damping is not None and any(damping):
-            drift = drift + np.asarray(damping, float) * dyn.foot_vel
+            acc = np.asarray(damping, float) * dyn.foot_vel  # (4, 3)
+            norms = np.sqrt((acc * acc).sum(axis=1))
+            over = norms > self.config.max_damping_acceleration
+            if over.any():
+                acc[over] *= (self.config.max_damping_acceleration / norms[over])[:, None]
+            drift = drift + acc
         bounds = self._bound_offsets - np.concatenate([h, drift, h[6:], h[6:]], axis=None)
         return np.concatenate([bounds, self._knee_bounds(dyn), caps], axis=None)
 

@@ -177,6 +177,18 @@ def test_stance_foot_damping_brings_moving_stance_feet_to_rest(robot):
         qdd = np.concatenate([cmd.base_acc, cmd.joint_acc])
         foot_acc = np.einsum("fij,j->fi", dyn.foot_jac, qdd) + dyn.foot_drift
         np.testing.assert_allclose(foot_acc, -np.array(k) * dyn.foot_vel, atol=1e-5)
+    # a fast foot asks for no more than the cap, along its velocity
+    fast = WholeBodyController(robot, WBCConfig(stance_foot_damping=(400.0, 400.0, 400.0),
+                                                max_damping_acceleration=20.0))
+    cmd = fast.solve(dyn, reference(dyn))
+    qdd = np.concatenate([cmd.base_acc, cmd.joint_acc])
+    foot_acc = np.einsum("fij,j->fi", dyn.foot_jac, qdd) + dyn.foot_drift
+    speed = np.linalg.norm(dyn.foot_vel, axis=1, keepdims=True)
+    want = -np.minimum(400.0 * speed, 20.0) * dyn.foot_vel / speed
+    np.testing.assert_allclose(foot_acc, want, atol=1e-5)
+    assert (400.0 * speed > 20.0).all()  # every foot is capped here
     for bad in (-1.0, (1.0, 2.0), (0.0, 0.0, float("inf"))):
         with pytest.raises(ValueError, match="stance_foot_damping"):
             WBCConfig(stance_foot_damping=bad)
+    with pytest.raises(ValueError, match="max_damping_acceleration"):
+        WBCConfig(max_damping_acceleration=0.0)
