@@ -37,7 +37,7 @@ from expert.wbc import WBCConfig, WholeBodyController
 from expert.wbc.guarded import GuardedWBC
 from expert.wbc_reference import PlannedMotion, WBCReferenceBuilder
 from gaitor_env.action import encode_action
-from gaitor_env.config import check_finite, with_overrides
+from gaitor_env.config import with_finite_overrides
 from gaitor_env.gaits import GaitName
 from gaitor_env.height_map import HeightMapCache, HeightMapConfig
 from gaitor_env.policy import Policy, TickRecord
@@ -78,18 +78,10 @@ class ExpertConfig:
     height_map: HeightMapConfig = HeightMapConfig()
 
     def with_overrides(self, overrides: dict[str, Any]) -> ExpertConfig:
-        """A copy with ``overrides`` (plain values, e.g. parsed JSON) in place of the fields
-        they name; a nested config takes a dict of its own fields, and a field that may be
-        None takes null, e.g. ``{"slip": {"speed_mps": 0.3}, "max_corrected_speed_mps": null,
-        "cadence_schedule": {}}``.
-
-        Raises:
-            TypeError: if a value is not of its field's type.
-            ValueError: if a name is not a field, a number is nan or inf (the field is
-                named), or the result fails a config's checks.
-        """
-        check_finite(overrides, "ExpertConfig")
-        return with_overrides(self, overrides, "ExpertConfig")
+        """A copy with ``overrides`` in place of the fields they name
+        (:func:`gaitor_env.config.with_finite_overrides`); a field that may be None takes
+        null, e.g. ``{"slip": {"speed_mps": 0.3}, "max_corrected_speed_mps": null}``."""
+        return with_finite_overrides(self, overrides)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -10,7 +10,7 @@ from typing import Any, Literal
 from expert.base_motion import BaseMotionConfig
 from expert.terrain_signal import TerrainFilterConfig
 from expert.wbc import WBCConfig
-from gaitor_env.config import check_finite, with_overrides
+from gaitor_env.config import with_finite_overrides
 
 FootholdSource = Literal["decoded", "nominal"]
 FOOTHOLD_SOURCES: tuple[str, ...] = typing.get_args(FootholdSource)
@@ -108,17 +108,11 @@ class GaitorPolicyConfig:
                              f"got runtime={self.runtime!r}")
 
     def with_overrides(self, overrides: dict[str, Any]) -> GaitorPolicyConfig:
-        """A copy with ``overrides`` (plain values, e.g. parsed JSON) in place of the fields
-        they name; a nested config (``wbc``, ``terrain_filter``, ``base``) takes a dict of its
-        own fields, e.g. ``{"stance_threshold": 0.6, "wbc": {"swing_weight": 10.0}}``.
-
-        Raises:
-            TypeError: if a value is not of its field's type.
-            ValueError: if a name is not a field, a number is nan or inf (the field is
-                named), or the result fails the config's checks.
-        """
-        check_finite(overrides, "GaitorPolicyConfig")
-        return with_overrides(self, overrides, "GaitorPolicyConfig")
+        """A copy with ``overrides`` in place of the fields they name
+        (:func:`gaitor_env.config.with_finite_overrides`); a nested config (``wbc``,
+        ``terrain_filter``, ``base``) takes a dict of its own fields, e.g.
+        ``{"stance_threshold": 0.6, "wbc": {"swing_weight": 10.0}}``."""
+        return with_finite_overrides(self, overrides)
 
 
 __all__ = ["FOOTHOLD_SOURCES", "RUNTIMES", "VELOCITY_FRAMES", "FootholdSource",

@@ -178,6 +178,20 @@ def with_overrides(config: Config, overrides: dict[str, Any], where: str = "conf
     return dataclasses.replace(config, **changes)
 
 
+def with_finite_overrides(config: Config, overrides: dict[str, Any]) -> Config:
+    """:func:`with_overrides` for plain values from outside (parsed JSON, the command line),
+    which also refuses nan and inf anywhere in them; errors name the config's class.
+
+    Raises:
+        TypeError: if a value is not of its field's type.
+        ValueError: if a name is not a field, a number is nan or inf (the field is named),
+            or the result fails the config's checks.
+    """
+    where = type(config).__name__
+    check_finite(overrides, where)
+    return with_overrides(config, overrides, where)
+
+
 def check_finite(value: Any, where: str) -> None:
     """Refuse nan and inf anywhere in (nested) override values (dicts, lists, tuples).
 
@@ -243,4 +257,4 @@ def _as_tuple(value: list) -> tuple:
     return tuple(_as_tuple(v) if isinstance(v, list) else v for v in value)
 
 
-__all__ = ["EnvConfig", "check_finite", "check_number", "with_overrides"]
+__all__ = ["EnvConfig", "check_finite", "check_number", "with_finite_overrides", "with_overrides"]
