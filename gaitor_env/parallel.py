@@ -25,6 +25,8 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+import threadpoolctl
+
 BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 LOCAL_RAY = "local"
 """``ray_address`` of a Ray instance started on this machine for the run (and shut down after)."""
@@ -80,10 +82,13 @@ class _Done:
 
 
 class InlineExecutor(Executor):
-    """Runs each call at once, in this process (one slot)."""
+    """Runs each call at once, in this process (one slot), with one BLAS/OpenMP thread as in a
+    worker process: a thread count changes the order of BLAS sums, and with it the last bits
+    of a closed loop's results (docs/experiments.md#deterministic-qp)."""
 
     def submit(self, fn: Callable, *args) -> _Done:
-        return _Done(fn(*args))
+        with threadpoolctl.threadpool_limits(limits=1):
+            return _Done(fn(*args))
 
 
 class PoolExecutor(Executor):

@@ -227,3 +227,17 @@ def test_the_transition_experiment_refuses_ray(capsys):
     with pytest.raises(SystemExit):
         evaluate_script.parse_args(["--experiment", "transition", "--ray"])
     assert "--ray runs the courses experiment" in capsys.readouterr().err
+
+
+def _blas_threads() -> list[int]:
+    import threadpoolctl
+
+    return [pool["num_threads"] for pool in threadpoolctl.threadpool_info()
+            if pool["user_api"] == "blas"]
+
+
+def test_in_process_runs_use_one_blas_thread_as_the_workers_do():
+    from gaitor_env.parallel import InlineExecutor
+
+    threads = InlineExecutor().submit(_blas_threads).get()
+    assert threads and all(n == 1 for n in threads)
