@@ -1,11 +1,6 @@
 """Whole-body control of ANYmal C: a weighted QP over accelerations and contact forces."""
 
-from expert.wbc.controller import (
-    WBCCommand,
-    WBCConfig,
-    WBCReference,
-    WholeBodyController,
-)
+from expert.wbc.controller import WBCCommand, WBCConfig, WBCReference, WholeBodyController
 from expert.wbc.qp import QPBackend, QPSolver, WBCProblem
 from expert.wbc.unloading import unloading_caps
 
