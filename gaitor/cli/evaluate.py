@@ -130,8 +130,7 @@ def check_policy_config(parser: argparse.ArgumentParser, args: argparse.Namespac
         overrides = getattr(args, option.replace("-", "_"), None)
         if overrides is None:
             continue
-        controllers = args.controller if isinstance(args.controller, list) else [args.controller]
-        if controller not in controllers:
+        if controller not in args.controller:
             parser.error(f"--{option} configures the {controller}; add {controller} to "
                          "--controller")
         try:
