@@ -52,12 +52,20 @@ class SlipConfig:
     max_estimate: float = 1.5
     # [1/s] (x, y, z) the WBC's stance-foot damping while slipping (WBCConfig's otherwise)
     slipping_foot_damping: tuple[float, float, float] = (50.0, 50.0, 50.0)
+    # A loaded foot (above estimate_min_force_n) slides on the ground's friction only where its
+    # horizontal force opposes its motion: cos(force, motion) <= -min_opposition. One that
+    # moves along its force (off a pallet edge, pushed by its own leg) is not judged slipping;
+    # -1 turns the check off.
+    min_opposition: float = 0.3
 
     def __post_init__(self) -> None:
         if not isinstance(self.estimate_friction, bool):
             raise ValueError(f"SlipConfig.estimate_friction must be a bool, got "
                              f"{self.estimate_friction!r}")
         check_damping(self.slipping_foot_damping, "SlipConfig.slipping_foot_damping")
+        if not (isinstance(self.min_opposition, (int, float)) and -1 <= self.min_opposition <= 1):
+            raise ValueError(f"SlipConfig.min_opposition must be a cosine in [-1, 1], got "
+                             f"{self.min_opposition!r}")
         if not 0 < self.min_estimate <= self.max_estimate:
             raise ValueError(f"SlipConfig needs 0 < min_estimate <= max_estimate, got "
                              f"{self.min_estimate!r} and {self.max_estimate!r}")
@@ -113,7 +121,9 @@ class SlipDetector:
             for leg, down in enumerate(stance.tolist()):
                 self._down[leg] = self._down[leg] + 1 if down else 0
                 judged = self._down[leg] > c.settle_ticks
-                self._run[leg] = self._run[leg] + 1 if judged and moved[leg] else 0
+                sliding = judged and moved[leg] and (
+                    forces is None or self._against_friction(step[leg], forces[leg]))
+                self._run[leg] = self._run[leg] + 1 if sliding else 0
                 if self._run[leg] == 0:
                     self._ratios[leg].clear()
                 elif forces is not None and c.estimate_friction:
@@ -128,6 +138,17 @@ class SlipDetector:
         else:
             self._quiet_s += self.dt_s
         return detected
+
+    def _against_friction(self, step: np.ndarray, force: np.ndarray) -> bool:
+        """Whether a foot that moved by the (2,) horizontal ``step`` [m] under the (3,)
+        ``force`` [N] of the ground moved against it, as a foot sliding on the ground's
+        friction does (a lightly loaded foot is not judged: True)."""
+        fx, fy, fz = force.tolist()
+        if fz <= self.config.estimate_min_force_n:
+            return True
+        sx, sy = step.tolist()
+        opposed = -(sx * fx + sy * fy)
+        return opposed >= self.config.min_opposition * math.hypot(sx, sy) * math.hypot(fx, fy)
 
     def _read(self, leg: int, force: np.ndarray) -> None:
         """Keep the friction ratio of ``leg``'s (3,) force [N] at this tick of its slide."""

@@ -125,8 +125,9 @@ def test_the_friction_estimate_reads_the_sliding_foot_and_sets_the_pyramid():
     detector = SlipDetector(config)
     _, feet = _drive(detector, 20)
     assert detector.friction_coefficient(0.5) == 0.5 and detector.estimate is None
-    # sliding at |f_x| + |f_y| = 0.4 f_z: the ground's friction where a foot slides
-    assert _slide(detector, config.ticks, [120.0, -40.0, 400.0], feet) == [config.ticks - 1]
+    # sliding (along +x, against the force) at |f_x| + |f_y| = 0.4 f_z: the ground's friction
+    # where a foot slides
+    assert _slide(detector, config.ticks, [-120.0, -40.0, 400.0], feet) == [config.ticks - 1]
     assert detector.estimate == pytest.approx(0.4)
     assert detector.friction_coefficient(0.5) == pytest.approx(0.2)  # the margin of 0.5
     assert detector.friction_coefficient(0.5, least=0.3) == 0.3  # not below the gait's least
@@ -134,7 +135,7 @@ def test_the_friction_estimate_reads_the_sliding_foot_and_sets_the_pyramid():
     _drive(detector, 2, feet=feet)  # the slide ends: the next one is a new slip
     # a later slip that reads more friction does not raise the estimate; one that reads less
     # lowers it
-    _slide(detector, config.ticks, [0.0, 300.0, 400.0], feet, leg=1)
+    _slide(detector, config.ticks, [-200.0, 100.0, 400.0], feet, leg=1)
     assert detector.estimate == pytest.approx(0.4)
     _slide(detector, config.ticks, [-100.0, 0.0, 400.0], feet, leg=2)
     assert detector.estimate == pytest.approx(0.25)
@@ -146,7 +147,7 @@ def test_the_friction_estimate_reads_the_sliding_foot_and_sets_the_pyramid():
 
 def test_a_lightly_loaded_slide_or_no_forces_fall_back_to_the_slippery_coefficient():
     for forces, config in (([30.0, 0.0, 40.0], SlipConfig(estimate_friction=True)),
-                           ([120.0, 0.0, 400.0], SlipConfig(estimate_friction=False))):
+                           ([-120.0, 0.0, 400.0], SlipConfig(estimate_friction=False))):
         detector = SlipDetector(config)
         _, feet = _drive(detector, 20)
         assert _slide(detector, config.ticks, forces, feet) == [config.ticks - 1]
@@ -156,6 +157,26 @@ def test_a_lightly_loaded_slide_or_no_forces_fall_back_to_the_slippery_coefficie
     _, feet = _drive(detector, 20)
     _drive(detector, 6, speed_mps=0.5, feet=feet)  # no forces given: no estimate
     assert detector.slipping and detector.estimate is None
+
+
+@pytest.mark.parametrize("force, slips", [
+    ([-100.0, 0.0, 400.0], True),  # straight against the motion: a slide
+    ([-60.0, 80.0, 400.0], True),  # cos = -0.6, within the default's 0.3
+    ([-20.0, 98.0, 400.0], False),  # cos = -0.2: nearly across the motion
+    ([0.0, 100.0, 400.0], False),  # across it
+    ([100.0, 0.0, 400.0], False),  # along it: the foot is pushed, not sliding on friction
+    ([100.0, 0.0, 40.0], True),  # too lightly loaded to tell: judged by its motion alone
+])
+def test_a_loaded_foot_slips_only_against_its_force(force, slips):
+    detector = SlipDetector(SlipConfig())
+    _, feet = _drive(detector, 20)
+    assert (_slide(detector, 20, force, feet) != []) is slips
+    assert detector.slipping is slips
+    if slips and force[2] > SlipConfig().estimate_min_force_n:
+        assert detector.estimate == pytest.approx((abs(force[0]) + abs(force[1])) / force[2])
+    off = SlipDetector(SlipConfig(min_opposition=-1.0))  # the check off: the motion alone
+    _, feet = _drive(off, 20)
+    assert _slide(off, 20, force, feet) == [SlipConfig().ticks - 1]
 
 
 def test_the_stance_feet_are_damped_only_while_slipping():
@@ -174,7 +195,8 @@ def test_the_stance_feet_are_damped_only_while_slipping():
 
 @pytest.mark.parametrize("kwargs", [{"friction_margin": 0.0}, {"estimate_min_force_n": -1.0},
                                     {"min_estimate": 2.0}, {"estimate_friction": 1},
-                                    {"slipping_foot_damping": (1.0, -1.0, 0.0)}])
+                                    {"slipping_foot_damping": (1.0, -1.0, 0.0)},
+                                    {"min_opposition": 1.5}, {"min_opposition": float("nan")}])
 def test_bad_estimate_settings_are_refused_by_name(kwargs):
     with pytest.raises(ValueError, match=next(iter(kwargs)).split("_")[0]):
         SlipConfig(**kwargs)
