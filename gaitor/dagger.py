@@ -109,7 +109,7 @@ class DaggerRunner:
 
     def __call__(self, task: EpisodeTask, episodes_dir: str) -> dict:
         started = time.perf_counter()
-        env, expert = worker_env_and_expert(task.gait, task.planner)
+        env, expert = worker_env_and_expert(task.gait, task.planner, task.expert)
         gaitor = _worker_gaitor(self.checkpoint, self.overrides)
         probe = _probe(env, gaitor, task)
         handover = handover_tick(probe, task, self.rules)

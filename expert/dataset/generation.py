@@ -75,6 +75,9 @@ class GenerationConfig:
     push_interval_s: tuple[float, float] = (0.0, 0.0)  # between pushes; (0, 0): none
     push_force_n: tuple[float, float] = (20.0, 50.0)
     push_seconds: tuple[float, float] = (0.1, 0.2)
+    # The expert that makes the data: overrides of ExpertConfig's fields, as JSON (the
+    # evaluation's --expert-config); {} is the default expert.
+    expert: dict = dataclasses.field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return json.loads(json.dumps(dataclasses.asdict(self)))
@@ -90,6 +93,7 @@ class EpisodeTask:
     seconds: float  # time budget
     pushes: list = dataclasses.field(default_factory=list)  # dicts "t", "force" [N], "seconds"
     planner: PlannerName = "rl"
+    expert: dict = dataclasses.field(default_factory=dict)  # ExpertConfig overrides
 
 
 def make_task(config: GenerationConfig, index: int) -> EpisodeTask:
@@ -108,7 +112,7 @@ def make_task(config: GenerationConfig, index: int) -> EpisodeTask:
     commands = _schedule(config, rng, gait, speed, seconds)
     pushes = _pushes(config, rng, seconds)
     return EpisodeTask(index, seed, gait, terrain.to_dict(), commands, seconds, pushes,
-                       config.planner)
+                       config.planner, dict(config.expert))
 
 
 def _pushes(config: GenerationConfig, rng, seconds: float) -> list:
@@ -165,26 +169,28 @@ def _worker_init() -> None:
 
     env = gym.make(ENV_ID).unwrapped
     _WORKER["env"] = env
-    _WORKER["experts"] = {}  # (gait, planner) -> ExpertController, made on first use
+    _WORKER["experts"] = {}  # (gait, planner, overrides) -> ExpertController, made on first use
 
 
-def worker_env_and_expert(gait: GaitName, planner: PlannerName) -> tuple:
-    """This worker process's env and its expert for ``gait`` and ``planner`` (each made on
-    first use and kept for the tasks after)."""
+def worker_env_and_expert(gait: GaitName, planner: PlannerName,
+                          overrides: dict | None = None) -> tuple:
+    """This worker process's env and its expert for ``gait``, ``planner`` and the
+    ``ExpertConfig`` ``overrides`` (each made on first use and kept for the tasks after)."""
     if not _WORKER:
         _worker_init()
-    key = (gait, planner)
+    key = (gait, planner, json.dumps(overrides or {}, sort_keys=True))
     if key not in _WORKER["experts"]:
-        from expert.controller import ExpertController
+        from expert.controller import ExpertConfig, ExpertController
 
-        _WORKER["experts"][key] = ExpertController(gait=gait, planner=planner)
+        config = ExpertConfig().with_overrides(overrides or {})
+        _WORKER["experts"][key] = ExpertController(gait=gait, planner=planner, config=config)
     return _WORKER["env"], _WORKER["experts"][key]
 
 
 def run_task(task: EpisodeTask, episodes_dir: str) -> dict:
     """Run one task; keep it (write its file) if the expert neither fell nor diverged and, on
     a course, reached the goal. Returns a summary."""
-    env, expert = worker_env_and_expert(task.gait, task.planner)
+    env, expert = worker_env_and_expert(task.gait, task.planner, task.expert)
     started = time.perf_counter()
     obs, _ = env.reset(seed=task.seed, options={"terrain": task.terrain, "command": task.commands})
     ticks = int(round(task.seconds / CONTROL_DT_S))
@@ -225,7 +231,7 @@ def write_task_episode(task: EpisodeTask, recorder: EpisodeRecorder, env, qp_fai
     attrs = {"seed": task.seed, "task": task.index, "gait": task.gait,
              "total_steps": recorder.steps, "seconds": recorder.steps * CONTROL_DT_S,
              "terrain": task.terrain, "commands": task.commands, "pushes": task.pushes,
-             "planner": task.planner, "qp_failures": qp_failures,
+             "planner": task.planner, "expert": task.expert, "qp_failures": qp_failures,
              "env_config": env_config_dict(env.config), "versions": package_versions(),
              **(attrs or {})}
     return write_episode_file(Path(episodes_dir) / episode_file_name(task.index, task.seed),

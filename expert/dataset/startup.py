@@ -48,8 +48,8 @@ def check_generation_config(config) -> None:
     """Refuse a :class:`~expert.dataset.GenerationConfig` a run could not carry out.
 
     Raises:
-        ValueError: naming the first field that is not finite, out of range, or (gaits,
-            planner) not one of the known names.
+        ValueError: naming the first field that is not finite, out of range, (gaits,
+            planner) not one of the known names, or (expert) overrides ExpertConfig refuses.
     """
     for name in _POSITIVE:
         if _number(getattr(config, name), name) <= 0:
@@ -70,6 +70,17 @@ def check_generation_config(config) -> None:
     if tuple(config.push_interval_s) != (0.0, 0.0):
         _pair(config.push_interval_s, "push_interval_s", 0.0, True)
     _check_gaits(config)
+    _check_expert(config.expert)
+
+
+def _check_expert(overrides) -> None:
+    from expert.controller import ExpertConfig
+
+    try:
+        ExpertConfig().with_overrides(overrides)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"GenerationConfig.expert must be overrides of ExpertConfig's fields: "
+                         f"{err}") from None
 
 
 def _check_gaits(config) -> None:

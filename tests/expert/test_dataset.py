@@ -167,3 +167,22 @@ def test_validator_rejects_truncated_and_nan_files(tiny_dataset, tmp_path):
         validate(nan, SPACE)
     with pytest.raises(FileNotFoundError, match="no dataset"):
         validate(tmp_path / "nothing", SPACE)
+
+
+def test_the_expert_of_the_data_takes_config_overrides_and_the_episode_records_them(tmp_path):
+    from expert.dataset.generation import run_task, worker_env_and_expert
+
+    overrides = {"slip": {"speed_mps": 0.3}, "wbc": {"com_acc_friction_fraction": None}}
+    config = GenerationConfig(gait_mix=("pace",), pace_seconds=1.0, expert=overrides)
+    task = make_task(config, 0)
+    assert task.expert == overrides and make_task(GenerationConfig(), 0).expert == {}
+    (tmp_path / "episodes").mkdir()
+    summary = run_task(task, str(tmp_path / "episodes"))
+    assert summary["kept"], summary
+    _, expert = worker_env_and_expert("pace", task.planner, overrides)
+    assert expert.config.slip.speed_mps == 0.3
+    assert expert.config.wbc.com_acc_friction_fraction is None
+    assert worker_env_and_expert("pace", task.planner)[1].config.slip.speed_mps == 0.2
+    (path,) = finished_episode_files(tmp_path)
+    with h5py.File(path, "r") as f:
+        assert json.loads(f["episode"].attrs["expert"]) == overrides

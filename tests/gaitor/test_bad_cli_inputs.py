@@ -120,6 +120,8 @@ GENERATE_BAD = [
     (["--config", '{"pace_seconds": Infinity}'], "pace_seconds"),
     (["--config", '{"planner": "magic"}'], "planner"),
     (["--config", '{"bogus": 1}'], "bogus"),
+    (["--config", '{"expert": {"slip": {"speed_mps": -1}}}'], "speed_mps"),
+    (["--config", '{"expert": {"nonsense": 1}}'], "nonsense"),
     (["--config", "{pace_seconds: 3}"], "--config"),
 ]
 
