@@ -5,8 +5,9 @@ that has been down a while (past its landing) and keeps moving over the ground f
 :attr:`SlipConfig.speed_mps` for :attr:`SlipConfig.ticks` ticks in a row is slipping, if it
 moves against the horizontal force of the ground on it, as friction acts
 (:attr:`SlipConfig.min_opposition`; a loaded foot that moves along that force, off a pallet
-edge or pushed by its own leg, tells nothing about the friction). From a slip on, until :attr:`SlipConfig.recover_s` pass without one, the whole-body QP's friction
-pyramid is smaller than the gait's:
+edge or pushed by its own leg, tells nothing about the friction). From a slip on, until
+:attr:`SlipConfig.recover_s` pass without one, the whole-body QP's friction pyramid is
+smaller than the gait's:
 
 - with :attr:`SlipConfig.estimate_friction`, the ground's friction is read off the sliding
   foot: while a foot slides, its measured contact force lies on the boundary of the ground's

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from expert.dataset.generation import GenerationConfig
+from expert.dataset import GenerationConfig
 from gaitor.cli import evaluate as evaluate_cli
 from gaitor.cli import suite as suite_cli
 from gaitor.transition import transition_schedule
